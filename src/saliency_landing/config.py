@@ -1,0 +1,468 @@
+"""Parameters with the paper's defaults (Sec. VII), and validated loading from TOML.
+
+Every parameter group is a frozen dataclass whose ``__post_init__`` checks ranges and
+raises :class:`~saliency_landing.errors.ConfigError` naming the field and value.
+:func:`from_mapping` builds any such dataclass (nested ones included) from a plain
+mapping, checking unknown keys and types and naming the full key path; the scenario
+loader uses the same function with :class:`~saliency_landing.errors.ScenarioError`.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import tomllib
+import types
+import typing
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Literal
+
+from .errors import ConfigError
+
+# --------------------------------------------------------------------------- helpers
+
+
+def check(
+    cond: bool, name: str, value: Any, expectation: str, error: type[Exception] = ConfigError
+):
+    """Raise ``error`` with ``"<name> = <value>: <expectation>"`` unless ``cond`` holds."""
+    if not cond:
+        raise error(f"{name} = {value!r}: {expectation}")
+
+
+def check_finite(name: str, value: float, error: type[Exception] = ConfigError) -> None:
+    check(
+        isinstance(value, int | float) and math.isfinite(value),
+        name,
+        value,
+        "must be a finite number",
+        error,
+    )
+
+
+def check_positive(name: str, value: float, error: type[Exception] = ConfigError) -> None:
+    check_finite(name, value, error)
+    check(value > 0, name, value, "must be > 0", error)
+
+
+def check_nonnegative(name: str, value: float, error: type[Exception] = ConfigError) -> None:
+    check_finite(name, value, error)
+    check(value >= 0, name, value, "must be >= 0", error)
+
+
+def check_unit(name: str, value: float, error: type[Exception] = ConfigError) -> None:
+    check_finite(name, value, error)
+    check(0 <= value <= 1, name, value, "must be in [0, 1]", error)
+
+
+def _type_name(tp: Any) -> str:
+    return getattr(tp, "__name__", str(tp))
+
+
+def _convert(value: Any, tp: Any, path: str, error: type[Exception]) -> Any:
+    """Check ``value`` against the annotation ``tp`` and convert lists to tuples."""
+    origin = typing.get_origin(tp)
+    args = typing.get_args(tp)
+    if tp is Any:
+        return value
+    if dataclasses.is_dataclass(tp):
+        if not isinstance(value, Mapping):
+            raise error(f"{path} = {value!r}: must be a table")
+        return from_mapping(tp, value, path=path, error=error)
+    if origin in (typing.Union, types.UnionType):
+        if value is None and type(None) in args:
+            return None
+        last: Exception | None = None
+        for arg in args:
+            if arg is type(None):
+                continue
+            try:
+                return _convert(value, arg, path, error)
+            except error as exc:  # try the next alternative
+                last = exc
+        assert last is not None
+        raise last
+    if origin is Literal:
+        if value not in args:
+            raise error(f"{path} = {value!r}: must be one of {', '.join(repr(a) for a in args)}")
+        return value
+    if origin in (tuple, list):
+        if not isinstance(value, list | tuple):
+            raise error(f"{path} = {value!r}: must be an array")
+        if origin is tuple and args and args[-1] is not Ellipsis:
+            if len(value) != len(args):
+                raise error(f"{path} = {value!r}: must have {len(args)} elements")
+            return tuple(
+                _convert(v, a, f"{path}[{k}]", error)
+                for k, (v, a) in enumerate(zip(value, args, strict=True))
+            )
+        inner = args[0] if args else Any
+        return tuple(_convert(v, inner, f"{path}[{k}]", error) for k, v in enumerate(value))
+    if tp is float:
+        if isinstance(value, bool) or not isinstance(value, int | float):
+            raise error(f"{path} = {value!r}: must be a number")
+        return float(value)
+    if tp is int:
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise error(f"{path} = {value!r}: must be an integer")
+        return value
+    if tp is bool:
+        if not isinstance(value, bool):
+            raise error(f"{path} = {value!r}: must be true or false")
+        return value
+    if tp is str:
+        if not isinstance(value, str):
+            raise error(f"{path} = {value!r}: must be a string")
+        return value
+    raise error(f"{path}: unsupported type {_type_name(tp)}")  # pragma: no cover
+
+
+def from_mapping(
+    cls: type, data: Mapping[str, Any], *, path: str = "", error: type[Exception] = ConfigError
+):
+    """Build the dataclass ``cls`` from ``data``, naming the full key path in every error.
+
+    Unknown keys, wrong types and the range checks of each dataclass's ``__post_init__``
+    raise ``error`` whose message starts with the key path (``target.speed_mps = -1: ...``).
+    Lists become tuples; missing keys take the dataclass defaults.
+    """
+    hints = typing.get_type_hints(cls)
+    names = {f.name for f in dataclasses.fields(cls) if f.init}
+    prefix = f"{path}." if path else ""
+    for key in data:
+        if key not in names:
+            raise error(f"{prefix}{key}: unknown key (expected one of: {', '.join(sorted(names))})")
+    kwargs = {
+        key: _convert(value, hints[key], f"{prefix}{key}", error) for key, value in data.items()
+    }
+    try:
+        return cls(**kwargs)
+    except error as exc:
+        msg = str(exc)
+        # __post_init__ names the bare field; prefix it with the section path.
+        if path and not msg.startswith(prefix):
+            raise error(f"{prefix}{msg}") from None
+        raise
+
+
+def to_dict(obj: Any) -> Any:
+    """A dataclass as a TOML/JSON-friendly nested dict (tuples become lists)."""
+    if dataclasses.is_dataclass(obj):
+        return {f.name: to_dict(getattr(obj, f.name)) for f in dataclasses.fields(obj)}
+    if isinstance(obj, tuple | list):
+        return [to_dict(v) for v in obj]
+    return obj
+
+
+# --------------------------------------------------------------------------- perception
+
+ScalingName = Literal["itti", "uniqueness", "minmax"]
+WeightMaps = Literal["channels", "intensity-colour", "on-off"]
+FusionMode = Literal["average", "excitation-inhibition"]
+
+
+@dataclass(frozen=True)
+class SaliencyParams:
+    """Bottom-up saliency (Sec. V-A, Itti et al. 1998 with METHOD_NOTES' fixes)."""
+
+    levels: int = 8  #: pyramid levels (scales 0..levels-1)
+    center_scales: tuple[int, ...] = (2, 3, 4)  #: centre scales c
+    surround_deltas: tuple[int, ...] = (3, 4)  #: surround s = c + delta
+    common_scale: int = 2  #: pyramid scale at which maps are aggregated
+    scaling: ScalingName = "itti"  #: per-map magnitude scaling operator
+    weight_maps: WeightMaps = "channels"  #: which maps the top-down weights apply to
+    fusion: FusionMode = "average"  #: weighted average, or VOCUS excitation/inhibition
+
+    def __post_init__(self):
+        check(self.levels >= 3, "levels", self.levels, "must be >= 3")
+        check(len(self.center_scales) > 0, "center_scales", self.center_scales, "must not be empty")
+        check(
+            all(c >= 0 for c in self.center_scales),
+            "center_scales",
+            self.center_scales,
+            "must be >= 0",
+        )
+        check(
+            len(self.surround_deltas) > 0,
+            "surround_deltas",
+            self.surround_deltas,
+            "must not be empty",
+        )
+        check(
+            all(d >= 1 for d in self.surround_deltas),
+            "surround_deltas",
+            self.surround_deltas,
+            "must be >= 1",
+        )
+        check(
+            any(c + d < self.levels for c in self.center_scales for d in self.surround_deltas),
+            "levels",
+            self.levels,
+            "leaves no centre/surround pair",
+        )
+        check(
+            0 <= self.common_scale < self.levels,
+            "common_scale",
+            self.common_scale,
+            "must be a pyramid level",
+        )
+
+
+@dataclass(frozen=True)
+class AppearanceParams:
+    """Learning the helipad's appearance (eq. 7-8)."""
+
+    beta: float = 0.5  #: learning rate of eq. (7)
+    eps: float = 1e-3  #: added to the inside and outside means of the VOCUS ratio
+    weight_min: float = 0.05  #: clamp of the instantaneous weights
+    weight_max: float = 20.0
+    freeze_ratio: float = (
+        1.0  #: freeze learning when the box's inside/outside saliency ratio falls below this
+    )
+
+    def __post_init__(self):
+        check(0 < self.beta <= 1, "beta", self.beta, "must be in (0, 1]")
+        check_positive("eps", self.eps)
+        check_positive("weight_min", self.weight_min)
+        check(
+            self.weight_max > self.weight_min, "weight_max", self.weight_max, "must be > weight_min"
+        )
+        check_nonnegative("freeze_ratio", self.freeze_ratio)
+
+
+@dataclass(frozen=True)
+class ObjectParams:
+    """Objects of interest (eq. 9-11)."""
+
+    alpha_s: float = 0.7  #: weight of mean saliency against box similarity in eq. (9)
+    threshold: Literal["otsu", "fraction"] = "otsu"  #: how S is thresholded
+    threshold_fraction: float = 0.5  #: with threshold = "fraction": fraction of max(S)
+    min_area_px: int = 30  #: smallest object kept, in full-image pixels
+
+    def __post_init__(self):
+        check_unit("alpha_s", self.alpha_s)
+        check(
+            0 < self.threshold_fraction < 1,
+            "threshold_fraction",
+            self.threshold_fraction,
+            "must be in (0, 1)",
+        )
+        check(self.min_area_px >= 1, "min_area_px", self.min_area_px, "must be >= 1")
+
+
+@dataclass(frozen=True)
+class TrackerParams:
+    """CamShift on the background-suppressed saliency map."""
+
+    suppression: Literal["mean", "threshold"] = "mean"  #: max(0, S - mean S) or S * [S > tau]
+    suppression_tau: float = 0.3
+    max_iterations: int = 10
+    epsilon_px: float = 1.0
+    min_mass: float = (
+        1e-3  #: total mass (sum of the suppressed map in the window) below which the target is lost
+    )
+
+    def __post_init__(self):
+        check_unit("suppression_tau", self.suppression_tau)
+        check(self.max_iterations >= 1, "max_iterations", self.max_iterations, "must be >= 1")
+        check_positive("epsilon_px", self.epsilon_px)
+        check_nonnegative("min_mass", self.min_mass)
+
+
+@dataclass(frozen=True)
+class HelipadParams:
+    """The moment detector and the decision rule (Sec. V-C, eq. 12-15)."""
+
+    size_m: float = 1.0  #: side of the black square helipad
+    circle_radius_m: float = 0.45  #: radius r of the white circle around the H
+    delta: float = 0.25  #: radius tolerance: search radii in [gamma(1-delta), gamma(1+delta)]
+    xi: float = 7.0  #: dissimilarity threshold of eq. (13), on log-scaled Hu moments
+    alpha: float = 0.3  #: weight of the success ratio in eq. (15)
+    hough_method: Literal["gradient", "gradient-alt"] = "gradient"
+    hough_param1: float = 100.0  #: Canny high threshold
+    hough_param2: float = 30.0  #: accumulator threshold (or circle perfectness for gradient-alt)
+
+    def __post_init__(self):
+        check_positive("size_m", self.size_m)
+        check_positive("circle_radius_m", self.circle_radius_m)
+        check(
+            self.circle_radius_m <= self.size_m / 2,
+            "circle_radius_m",
+            self.circle_radius_m,
+            "must be <= size_m / 2",
+        )
+        check(0 < self.delta < 1, "delta", self.delta, "must be in (0, 1)")
+        check_positive("xi", self.xi)
+        check_unit("alpha", self.alpha)
+        check_positive("hough_param1", self.hough_param1)
+        check_positive("hough_param2", self.hough_param2)
+
+
+@dataclass(frozen=True)
+class MarkerParams:
+    """The station's ArUco marker (Sec. VI)."""
+
+    dictionary: str = "DICT_4X4_50"
+    size_m: float = 0.3  #: printed side of the marker under the UAV
+    corner_refinement: Literal["none", "subpix", "contour", "apriltag"] = "subpix"
+
+    def __post_init__(self):
+        check(
+            self.dictionary.startswith("DICT_"),
+            "dictionary",
+            self.dictionary,
+            "must name a cv2.aruco dictionary",
+        )
+        check_positive("size_m", self.size_m)
+
+
+# --------------------------------------------------------------------------- search
+
+
+@dataclass(frozen=True)
+class SearchParams:
+    """The global search (Sec. IV, eq. 1-6).
+
+    The paper gives tau = 0.2 without a unit. Read as seconds on the 10 Hz control clock
+    (METHOD_NOTES), a visit or a position report is forgotten within a second, and the
+    search degenerates into a random walk near the UAV. We read it as 0.2 h (720 s), so
+    memories last for the length of a search, and model the instants of eq. (4)-(5) as
+    impulses (``pulse = "impulse"``): a report sets G_p to at least the report's kernel,
+    a visit sets the cell's G_l to 0. ``tau_s = 0.2, pulse = "euler"`` is the literal reading.
+    """
+
+    grid_n: int = 30  #: cells east-west
+    grid_m: int = 30  #: cells north-south
+    cell_m: float = 0.0  #: cell side in metres; 0 derives it from the camera footprint at a_h
+    sigma_v: float = 6.0  #: width of the proximity and report kernels, in cells
+    tau_s: float = 720.0  #: time constant of eq. (4)-(5), seconds
+    dt_s: float = 0.1  #: Euler step (the 10 Hz control tick), seconds
+    pulse: Literal["impulse", "euler"] = "impulse"  #: how the instants kappa = 1 and phi = 1 act
+    w_v: float = 0.1
+    w_p: float = 0.47
+    w_l: float = 0.4
+    w_a: float = 0.03
+
+    def __post_init__(self):
+        check(self.grid_n >= 1, "grid_n", self.grid_n, "must be >= 1")
+        check(self.grid_m >= 1, "grid_m", self.grid_m, "must be >= 1")
+        check_nonnegative("cell_m", self.cell_m)
+        check_positive("sigma_v", self.sigma_v)
+        check_positive("tau_s", self.tau_s)
+        check_positive("dt_s", self.dt_s)
+        check(
+            self.dt_s < self.tau_s,
+            "dt_s",
+            self.dt_s,
+            f"must be < tau_s = {self.tau_s} for stable Euler steps",
+        )
+        for name in ("w_v", "w_p", "w_l", "w_a"):
+            check_unit(name, getattr(self, name))
+        total = self.w_v + self.w_p + self.w_l + self.w_a
+        check(abs(total - 1.0) <= 1e-6, "w_v + w_p + w_l + w_a", round(total, 9), "must sum to 1")
+
+
+# --------------------------------------------------------------------------- mission
+
+
+@dataclass(frozen=True)
+class MissionParams:
+    """The UAV's behaviour (Sec. V-C and VI)."""
+
+    a_h: float = 30.0  #: search altitude, metres
+    a_m: float = 15.0  #: end of close-in phase 1, metres
+    a_l: float = 4.0  #: decision altitude, metres
+    e_m: float = 1.0  #: expected relative pose error used for a_l = f (w + e) / h
+    prep_altitude_m: float = 2.0  #: preparatory move: this high above the helipad
+    touchdown_altitude_m: float = 0.4  #: cut motors when the marker is seen at or below this height
+    cruise_speed_mps: float = 5.0
+    descent_speed_mps: float = 1.0
+    landing_descent_mps: float = 0.3
+    max_sites: int = 60  #: vantage points before the search is declared exhausted
+    battery_reserve_s: float = 60.0  #: abort when less than this remains of the budget
+
+    def __post_init__(self):
+        for name in ("a_h", "a_m", "a_l", "prep_altitude_m", "touchdown_altitude_m"):
+            check_positive(name, getattr(self, name))
+        check(
+            self.a_h > self.a_m > self.a_l,
+            "a_h, a_m, a_l",
+            (self.a_h, self.a_m, self.a_l),
+            "must decrease",
+        )
+        check(
+            self.a_l > self.prep_altitude_m > self.touchdown_altitude_m,
+            "prep_altitude_m",
+            self.prep_altitude_m,
+            "must lie between touchdown_altitude_m and a_l",
+        )
+        check_nonnegative("e_m", self.e_m)
+        for name in ("cruise_speed_mps", "descent_speed_mps", "landing_descent_mps"):
+            check_positive(name, getattr(self, name))
+        check(self.max_sites >= 1, "max_sites", self.max_sites, "must be >= 1")
+        check_nonnegative("battery_reserve_s", self.battery_reserve_s)
+
+
+@dataclass(frozen=True)
+class Params:
+    """All tunable parameters. ``--params FILE`` overrides any subset of them."""
+
+    saliency: SaliencyParams = field(default_factory=SaliencyParams)
+    appearance: AppearanceParams = field(default_factory=AppearanceParams)
+    objects: ObjectParams = field(default_factory=ObjectParams)
+    tracking: TrackerParams = field(default_factory=TrackerParams)
+    helipad: HelipadParams = field(default_factory=HelipadParams)
+    marker: MarkerParams = field(default_factory=MarkerParams)
+    search: SearchParams = field(default_factory=SearchParams)
+    mission: MissionParams = field(default_factory=MissionParams)
+
+
+def read_toml(path: str | Path, error: type[Exception] = ConfigError) -> dict[str, Any]:
+    """Read a TOML file, turning I/O and syntax errors into ``error`` naming the file."""
+    p = Path(path)
+    try:
+        with p.open("rb") as fh:
+            return tomllib.load(fh)
+    except FileNotFoundError:
+        raise error(f"{p}: no such file") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise error(f"{p}: not valid TOML ({exc})") from None
+    except OSError as exc:
+        raise error(f"{p}: cannot read ({exc.strerror})") from None
+
+
+def params_from_dict(data: Mapping[str, Any]) -> Params:
+    """Validated :class:`Params` from a nested mapping (missing keys keep the paper's defaults)."""
+    return from_mapping(Params, data, path="", error=ConfigError)
+
+
+def load_params(path: str | Path | None) -> Params:
+    """Load a parameter TOML file; ``None`` gives the paper's defaults."""
+    if path is None:
+        return Params()
+    return params_from_dict(read_toml(path))
+
+
+def dump_params_toml(params: Params) -> str:
+    """Serialise parameters as TOML that :func:`load_params` reads back to an equal object."""
+    lines: list[str] = []
+    for section, values in to_dict(params).items():
+        lines.append(f"[{section}]")
+        for key, value in values.items():
+            lines.append(f"{key} = {_toml_value(value)}")
+        lines.append("")
+    return "\n".join(lines)
+
+
+def _toml_value(value: Any) -> str:
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, str):
+        return '"' + value.replace("\\", "\\\\").replace('"', '\\"') + '"'
+    if isinstance(value, float):
+        return repr(value)
+    if isinstance(value, list):
+        return "[" + ", ".join(_toml_value(v) for v in value) + "]"
+    return str(value)

@@ -1,0 +1,175 @@
+"""Geodesy and the search grid: local ENU <-> grid cell <-> UTM <-> WGS84 latitude/longitude.
+
+The local frame's origin is the helipad's position at takeoff (``home``). Its x and y
+axes are the UTM grid axes of home's zone (easting, northing), so ENU metres are UTM
+metres shifted to home; they differ from true east/north only by the meridian
+convergence (a fraction of a degree near a zone's central meridian). Every conversion
+is forced into home's zone, so points across a zone boundary stay consistent.
+
+The grid (paper Sec. IV) is ``n x m`` square cells of side ``cell_m``, centred on home
+(METHOD_NOTES: the helipad may drift in any direction). Home is the centre of cell
+``(n // 2, m // 2)``, so the last known position is a cell centre; for an even ``n`` the
+grid therefore reaches half a cell further west than east (-465 m .. +435 m for 30 cells
+of 30 m). Cell ``(i, j)`` is 0-based with
+``i`` counting east and ``j`` counting north; maps over the grid are arrays of shape
+``(n, m)`` indexed ``[i, j]``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import utm
+
+from .camera import PinholeCamera
+
+
+def _finite(name: str, value) -> np.ndarray:
+    arr = np.asarray(value, dtype=np.float64)
+    if not np.all(np.isfinite(arr)):
+        raise ValueError(f"{name} must be finite, got {value!r}")
+    return arr
+
+
+@dataclass(frozen=True)
+class LocalFrame:
+    """The ENU frame anchored at ``home`` (latitude, longitude in degrees)."""
+
+    home_lat_deg: float
+    home_lon_deg: float
+
+    def __post_init__(self):
+        if not (math.isfinite(self.home_lat_deg) and -80.0 <= self.home_lat_deg <= 84.0):
+            raise ValueError(
+                f"home_lat_deg must be in [-80, 84] (the UTM domain), got {self.home_lat_deg!r}"
+            )
+        if not (math.isfinite(self.home_lon_deg) and -180.0 <= self.home_lon_deg <= 180.0):
+            raise ValueError(f"home_lon_deg must be in [-180, 180], got {self.home_lon_deg!r}")
+        e, n, zone, letter = utm.from_latlon(self.home_lat_deg, self.home_lon_deg)
+        object.__setattr__(self, "_origin", (float(e), float(n)))
+        object.__setattr__(self, "_zone", (int(zone), str(letter)))
+
+    @property
+    def utm_zone(self) -> tuple[int, str]:
+        """Home's UTM zone number and latitude band letter."""
+        return self._zone  # type: ignore[attr-defined]
+
+    @property
+    def utm_origin(self) -> tuple[float, float]:
+        """Home's UTM easting and northing, metres."""
+        return self._origin  # type: ignore[attr-defined]
+
+    def enu_to_utm(self, x_m, y_m):
+        """UTM (easting, northing) metres of ENU points (scalars or arrays), in home's zone."""
+        x, y = _finite("x_m", x_m), _finite("y_m", y_m)
+        e0, n0 = self.utm_origin
+        return e0 + x, n0 + y
+
+    def utm_to_enu(self, easting_m, northing_m):
+        """ENU metres of UTM points in home's zone."""
+        e, n = _finite("easting_m", easting_m), _finite("northing_m", northing_m)
+        e0, n0 = self.utm_origin
+        return e - e0, n - n0
+
+    def utm_to_latlon(self, easting_m, northing_m):
+        """WGS84 (lat, lon) degrees of UTM points in home's zone."""
+        zone, letter = self.utm_zone
+        lat, lon = utm.to_latlon(
+            _finite("easting_m", easting_m),
+            _finite("northing_m", northing_m),
+            zone,
+            letter,
+            strict=False,
+        )
+        return lat, lon
+
+    def latlon_to_utm(self, lat_deg, lon_deg):
+        """UTM (easting, northing) metres in home's zone of WGS84 points."""
+        lat, lon = _finite("lat_deg", lat_deg), _finite("lon_deg", lon_deg)
+        zone, letter = self.utm_zone
+        e, n, _, _ = utm.from_latlon(lat, lon, force_zone_number=zone, force_zone_letter=letter)
+        return e, n
+
+    def enu_to_latlon(self, x_m, y_m):
+        """WGS84 (lat, lon) degrees of ENU points."""
+        return self.utm_to_latlon(*self.enu_to_utm(x_m, y_m))
+
+    def latlon_to_enu(self, lat_deg, lon_deg):
+        """ENU metres of WGS84 points."""
+        return self.utm_to_enu(*self.latlon_to_utm(lat_deg, lon_deg))
+
+
+def cell_size_from_camera(camera: PinholeCamera, altitude_m: float) -> float:
+    """Cell side (metres) from the nadir camera's footprint at the search altitude.
+
+    The paper's cells (900 m^2) are "about the footprint" (33 m x 25 m at 30 m): the cell
+    side is the side of a square of the footprint's area, sqrt(w h), rounded to the
+    nearest 5 m (30 m for the paper's camera at a_h = 30 m), and never below 5 m.
+    """
+    w, h = camera.footprint_m(altitude_m)
+    return float(max(5.0, 5.0 * round(math.sqrt(w * h) / 5.0)))
+
+
+@dataclass(frozen=True)
+class GridSpec:
+    """An ``n x m`` grid of square cells of side ``cell_m``, centred on the ENU origin."""
+
+    n: int = 30
+    m: int = 30
+    cell_m: float = 30.0
+
+    def __post_init__(self):
+        if not (isinstance(self.n, int | np.integer) and self.n >= 1):
+            raise ValueError(f"n must be an integer >= 1, got {self.n!r}")
+        if not (isinstance(self.m, int | np.integer) and self.m >= 1):
+            raise ValueError(f"m must be an integer >= 1, got {self.m!r}")
+        if not (math.isfinite(self.cell_m) and self.cell_m > 0):
+            raise ValueError(f"cell_m must be a finite number > 0, got {self.cell_m!r}")
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        return (int(self.n), int(self.m))
+
+    @property
+    def extent_m(self) -> tuple[float, float, float, float]:
+        """(x_min, x_max, y_min, y_max) of the grid's outer edges, ENU metres."""
+        c = self.cell_m
+        x0, y0 = -(self.n // 2 + 0.5) * c, -(self.m // 2 + 0.5) * c
+        return (x0, x0 + self.n * c, y0, y0 + self.m * c)
+
+    def cell_to_enu(self, i, j):
+        """ENU centre (x, y) metres of cell(s) ``(i, j)``."""
+        i, j = np.asarray(i, dtype=np.float64), np.asarray(j, dtype=np.float64)
+        x = (i - self.n // 2) * self.cell_m
+        y = (j - self.m // 2) * self.cell_m
+        if x.ndim == 0:
+            return float(x), float(y)
+        return x, y
+
+    def enu_to_cell_float(self, x_m, y_m):
+        """Continuous cell coordinates of ENU points (cell centres at integers), unclamped."""
+        x, y = _finite("x_m", x_m), _finite("y_m", y_m)
+        return x / self.cell_m + self.n // 2, y / self.cell_m + self.m // 2
+
+    def contains(self, x_m, y_m) -> bool | np.ndarray:
+        """Whether ENU points lie inside the grid's outer edges."""
+        x0, x1, y0, y1 = self.extent_m
+        x, y = _finite("x_m", x_m), _finite("y_m", y_m)
+        inside = (x >= x0) & (x < x1) & (y >= y0) & (y < y1)
+        return bool(inside) if inside.ndim == 0 else inside
+
+    def enu_to_cell(self, x_m: float, y_m: float) -> tuple[int, int] | None:
+        """The cell ``(i, j)`` holding an ENU point, or ``None`` when the point is outside the grid."""
+        if not self.contains(x_m, y_m):
+            return None
+        fi, fj = self.enu_to_cell_float(x_m, y_m)
+        i = min(max(int(math.floor(float(fi) + 0.5)), 0), self.n - 1)
+        j = min(max(int(math.floor(float(fj) + 0.5)), 0), self.m - 1)
+        return i, j
+
+    def cell_centres(self) -> tuple[np.ndarray, np.ndarray]:
+        """ENU x and y of every cell centre, arrays of shape ``(n, m)``."""
+        ii, jj = np.meshgrid(np.arange(self.n), np.arange(self.m), indexing="ij")
+        return self.cell_to_enu(ii, jj)

@@ -1,0 +1,75 @@
+import tomllib
+
+import pytest
+
+from saliency_landing.config import (
+    MissionParams,
+    Params,
+    SearchParams,
+    dump_params_toml,
+    load_params,
+    params_from_dict,
+)
+from saliency_landing.errors import ConfigError
+
+
+def test_defaults_are_the_papers():
+    p = Params()
+    assert (p.search.grid_n, p.search.grid_m) == (30, 30)
+    assert (p.search.w_v, p.search.w_p, p.search.w_l, p.search.w_a) == (0.1, 0.47, 0.4, 0.03)
+    assert p.search.sigma_v == 6.0
+    assert (p.mission.a_h, p.mission.a_m, p.mission.a_l) == (30.0, 15.0, 4.0)
+    assert (p.helipad.delta, p.helipad.xi, p.helipad.alpha) == (0.25, 7.0, 0.3)
+    assert (p.objects.alpha_s, p.appearance.beta) == (0.7, 0.5)
+
+
+def test_toml_round_trip(tmp_path):
+    p = params_from_dict(
+        {"search": {"sigma_v": 4.5}, "saliency": {"levels": 9, "scaling": "uniqueness"}}
+    )
+    path = tmp_path / "p.toml"
+    path.write_text(dump_params_toml(p))
+    assert load_params(path) == p
+    assert tomllib.loads(dump_params_toml(p))["saliency"]["center_scales"] == [2, 3, 4]
+
+
+@pytest.mark.parametrize(
+    ("data", "message"),
+    [
+        ({"search": {"w_v": 0.5}}, "search.w_v + w_p + w_l + w_a = 1.4: must sum to 1"),
+        ({"search": {"sigma_v": -1}}, "search.sigma_v = -1.0: must be > 0"),
+        ({"search": {"tau_s": "x"}}, "search.tau_s = 'x': must be a number"),
+        (
+            {"search": {"dt_s": 1000.0}},
+            "search.dt_s = 1000.0: must be < tau_s = 720.0 for stable Euler steps",
+        ),
+        (
+            {"helipad": {"hough_method": "x"}},
+            "helipad.hough_method = 'x': must be one of 'gradient', 'gradient-alt'",
+        ),
+        ({"mission": {"a_l": 20.0}}, "mission.a_h, a_m, a_l = (30.0, 15.0, 20.0): must decrease"),
+        ({"saliency": {"levels": 2.5}}, "saliency.levels = 2.5: must be an integer"),
+        ({"nonsense": {}}, "nonsense: unknown key"),
+        ({"objects": {"min_area": 3}}, "objects.min_area: unknown key"),
+    ],
+)
+def test_bad_values_name_the_key(data, message):
+    with pytest.raises(ConfigError) as info:
+        params_from_dict(data)
+    assert str(info.value).startswith(message)
+
+
+def test_direct_construction_validates():
+    with pytest.raises(ConfigError, match=r"^a_h, a_m, a_l"):
+        MissionParams(a_m=40.0)
+    with pytest.raises(ConfigError, match=r"^grid_n = 0"):
+        SearchParams(grid_n=0)
+
+
+def test_bad_file(tmp_path):
+    bad = tmp_path / "bad.toml"
+    bad.write_text("[search\n")
+    with pytest.raises(ConfigError, match="not valid TOML"):
+        load_params(bad)
+    with pytest.raises(ConfigError, match="no such file"):
+        load_params(tmp_path / "missing.toml")
