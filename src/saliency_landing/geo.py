@@ -165,8 +165,8 @@ class GridSpec:
         if not self.contains(x_m, y_m):
             return None
         fi, fj = self.enu_to_cell_float(x_m, y_m)
-        i = min(max(int(math.floor(float(fi) + 0.5)), 0), self.n - 1)
-        j = min(max(int(math.floor(float(fj) + 0.5)), 0), self.m - 1)
+        i = min(max(math.floor(float(fi) + 0.5), 0), self.n - 1)
+        j = min(max(math.floor(float(fj) + 0.5), 0), self.m - 1)
         return i, j
 
     def cell_centres(self) -> tuple[np.ndarray, np.ndarray]:
