@@ -340,6 +340,8 @@ class SearchParams:
     tau_s: float = 720.0  #: time constant of eq. (4)-(5), seconds
     dt_s: float = 0.1  #: Euler step (the 10 Hz control tick), seconds
     pulse: Literal["impulse", "euler"] = "impulse"  #: how the instants kappa = 1 and phi = 1 act
+    #: which search flies: the paper's utility grid or a baseline (search.make_search)
+    strategy: Literal["utility", "lawnmower", "expanding-square", "hover"] = "utility"
     w_v: float = 0.1
     w_p: float = 0.47
     w_l: float = 0.4
@@ -380,8 +382,14 @@ class MissionParams:
     cruise_speed_mps: float = 5.0
     descent_speed_mps: float = 1.0
     landing_descent_mps: float = 0.3
-    max_sites: int = 60  #: vantage points before the search is declared exhausted
-    battery_reserve_s: float = 60.0  #: abort when less than this remains of the budget
+    max_sites: int = 120  #: vantage points before the search is declared exhausted
+    battery_reserve_s: float = 60.0  #: abort when less than this (plus the flight home) remains of the budget
+    learn_min_altitude_m: float = 1.5  #: start learning the appearance this high above the pad
+    min_object_value: float = 0.45  #: objects of eq. (9) below this value are not inspected
+    max_objects_per_site: int = 3  #: inspect at most this many objects per vantage point
+    reject_radius_m: float = 6.0  #: a rejected object is not inspected again within this radius
+    reject_memory_s: float = 600.0  #: ... for this long (the helipad itself may move there later)
+    en_route_detection: bool = True  #: look for objects while flying at a_h, not only at vantage points
 
     def __post_init__(self):
         for name in ("a_h", "a_m", "a_l", "prep_altitude_m", "touchdown_altitude_m"):
@@ -403,6 +411,11 @@ class MissionParams:
             check_positive(name, getattr(self, name))
         check(self.max_sites >= 1, "max_sites", self.max_sites, "must be >= 1")
         check_nonnegative("battery_reserve_s", self.battery_reserve_s)
+        check_positive("learn_min_altitude_m", self.learn_min_altitude_m)
+        check_unit("min_object_value", self.min_object_value)
+        check(self.max_objects_per_site >= 1, "max_objects_per_site", self.max_objects_per_site, "must be >= 1")
+        check_nonnegative("reject_radius_m", self.reject_radius_m)
+        check_nonnegative("reject_memory_s", self.reject_memory_s)
 
 
 @dataclass(frozen=True)

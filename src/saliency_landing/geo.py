@@ -6,6 +6,12 @@ metres shifted to home; they differ from true east/north only by the meridian
 convergence (a fraction of a degree near a zone's central meridian). Every conversion
 is forced into home's zone, so points across a zone boundary stay consistent.
 
+Home's zone is the regular 6-degree zone of its longitude. The widened exception zones
+of south-west Norway (32V) and Svalbard (31X-37X) are not used: they put home up to 6
+degrees from the central meridian, where the ``utm`` package's series lose millimetres
+on a round trip (1.7 mm at Bergen, 26 mm at 56 N 3.5 E). Within a regular zone a
+round trip ENU -> lat/lon -> ENU over the grid stays well under 1 mm.
+
 The grid (paper Sec. IV) is ``n x m`` square cells of side ``cell_m``, centred on home
 (METHOD_NOTES: the helipad may drift in any direction). Home is the centre of cell
 ``(n // 2, m // 2)``, so the last known position is a cell centre; for an even ``n`` the
@@ -19,18 +25,35 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 import utm
 
-from .camera import PinholeCamera
+from .camera import PinholeCamera, downward_camera
+
+if TYPE_CHECKING:
+    from .config import SearchParams
 
 
 def _finite(name: str, value) -> np.ndarray:
-    arr = np.asarray(value, dtype=np.float64)
+    try:
+        arr = np.asarray(value, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be a number or an array of numbers, got {value!r}") from None
     if not np.all(np.isfinite(arr)):
         raise ValueError(f"{name} must be finite, got {value!r}")
     return arr
+
+
+def _is_number(value) -> bool:
+    return isinstance(value, int | float | np.integer | np.floating) and not isinstance(value, bool)
+
+
+def regular_utm_zone(lon_deg: float) -> int:
+    """The regular 6-degree UTM zone number (1..60) of a longitude in degrees, no exception zones."""
+    lon = (float(lon_deg) + 180.0) % 360.0
+    return int(lon // 6.0) % 60 + 1
 
 
 @dataclass(frozen=True)
@@ -41,25 +64,41 @@ class LocalFrame:
     home_lon_deg: float
 
     def __post_init__(self):
-        if not (math.isfinite(self.home_lat_deg) and -80.0 <= self.home_lat_deg <= 84.0):
-            raise ValueError(
-                f"home_lat_deg must be in [-80, 84] (the UTM domain), got {self.home_lat_deg!r}"
-            )
-        if not (math.isfinite(self.home_lon_deg) and -180.0 <= self.home_lon_deg <= 180.0):
-            raise ValueError(f"home_lon_deg must be in [-180, 180], got {self.home_lon_deg!r}")
-        e, n, zone, letter = utm.from_latlon(self.home_lat_deg, self.home_lon_deg)
+        lat, lon = self.home_lat_deg, self.home_lon_deg
+        if not (_is_number(lat) and math.isfinite(lat) and -80.0 <= lat <= 84.0):
+            raise ValueError(f"home_lat_deg must be in [-80, 84] (the UTM domain), got {lat!r}")
+        if not (_is_number(lon) and math.isfinite(lon) and -180.0 <= lon <= 180.0):
+            raise ValueError(f"home_lon_deg must be in [-180, 180], got {lon!r}")
+        zone = regular_utm_zone(lon)
+        letter = utm.latitude_to_zone_letter(lat)
+        e, n, _, _ = utm.from_latlon(lat, lon, force_zone_number=zone, force_zone_letter=letter)
         object.__setattr__(self, "_origin", (float(e), float(n)))
         object.__setattr__(self, "_zone", (int(zone), str(letter)))
 
     @property
     def utm_zone(self) -> tuple[int, str]:
-        """Home's UTM zone number and latitude band letter."""
+        """Home's UTM zone number (the regular 6-degree zone) and latitude band letter."""
         return self._zone  # type: ignore[attr-defined]
 
     @property
     def utm_origin(self) -> tuple[float, float]:
         """Home's UTM easting and northing, metres."""
         return self._origin  # type: ignore[attr-defined]
+
+    @property
+    def convergence_rad(self) -> float:
+        """Meridian convergence at home: the angle from true north to grid (ENU) north, radians.
+
+        Positive when grid north lies clockwise (east) of true north, as east of the
+        central meridian in the northern hemisphere. An ENU yaw is a true-east-based
+        yaw plus this angle: ``yaw_enu = yaw_true + convergence_rad``.
+        """
+        step = 1e-4 if self.home_lat_deg < 84.0 - 1e-4 else -1e-4  # degrees of latitude
+        e0, n0 = self.utm_origin
+        e1, n1 = self.latlon_to_utm(self.home_lat_deg + step, self.home_lon_deg)
+        sign = 1.0 if step > 0 else -1.0
+        # True north's direction in grid coordinates lies -convergence clockwise of grid north.
+        return float(-math.atan2(sign * (float(e1) - e0), sign * (float(n1) - n0)))
 
     def enu_to_utm(self, x_m, y_m):
         """UTM (easting, northing) metres of ENU points (scalars or arrays), in home's zone."""
@@ -88,6 +127,10 @@ class LocalFrame:
     def latlon_to_utm(self, lat_deg, lon_deg):
         """UTM (easting, northing) metres in home's zone of WGS84 points."""
         lat, lon = _finite("lat_deg", lat_deg), _finite("lon_deg", lon_deg)
+        if np.any((lat < -80.0) | (lat > 84.0)):
+            raise ValueError(f"lat_deg must be in [-80, 84] (the UTM domain), got {lat_deg!r}")
+        if np.any((lon < -180.0) | (lon > 180.0)):
+            raise ValueError(f"lon_deg must be in [-180, 180], got {lon_deg!r}")
         zone, letter = self.utm_zone
         e, n, _, _ = utm.from_latlon(lat, lon, force_zone_number=zone, force_zone_letter=letter)
         return e, n
@@ -121,11 +164,11 @@ class GridSpec:
     cell_m: float = 30.0
 
     def __post_init__(self):
-        if not (isinstance(self.n, int | np.integer) and self.n >= 1):
-            raise ValueError(f"n must be an integer >= 1, got {self.n!r}")
-        if not (isinstance(self.m, int | np.integer) and self.m >= 1):
-            raise ValueError(f"m must be an integer >= 1, got {self.m!r}")
-        if not (math.isfinite(self.cell_m) and self.cell_m > 0):
+        for name in ("n", "m"):
+            v = getattr(self, name)
+            if not (isinstance(v, int | np.integer) and not isinstance(v, bool) and v >= 1):
+                raise ValueError(f"{name} must be an integer >= 1, got {v!r}")
+        if not (_is_number(self.cell_m) and math.isfinite(self.cell_m) and self.cell_m > 0):
             raise ValueError(f"cell_m must be a finite number > 0, got {self.cell_m!r}")
 
     @property
@@ -140,7 +183,7 @@ class GridSpec:
         return (x0, x0 + self.n * c, y0, y0 + self.m * c)
 
     def cell_to_enu(self, i, j):
-        """ENU centre (x, y) metres of cell(s) ``(i, j)``."""
+        """ENU centre (x, y) metres of cell(s) ``(i, j)`` (indices outside the grid extrapolate)."""
         i, j = np.asarray(i, dtype=np.float64), np.asarray(j, dtype=np.float64)
         x = (i - self.n // 2) * self.cell_m
         y = (j - self.m // 2) * self.cell_m
@@ -173,3 +216,30 @@ class GridSpec:
         """ENU x and y of every cell centre, arrays of shape ``(n, m)``."""
         ii, jj = np.meshgrid(np.arange(self.n), np.arange(self.m), indexing="ij")
         return self.cell_to_enu(ii, jj)
+
+    @property
+    def home_cell(self) -> tuple[int, int]:
+        """The cell whose centre is the ENU origin (home): ``(n // 2, m // 2)``."""
+        return (int(self.n) // 2, int(self.m) // 2)
+
+    def has_cell(self, i: int, j: int) -> bool:
+        """Whether ``(i, j)`` indexes a cell of the grid (``0 <= i < n`` and ``0 <= j < m``)."""
+        return 0 <= i < self.n and 0 <= j < self.m
+
+
+def grid_from_params(
+    params: SearchParams, *, camera: PinholeCamera | None = None, altitude_m: float = 30.0
+) -> GridSpec:
+    """The search grid of ``params`` (``grid_n`` x ``grid_m`` cells, paper Sec. IV).
+
+    ``params.cell_m = 0`` derives the cell side from ``camera``'s footprint at the search
+    altitude ``altitude_m`` (a_h, metres) with :func:`cell_size_from_camera`; the default
+    camera is :func:`~saliency_landing.camera.downward_camera`, which gives the paper's
+    30 m cells at 30 m.
+    """
+    cell_m = float(params.cell_m)
+    if cell_m == 0.0:
+        cell_m = cell_size_from_camera(
+            camera if camera is not None else downward_camera(), altitude_m
+        )
+    return GridSpec(int(params.grid_n), int(params.grid_m), cell_m)

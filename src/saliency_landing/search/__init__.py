@@ -1,0 +1,47 @@
+"""The global search (paper Sec. IV) and its baselines.
+
+:class:`GlobalSearch` is the paper's utility grid; :class:`LawnmowerSearch`,
+:class:`ExpandingSquareSearch` and :class:`HoverSearch` are baselines with the same
+interface (:class:`SearchStrategy`); :func:`make_search` builds any of them by name.
+:func:`rollout` flies a strategy kinematically and :func:`plot_search_maps` draws the
+paper's Fig. 8. All positions are local ENU metres; maps are ``(n, m)`` arrays [i, j].
+"""
+
+from .patterns import (
+    STRATEGIES,
+    ExpandingSquareSearch,
+    HoverSearch,
+    LawnmowerSearch,
+    expanding_square_cells,
+    lawnmower_cells,
+    make_search,
+)
+from .plot import plot_search_maps, search_maps_figure
+from .utility import (
+    MAP_NAMES,
+    GlobalSearch,
+    Rollout,
+    SearchSnapshot,
+    SearchStrategy,
+    VantagePoint,
+    rollout,
+)
+
+__all__ = [
+    "MAP_NAMES",
+    "STRATEGIES",
+    "ExpandingSquareSearch",
+    "GlobalSearch",
+    "HoverSearch",
+    "LawnmowerSearch",
+    "Rollout",
+    "SearchSnapshot",
+    "SearchStrategy",
+    "VantagePoint",
+    "expanding_square_cells",
+    "lawnmower_cells",
+    "make_search",
+    "plot_search_maps",
+    "rollout",
+    "search_maps_figure",
+]

@@ -1,0 +1,208 @@
+"""Benchmark the global search (paper Sec. IV) and its baselines.
+
+1. Cost of one control tick, ``step`` + ``next_vantage_point``, on 30x30, 100x100 and
+   300x300 grids (goal: <= 50 us median on 30x30; linear in the number of cells).
+2. The reading of eq. (4)-(5): the defaults (tau = 720 s, impulses) against the literal
+   reading (tau = 0.2 s, kappa/phi for one Euler step) and the two mixed readings, on
+   40 sites flown from the last known position.
+3. Sites needed to find a helipad that drifted 70 m from its last known position (the
+   paper's moving-ASV test, found at its 9th site), for every strategy.
+
+Run from the repository root:
+
+    python benchmarks/bench_search.py            # about a minute on 2 cores
+    python benchmarks/bench_search.py --quick    # a few seconds, fewer runs and trials
+
+Timings are medians of >= 50 runs, single-threaded; on a shared machine compare ratios.
+"""
+
+from __future__ import annotations
+
+import os
+
+for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")  # before numpy loads its BLAS
+
+import argparse  # noqa: E402
+import math  # noqa: E402
+import time  # noqa: E402
+
+import cv2  # noqa: E402
+import numpy as np  # noqa: E402
+
+from saliency_landing.config import SearchParams  # noqa: E402
+from saliency_landing.geo import GridSpec, LocalFrame  # noqa: E402
+from saliency_landing.search import GlobalSearch, make_search, rollout  # noqa: E402
+
+HOME = (38.6606, -9.2034)
+READINGS = [
+    ("tau 720 s, impulse (default)", SearchParams()),
+    ("tau 0.2 s, euler (literal)", SearchParams(tau_s=0.2, pulse="euler")),
+    ("tau 720 s, euler", SearchParams(pulse="euler")),
+    ("tau 0.2 s, impulse", SearchParams(tau_s=0.2)),
+]
+
+
+def _median_us(samples: list[float]) -> float:
+    return float(np.median(samples)) * 1e6
+
+
+def bench_tick(sizes: list[int], runs: dict[int, int]) -> None:
+    print("== 1. one control tick: step + next_vantage_point (median of N runs) ==")
+    print(
+        f"{'grid':>9} {'cells':>7} {'N':>5} {'tick us':>9} {'step us':>9} {'ns/cell':>8} {'x 30x30':>8}"
+    )
+    frame = LocalFrame(*HOME)
+    results = []
+    for n in sizes:
+        grid = GridSpec(n, n, 30.0)
+        search = GlobalSearch(
+            grid, SearchParams(grid_n=n, grid_m=n), rng=np.random.default_rng(0), frame=frame
+        )
+        search.report((60.0, -30.0))
+        ticks, steps = [], []
+        pos = np.array([0.0, 0.0])
+        for k in range(runs[n] + 20):
+            pos = pos + np.array([0.5, 0.2])
+            t0 = time.perf_counter()
+            search.step(0.1, uav_enu_m=pos)
+            t1 = time.perf_counter()
+            search.next_vantage_point()
+            t2 = time.perf_counter()
+            if k >= 20:  # warm-up
+                ticks.append(t2 - t0)
+                steps.append(t1 - t0)
+        tick = _median_us(ticks)
+        results.append((n * n, tick))
+        base = results[0][1]
+        print(
+            f"{n:>4}x{n:<4} {n * n:>7} {runs[n]:>5} {tick:>9.1f} {_median_us(steps):>9.1f} "
+            f"{tick * 1e3 / (n * n):>8.2f} {tick / base:>8.2f}"
+        )
+    cells = np.array([c for c, _ in results], dtype=float)
+    times = np.array([t for _, t in results])
+    slope, intercept = np.polyfit(cells, times, 1)
+    exponent = math.log(times[-1] / times[-2]) / math.log(cells[-1] / cells[-2])
+    print(
+        f"fit: tick = {intercept:.1f} us + {slope * 1e3:.2f} ns x cells; "
+        f"growth exponent between the two largest grids {exponent:.2f} (1 = linear)"
+    )
+    for name in ("lawnmower", "expanding-square", "hover"):
+        s = make_search(name, GridSpec(), SearchParams(), rng=np.random.default_rng(0))
+        samples = []
+        for _ in range(runs[sizes[0]]):
+            t0 = time.perf_counter()
+            s.step(0.1, uav_enu_m=pos)
+            s.next_vantage_point()
+            samples.append(time.perf_counter() - t0)
+        print(f"baseline {name:<17} 30x30 tick {_median_us(samples):.1f} us")
+    print()
+
+
+def _near(cell, radius):
+    return {(i, j) for i in range(30) for j in range(30) if math.dist((i, j), cell) <= radius}
+
+
+def bench_readings(seeds: int) -> None:
+    print(f"== 2. reading of eq. (4)-(5): 40 sites from the last known position, {seeds} seeds ==")
+    print("   (20 s of local search per site, 5 m/s between sites; medians over seeds)")
+    print(
+        f"{'reading':<30} {'distinct/40':>11} {'1st revisit':>11} {'r<=2 covered':>12} "
+        f"{'dist 1-10':>9} {'dist 31-40':>10}"
+    )
+    grid = GridSpec()
+    home = grid.home_cell
+    ring = _near(home, 2.0)
+    for label, params in READINGS:
+        distinct, revisit, covered, d_early, d_late = [], [], [], [], []
+        for seed in range(seeds):
+            s = GlobalSearch(grid, params, rng=np.random.default_rng(seed))
+            s.report((0.0, 0.0))
+            cells = rollout(s, start_enu_m=(0.0, 0.0), n_sites=40, dwell_s=20.0).cells
+            distinct.append(len(set(cells)))
+            first = next((k + 1 for k in range(40) if cells[k] in cells[:k]), 41)
+            revisit.append(first)
+            covered.append(len(ring & set(cells)))
+            dist = [math.dist(c, home) for c in cells]
+            d_early.append(np.mean(dist[:10]))
+            d_late.append(np.mean(dist[30:]))
+        first_txt = "none" if np.median(revisit) > 40 else f"site {np.median(revisit):.0f}"
+        print(
+            f"{label:<30} {np.median(distinct):>11.0f} {first_txt:>11} "
+            f"{np.median(covered):>9.0f}/{len(ring)} {np.median(d_early):>9.2f} "
+            f"{np.median(d_late):>10.2f}"
+        )
+    print("   distances in cells from the last known position; 'r<=2 covered': cells within")
+    print("   2 cells of it that were searched")
+    print()
+
+
+def bench_find(trials: int, max_sites: int) -> None:
+    print(
+        f"== 3. sites to find a helipad drifted 70 m from its last known position "
+        f"({trials} headings, <= {max_sites} sites) =="
+    )
+    print(
+        f"{'strategy':<30} {'found':>7} {'median':>7} {'p90':>5} {'<=9 sites':>9} {'median time':>11}"
+    )
+    grid = GridSpec()
+    strategies = [
+        ("utility (default)", "utility", SearchParams()),
+        ("utility, literal eq. 4-5", "utility", READINGS[1][1]),
+        ("expanding-square", "expanding-square", SearchParams()),
+        ("lawnmower", "lawnmower", SearchParams()),
+        ("hover", "hover", SearchParams()),
+    ]
+    for label, name, params in strategies:
+        sites, times = [], []  # math.inf: not found within max_sites
+        for k in range(trials):
+            heading = 2 * math.pi * (k + 0.5) / trials
+            target = grid.enu_to_cell(70 * math.cos(heading), 70 * math.sin(heading))
+            s = make_search(name, grid, params, rng=np.random.default_rng(100 + k))
+            s.report((0.0, 0.0))  # the last report: at takeoff, from home
+            run = rollout(
+                s,
+                start_enu_m=(0.0, 0.0),
+                n_sites=max_sites,
+                dwell_s=20.0,
+                found=lambda vp, t, target=target: vp.cell == target,
+            )
+            found = run.found_at is not None
+            sites.append(run.found_at + 1 if found else math.inf)
+            times.append(run.arrival_times_s[-1] if found else math.inf)
+        sites_a, times_a = np.array(sites), np.array(times)
+
+        def quantile(values, q):  # a sample, not an interpolation (values hold inf)
+            return float(np.quantile(values, q, method="inverted_cdf"))
+
+        def fmt(value, unit="", missing=f"> {max_sites}"):
+            return missing if math.isinf(value) else f"{value:.0f}{unit}"
+
+        print(
+            f"{label:<30} {int(np.isfinite(sites_a).sum()):>3}/{trials:<3} "
+            f"{fmt(quantile(sites_a, 0.5)):>7} {fmt(quantile(sites_a, 0.9)):>6} "
+            f"{100 * np.mean(sites_a <= 9):>7.0f} % "
+            f"{fmt(quantile(times_a, 0.5), ' s', missing='-'):>11}"
+        )
+    print("   a site 'finds' the helipad when the helipad lies in its cell (the camera footprint);")
+    print("   medians and p90 over all headings (not found counts as more than the limit);")
+    print("   the paper found it at its 9th site; time counts from the start of the search")
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--quick", action="store_true", help="fewer runs, seeds and trials")
+    args = ap.parse_args()
+    cv2.setNumThreads(1)
+    if args.quick:
+        bench_tick([30, 100, 300], {30: 300, 100: 100, 300: 50})
+        bench_readings(seeds=3)
+        bench_find(trials=8, max_sites=60)
+    else:
+        bench_tick([30, 100, 300], {30: 3000, 100: 1000, 300: 200})
+        bench_readings(seeds=10)
+        bench_find(trials=24, max_sites=120)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,467 @@
+"""The paper's global search (Sec. IV): a utility grid fused from four criteria.
+
+Four maps over the ``n x m`` grid (arrays of shape ``(n, m)`` indexed ``[i, j]``, i east,
+j north, values in [0, 1]) are fused into the utility Psi (eq. 1), whose argmax (eq. 2)
+is the next vantage point:
+
+* ``G_v`` (eq. 3): a Gaussian of width sigma_v cells around the UAV's position;
+* ``G_p`` (eq. 4): memory of the helipad's reported positions, decaying with tau;
+* ``G_l`` (eq. 5): 1 for unvisited cells; a visit drops the cell, which then recovers
+  towards 1 with tau (forgetting; the sign of phi fixed as in METHOD_NOTES);
+* ``G_a`` (eq. 6): uniform noise drawn afresh at every step from the seeded Generator.
+
+How the instants kappa = 1 (a position report) and phi = 1 (a visit) act is
+``SearchParams.pulse``:
+
+* ``"impulse"`` (default): a report at cell d sets ``G_p <- max(G_p, K_d)`` with
+  ``K_d = exp(-|(i, j) - d|^2 / 2 sigma_v^2)``, a visit sets the cell's ``G_l <- 0``;
+  both take effect at once.
+* ``"euler"``: the literal reading; kappa (phi) equals 1 during the next Euler step
+  only, so a report adds ``dt/tau (K_d - G_p)`` and a visit removes ``dt/tau G_l``.
+
+Between instants both maps follow the Euler steps of eq. (4)-(5):
+``G_p <- G_p - dt/tau G_p`` and ``G_l <- G_l + dt/tau (1 - G_l)``.
+
+Every strategy (this one and the baselines of :mod:`.patterns`) has the same small
+interface, :class:`SearchStrategy`; :func:`rollout` flies any of them kinematically,
+without a world, for tests, benchmarks and figures.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from typing import Protocol, runtime_checkable
+
+import numpy as np
+
+from ..config import SearchParams
+from ..geo import GridSpec, LocalFrame
+
+#: Names of the maps, in the order of the paper's Fig. 8 columns.
+MAP_NAMES = ("G_v", "G_a", "G_p", "G_l", "Psi")
+
+
+@dataclass(frozen=True, eq=False)
+class VantagePoint:
+    """A cell to fly to and search from at the search altitude.
+
+    ``enu_m`` is the cell centre (2,) in local ENU metres; ``lat_deg``/``lon_deg`` its
+    WGS84 position (NaN when the strategy has no :class:`LocalFrame`); ``utility`` is
+    Psi at the cell (eq. 1), NaN for the baselines, which have no utility.
+    """
+
+    cell: tuple[int, int]
+    enu_m: np.ndarray
+    lat_deg: float
+    lon_deg: float
+    utility: float
+
+
+@runtime_checkable
+class SearchStrategy(Protocol):
+    """What the mission controller needs from a search strategy."""
+
+    name: str
+
+    def report(self, enu_m) -> bool: ...
+
+    def visit(self, enu_m) -> bool: ...
+
+    def step(self, dt_s: float, *, uav_enu_m) -> None: ...
+
+    def next_vantage_point(self) -> VantagePoint: ...
+
+    @property
+    def maps(self) -> dict[str, np.ndarray]: ...
+
+    @property
+    def last_known_cell(self) -> tuple[int, int]: ...
+
+
+# --------------------------------------------------------------------------- shared helpers
+
+
+def enu_xy(name: str, value) -> np.ndarray:
+    """A finite ENU position as a float (2,) array; ``value`` has 2 or 3 components (x, y[, z]) m."""
+    try:
+        arr = np.asarray(value, dtype=np.float64).ravel()
+    except (TypeError, ValueError):
+        raise ValueError(
+            f"{name} must be an ENU position (x, y) in metres, got {value!r}"
+        ) from None
+    if arr.shape not in ((2,), (3,)):
+        raise ValueError(f"{name} must have 2 or 3 components (x, y[, z]), got {value!r}")
+    if not np.all(np.isfinite(arr)):
+        raise ValueError(f"{name} must be finite, got {value!r}")
+    return arr[:2].copy()
+
+
+def check_dt(dt_s: float, tau_s: float | None = None) -> float:
+    """``dt_s`` as a float, or ``ValueError`` unless it is finite, > 0 and (if given) < ``tau_s``."""
+    if isinstance(dt_s, bool) or not isinstance(dt_s, int | float | np.integer | np.floating):
+        raise ValueError(f"dt_s = {dt_s!r}: must be a number of seconds")
+    dt = float(dt_s)
+    if not (math.isfinite(dt) and dt > 0):
+        raise ValueError(f"dt_s = {dt_s!r}: must be a finite number > 0")
+    if tau_s is not None and dt >= tau_s:
+        raise ValueError(f"dt_s = {dt_s!r}: must be < tau_s = {tau_s} for stable Euler steps")
+    return dt
+
+
+def check_rng(rng) -> np.random.Generator:
+    """``rng`` itself, or ``ValueError`` unless it is a ``numpy.random.Generator``."""
+    if not isinstance(rng, np.random.Generator):
+        raise ValueError(f"rng must be a numpy.random.Generator, got {rng!r}")
+    return rng
+
+
+def resolve_params(grid: GridSpec, params: SearchParams | None) -> SearchParams:
+    """``params``, checked against ``grid``; ``None`` gives the paper's defaults on that grid."""
+    if not isinstance(grid, GridSpec):
+        raise ValueError(f"grid must be a GridSpec, got {grid!r}")
+    if params is None:
+        return SearchParams(grid_n=grid.n, grid_m=grid.m, cell_m=grid.cell_m)
+    if not isinstance(params, SearchParams):
+        raise ValueError(f"params must be a SearchParams, got {params!r}")
+    if (params.grid_n, params.grid_m) != grid.shape:
+        raise ValueError(
+            f"grid shape {grid.shape} does not match params grid_n x grid_m = "
+            f"{params.grid_n} x {params.grid_m}"
+        )
+    if params.cell_m != 0 and not math.isclose(params.cell_m, grid.cell_m):
+        raise ValueError(
+            f"grid cell_m = {grid.cell_m} does not match params cell_m = {params.cell_m}"
+        )
+    return params
+
+
+class CellGeoreference:
+    """ENU centres and (with a frame) WGS84 positions of every cell, computed once."""
+
+    def __init__(self, grid: GridSpec, frame: LocalFrame | None):
+        if frame is not None and not isinstance(frame, LocalFrame):
+            raise ValueError(f"frame must be a LocalFrame or None, got {frame!r}")
+        self.grid = grid
+        self.frame = frame
+        self._x, self._y = grid.cell_centres()
+        if frame is None:
+            self._lat = self._lon = None
+        else:
+            lat, lon = frame.enu_to_latlon(self._x, self._y)
+            self._lat, self._lon = np.asarray(lat), np.asarray(lon)
+
+    def vantage_point(self, cell: tuple[int, int], utility: float) -> VantagePoint:
+        """The :class:`VantagePoint` of grid ``cell`` (lat/lon NaN without a frame)."""
+        i, j = int(cell[0]), int(cell[1])
+        if self._lat is None:
+            lat = lon = math.nan
+        else:
+            lat, lon = float(self._lat[i, j]), float(self._lon[i, j])
+        return VantagePoint(
+            cell=(i, j),
+            enu_m=np.array([self._x[i, j], self._y[i, j]]),
+            lat_deg=lat,
+            lon_deg=lon,
+            utility=float(utility),
+        )
+
+
+# --------------------------------------------------------------------------- the paper's search
+
+
+class GlobalSearch:
+    """The paper's utility-grid search (Sec. IV, eq. 1-6).
+
+    ``grid`` fixes the cells; ``params`` the weights omega, sigma_v (cells), tau_s and the
+    pulse model (``None``: the paper's defaults on ``grid``; its ``grid_n``/``grid_m`` must
+    match ``grid``). ``rng`` draws G_a; ``frame`` geo-references the vantage points.
+
+    Before the first :meth:`step`, G_v is centred on home (the UAV takes off from the
+    helipad) and G_a is drawn once, so :meth:`next_vantage_point` is defined at once.
+    ``params.dt_s`` is the controller's tick; :meth:`step` takes its ``dt_s`` explicitly.
+    Call :meth:`step` every control tick (10 Hz) and :meth:`next_vantage_point` when a
+    local search has failed; the utility is computed only when asked for.
+    """
+
+    name = "utility"
+
+    def __init__(
+        self,
+        grid: GridSpec,
+        params: SearchParams | None = None,
+        *,
+        rng: np.random.Generator,
+        frame: LocalFrame | None = None,
+    ):
+        self.grid = grid
+        self.params = resolve_params(grid, params)
+        self.frame = frame
+        self._rng = check_rng(rng)
+        self._geo = CellGeoreference(grid, frame)
+        n, m = grid.shape
+        p = self.params
+        self._i = np.arange(n, dtype=np.float64)
+        self._j = np.arange(m, dtype=np.float64)
+        self._inv_2s2 = 1.0 / (2.0 * p.sigma_v**2)
+        # Criteria maps stacked so eq. (1) is one matrix-vector product.
+        self._stack = np.empty((4, n * m))
+        self._bind_views()
+        self._weights = np.array([p.w_v, p.w_p, p.w_l, p.w_a]) / 4.0  # 1/|K|, |K| = 4
+        self._psi = np.empty(n * m)
+        self._psi_fresh = False
+        self._gp.fill(0.0)
+        self._gl.fill(1.0)
+        self._uav_cell = tuple(float(c) for c in grid.home_cell)
+        self._proximity(*self._uav_cell)
+        self._rng.random(out=self._ga)
+        self._pending_kernel: np.ndarray | None = None  # euler mode: kappa = 1 next step
+        self._pending_visits: set[tuple[int, int]] = set()  # euler mode: phi = 1 next step
+        self._last_known_cell = grid.home_cell
+        self.elapsed_s = 0.0  #: sum of the dt_s of all steps, seconds
+        self.reports_applied = 0  #: position reports inside the grid
+        self.reports_ignored = 0  #: position reports outside the grid
+        self.visits = 0  #: visits inside the grid
+
+    # ----------------------------------------------------------------- inputs
+
+    def report(self, enu_m) -> bool:
+        """A helipad position report at ENU ``enu_m`` (m) arrived: kappa = 1 at its cell (eq. 4).
+
+        Returns ``False`` (and counts it in ``reports_ignored``) when the position is
+        outside the grid, which leaves the maps unchanged; ``True`` otherwise. With
+        ``pulse = "euler"`` the report acts during the next :meth:`step`.
+        """
+        xy = enu_xy("enu_m", enu_m)
+        cell = self.grid.enu_to_cell(*xy)
+        if cell is None:
+            self.reports_ignored += 1
+            return False
+        kernel = self.kernel(cell)
+        if self.params.pulse == "impulse":
+            np.maximum(self._gp, kernel, out=self._gp)
+        elif self._pending_kernel is None:
+            self._pending_kernel = kernel
+        else:
+            np.maximum(self._pending_kernel, kernel, out=self._pending_kernel)
+        self._last_known_cell = cell
+        self.reports_applied += 1
+        self._psi_fresh = False
+        return True
+
+    def visit(self, enu_m) -> bool:
+        """The UAV reached the vantage point at ENU ``enu_m`` (m) and searched it: phi = 1 there (eq. 5).
+
+        Returns ``False`` when the point is outside the grid (nothing to mark). With
+        ``pulse = "euler"`` the visit acts during the next :meth:`step`.
+        """
+        xy = enu_xy("enu_m", enu_m)
+        cell = self.grid.enu_to_cell(*xy)
+        if cell is None:
+            return False
+        if self.params.pulse == "impulse":
+            self._gl[cell] = 0.0
+        else:
+            self._pending_visits.add(cell)
+        self.visits += 1
+        self._psi_fresh = False
+        return True
+
+    def step(self, dt_s: float, *, uav_enu_m) -> None:
+        """Advance eq. (4)-(5) by one Euler step of ``dt_s`` seconds (``0 < dt_s < tau_s``).
+
+        ``uav_enu_m`` (2,) or (3,) ENU metres is the UAV's position p(t) for G_v (eq. 3),
+        taken in continuous grid coordinates (it may lie outside the grid); G_a (eq. 6)
+        is drawn afresh.
+        """
+        p = self.params
+        dt = check_dt(dt_s, p.tau_s)
+        xy = enu_xy("uav_enu_m", uav_enu_m)
+        r = dt / p.tau_s
+        gp, gl = self._gp, self._gl
+        if self._pending_kernel is not None:
+            gp += r * (self._pending_kernel - gp)  # kappa = 1 during this step
+            self._pending_kernel = None
+        else:
+            gp *= 1.0 - r
+        gl *= 1.0 - r
+        gl += r
+        for cell in self._pending_visits:  # phi = 1 during this step
+            gl[cell] -= r
+        self._pending_visits.clear()
+        g = self.grid  # GridSpec.enu_to_cell_float, inline: xy is already checked
+        self._uav_cell = (float(xy[0] / g.cell_m + g.n // 2), float(xy[1] / g.cell_m + g.m // 2))
+        self._proximity(*self._uav_cell)
+        self._rng.random(out=self._ga)
+        self.elapsed_s += dt
+        self._psi_fresh = False
+
+    # ----------------------------------------------------------------- outputs
+
+    def next_vantage_point(self) -> VantagePoint:
+        """The argmax of Psi (eq. 1-2) as a :class:`VantagePoint` (ties: the first in C order)."""
+        psi = self._utility()
+        k = int(np.argmax(psi))
+        return self._geo.vantage_point(divmod(k, self.grid.m), psi[k])
+
+    @property
+    def maps(self) -> dict[str, np.ndarray]:
+        """Copies of ``G_v``, ``G_a``, ``G_p``, ``G_l`` and ``Psi``, each ``(n, m)`` float64 [i, j]."""
+        n, m = self.grid.shape
+        out = {
+            "G_v": self._gv.copy(),
+            "G_a": self._ga.copy(),
+            "G_p": self._gp.copy(),
+            "G_l": self._gl.copy(),
+        }
+        out["Psi"] = self._utility().reshape(n, m).copy()
+        return out
+
+    @property
+    def last_known_cell(self) -> tuple[int, int]:
+        """The cell of the latest report inside the grid; home's cell before any."""
+        return self._last_known_cell
+
+    @property
+    def uav_cell(self) -> tuple[float, float]:
+        """The UAV's position p(t) of the latest step, in continuous cell coordinates."""
+        return self._uav_cell
+
+    def kernel(self, cell: tuple[float, float]) -> np.ndarray:
+        """``exp(-|(i, j) - cell|^2 / 2 sigma_v^2)`` over the grid, ``(n, m)`` float64 (eq. 3-4)."""
+        ci, cj = float(cell[0]), float(cell[1])
+        return np.multiply.outer(
+            np.exp(-((self._i - ci) ** 2) * self._inv_2s2),
+            np.exp(-((self._j - cj) ** 2) * self._inv_2s2),
+        )
+
+    # ----------------------------------------------------------------- internals
+
+    def _bind_views(self) -> None:
+        n, m = self.grid.shape
+        self._gv, self._gp, self._gl, self._ga = (self._stack[k].reshape(n, m) for k in range(4))
+
+    def __getstate__(self) -> dict:
+        # The four maps are views into _stack; copies and pickles must keep them so.
+        state = self.__dict__.copy()
+        for key in ("_gv", "_gp", "_gl", "_ga"):
+            del state[key]
+        return state
+
+    def __setstate__(self, state: dict) -> None:
+        self.__dict__.update(state)
+        self._bind_views()
+
+    def _proximity(self, ci: float, cj: float) -> None:
+        # The Gaussian is separable: two 1-D exponentials and one outer product.
+        np.multiply.outer(
+            np.exp(-((self._i - ci) ** 2) * self._inv_2s2),
+            np.exp(-((self._j - cj) ** 2) * self._inv_2s2),
+            out=self._gv,
+        )
+
+    def _utility(self) -> np.ndarray:
+        if not self._psi_fresh:
+            np.matmul(self._weights, self._stack, out=self._psi)
+            self._psi_fresh = True
+        return self._psi
+
+
+# --------------------------------------------------------------------------- kinematic rollout
+
+
+@dataclass(frozen=True, eq=False)
+class SearchSnapshot:
+    """The maps at the moment vantage point number ``site`` (0-based) was chosen."""
+
+    site: int
+    time_s: float
+    maps: dict[str, np.ndarray]
+    uav_cell: tuple[int, int] | None  #: the UAV's cell then (None outside the grid)
+    vantage_cell: tuple[int, int]  #: the cell chosen
+
+
+@dataclass(frozen=True, eq=False)
+class Rollout:
+    """What :func:`rollout` flew: vantage points in order, when each was reached, and more."""
+
+    vantage_points: tuple[VantagePoint, ...]
+    arrival_times_s: tuple[float, ...]
+    distance_m: float  #: horizontal distance flown
+    found_at: int | None  #: index of the vantage point at which ``found`` returned True
+    snapshots: tuple[SearchSnapshot, ...] = field(default=())
+
+    @property
+    def cells(self) -> list[tuple[int, int]]:
+        return [vp.cell for vp in self.vantage_points]
+
+
+def rollout(
+    search: SearchStrategy,
+    *,
+    start_enu_m,
+    n_sites: int,
+    dt_s: float = 0.1,
+    speed_mps: float = 5.0,
+    dwell_s: float = 20.0,
+    found: Callable[[VantagePoint, float], bool] | None = None,
+    snapshot_sites: Sequence[int] = (),
+) -> Rollout:
+    """Fly ``search`` kinematically from ``start_enu_m`` over ``n_sites`` vantage points.
+
+    Each site: ask :meth:`next_vantage_point`, fly to it in a straight line at
+    ``speed_mps`` calling :meth:`step` every ``dt_s`` seconds with the UAV's position,
+    :meth:`visit` it on arrival, then hover ``dwell_s`` seconds (the local search),
+    stepping on. ``found(vantage_point, time_s)``, called on arrival, ends the rollout
+    when it returns True. ``snapshot_sites`` are the site indices at which the maps are
+    copied (for :func:`~saliency_landing.search.plot.plot_search_maps`). No world, no
+    wind: this exercises the search logic alone.
+    """
+    if isinstance(n_sites, bool) or not isinstance(n_sites, int) or n_sites < 1:
+        raise ValueError(f"n_sites must be an integer >= 1, got {n_sites!r}")
+    dt = check_dt(dt_s)
+    if not (math.isfinite(speed_mps) and speed_mps > 0):
+        raise ValueError(f"speed_mps must be a finite number > 0, got {speed_mps!r}")
+    if not (math.isfinite(dwell_s) and dwell_s >= 0):
+        raise ValueError(f"dwell_s must be a finite number >= 0, got {dwell_s!r}")
+    pos = enu_xy("start_enu_m", start_enu_m)
+    wanted = set(snapshot_sites)
+    grid = getattr(search, "grid", None)
+    hop = speed_mps * dt
+    n_dwell = round(dwell_s / dt)
+    t = 0.0
+    flown = 0.0
+    vps: list[VantagePoint] = []
+    arrivals: list[float] = []
+    snaps: list[SearchSnapshot] = []
+    found_at = None
+    for site in range(n_sites):
+        vp = search.next_vantage_point()
+        if site in wanted:
+            uav = grid.enu_to_cell(*pos) if grid is not None else None
+            snaps.append(SearchSnapshot(site, t, search.maps, uav, vp.cell))
+        vps.append(vp)
+        target = vp.enu_m
+        while True:
+            delta = target - pos
+            dist = float(math.hypot(delta[0], delta[1]))
+            if dist <= hop:
+                pos = target.copy()
+                flown += dist
+                t += dt
+                search.step(dt, uav_enu_m=pos)
+                break
+            pos = pos + delta * (hop / dist)
+            flown += hop
+            t += dt
+            search.step(dt, uav_enu_m=pos)
+        search.visit(pos)
+        arrivals.append(t)
+        if found is not None and found(vp, t):
+            found_at = site
+            break
+        for _ in range(n_dwell):
+            t += dt
+            search.step(dt, uav_enu_m=pos)
+    return Rollout(tuple(vps), tuple(arrivals), flown, found_at, tuple(snaps))

@@ -1,0 +1,353 @@
+import copy
+import itertools
+import math
+import pickle
+
+import numpy as np
+import pytest
+
+from saliency_landing.config import SearchParams
+from saliency_landing.errors import ConfigError
+from saliency_landing.geo import GridSpec, LocalFrame
+from saliency_landing.search import GlobalSearch, VantagePoint, rollout
+
+GRID = GridSpec()  # the paper's 30 x 30 cells of 30 m, home at cell (15, 15)
+HOME = GRID.home_cell
+LITERAL = SearchParams(tau_s=0.2, pulse="euler")  # tau = 0.2 s, kappa/phi for one Euler step
+
+
+def _search(params=None, seed=0, grid=GRID, frame=None):
+    return GlobalSearch(grid, params, rng=np.random.default_rng(seed), frame=frame)
+
+
+def _enu(cell):
+    return np.array(GRID.cell_to_enu(*cell))
+
+
+def _cheb(a, b):
+    return max(abs(a[0] - b[0]), abs(a[1] - b[1]))
+
+
+# --------------------------------------------------------------------------- eq. (3)-(6) analytically
+
+
+def test_initial_maps():
+    s = _search()
+    maps = s.maps
+    assert set(maps) == {"G_v", "G_a", "G_p", "G_l", "Psi"}
+    assert np.all(maps["G_p"] == 0.0) and np.all(maps["G_l"] == 1.0)
+    assert maps["G_v"][HOME] == 1.0  # the UAV takes off from home
+    assert np.all((maps["G_a"] >= 0) & (maps["G_a"] < 1))
+    assert s.last_known_cell == HOME
+
+
+def test_proximity_is_a_gaussian_around_the_uav():
+    s = _search()
+    s.step(0.1, uav_enu_m=(45.0, -30.0, 30.0))  # cell coordinates (16.5, 14), z ignored
+    assert s.uav_cell == (16.5, 14.0)
+    gv = s.maps["G_v"]
+    two_s2 = 2 * 6.0**2
+    assert gv[16, 14] == pytest.approx(math.exp(-0.25 / two_s2), rel=1e-12)
+    assert gv[17, 14] == gv[16, 14]  # symmetric about x = 16.5
+    assert gv[20, 10] == pytest.approx(math.exp(-(3.5**2 + 4**2) / two_s2), rel=1e-12)
+
+
+@pytest.mark.parametrize("pulse", ["impulse", "euler"])
+def test_position_memory_decays_with_tau(pulse):
+    tau, dt = (720.0, 0.1) if pulse == "impulse" else (0.2, 0.002)
+    r = dt / tau
+    s = _search(SearchParams(tau_s=tau, pulse=pulse))
+    d = (20, 9)
+    assert s.report(_enu(d)) is True
+    uav = _enu((0, 0))
+    s.step(dt, uav_enu_m=uav)
+    # kappa = 1 acts at once (impulse) or as one Euler step towards the kernel (euler).
+    peak = (1 - r) if pulse == "impulse" else r
+    gp = s.maps["G_p"]
+    assert gp[d] == pytest.approx(peak, rel=1e-12)
+    kernel = math.exp(-(3**2 + 4**2) / (2 * 6.0**2))
+    assert gp[23, 13] == pytest.approx(peak * kernel, rel=1e-12)
+    for _ in range(10):
+        s.step(dt, uav_enu_m=uav)
+    assert s.maps["G_p"][d] == pytest.approx(peak * (1 - r) ** 10, rel=1e-12)
+    # The Euler steps approximate exp(-t / tau): one tau later, 1/e of the peak.
+    k = round(tau / dt)
+    for _ in range(k - 10):
+        s.step(dt, uav_enu_m=uav)
+    assert s.maps["G_p"][d] / peak == pytest.approx(math.exp(-1), rel=0.01)
+
+
+@pytest.mark.parametrize("pulse", ["impulse", "euler"])
+def test_visited_cell_drops_then_recovers_with_tau(pulse):
+    tau, dt = (720.0, 0.1) if pulse == "impulse" else (0.2, 0.002)
+    r = dt / tau
+    s = _search(SearchParams(tau_s=tau, pulse=pulse))
+    c = (7, 22)
+    assert s.visit(_enu(c)) is True
+    if pulse == "impulse":
+        assert s.maps["G_l"][c] == 0.0  # the drop is immediate
+    s.step(dt, uav_enu_m=_enu(c))
+    after = s.maps["G_l"]
+    low = r if pulse == "impulse" else 1 - r  # 0 -> r, or 1 -> 1 - r under phi = 1
+    assert after[c] == pytest.approx(low, rel=1e-12)
+    assert np.all(np.delete(after.ravel(), c[0] * 30 + c[1]) == 1.0)  # no other cell moves
+    for _ in range(10):
+        s.step(dt, uav_enu_m=_enu(c))
+    # 1 - G_l shrinks by (1 - dt/tau) per step: recovery towards 1.
+    assert 1 - s.maps["G_l"][c] == pytest.approx((1 - low) * (1 - r) ** 10, rel=1e-9)
+    for _ in range(round(tau / dt) - 10):
+        s.step(dt, uav_enu_m=_enu(c))
+    assert (1 - s.maps["G_l"][c]) / (1 - low) == pytest.approx(math.exp(-1), rel=0.01)
+
+
+def test_reports_combine_by_maximum():
+    s = _search()
+    s.report(_enu((10, 10)))
+    s.step(360.0, uav_enu_m=(0.0, 0.0))  # half a tau in one (stable) Euler step
+    s.report(_enu((14, 10)))
+    gp = s.maps["G_p"]
+    assert gp[10, 10] == pytest.approx(max(0.5, math.exp(-16 / 72)), rel=1e-12)
+    assert gp[14, 10] == 1.0
+    assert s.last_known_cell == (14, 10)
+
+
+def test_utility_is_eq1_and_the_vantage_point_its_argmax():
+    frame = LocalFrame(38.6606, -9.2034)
+    s = _search(frame=frame)
+    s.report(_enu((3, 4)))
+    s.visit(_enu((3, 4)))
+    s.step(0.1, uav_enu_m=(100.0, 50.0))
+    maps = s.maps
+    p = s.params
+    expected = (
+        p.w_v * maps["G_v"] + p.w_p * maps["G_p"] + p.w_l * maps["G_l"] + p.w_a * maps["G_a"]
+    ) / 4
+    np.testing.assert_allclose(maps["Psi"], expected, rtol=1e-12, atol=0)
+    vp = s.next_vantage_point()
+    assert isinstance(vp, VantagePoint)
+    assert vp.cell == np.unravel_index(np.argmax(expected), expected.shape)
+    assert vp.utility == pytest.approx(expected.max(), rel=1e-12)
+    assert np.array_equal(vp.enu_m, _enu(vp.cell))
+    lat, lon = frame.enu_to_latlon(*vp.enu_m)
+    assert (vp.lat_deg, vp.lon_deg) == pytest.approx((lat, lon), abs=1e-12)
+    assert math.isnan(_search().next_vantage_point().lat_deg)  # no frame, no lat/lon
+
+
+# --------------------------------------------------------------------------- behaviour (defaults)
+
+
+def _noise_radius(w_attract, level, w_noise=0.03, sigma=6.0):
+    """Cells r within which G_a can still beat a Gaussian peak of height ``level``:
+    w_attract level (1 - exp(-r^2 / 2 sigma^2)) < w_noise."""
+    return sigma * math.sqrt(-2 * math.log(1 - w_noise / (w_attract * level)))
+
+
+def test_report_draws_the_next_vantage_point_to_its_cell_while_remembered():
+    d = (20, 24)
+    uav = _enu((2, 2))  # far from d: G_v is ~1e-5 there
+    # Without G_a the argmax is exactly the reported cell.
+    exact = _search(SearchParams(w_v=0.1, w_p=0.5, w_l=0.4, w_a=0.0))
+    exact.step(0.1, uav_enu_m=uav)
+    exact.report(_enu(d))
+    assert exact.next_vantage_point().cell == d
+    for seed in range(10):
+        s = _search(seed=seed)
+        s.step(0.1, uav_enu_m=uav)
+        s.report(_enu(d))
+        assert _cheb(s.next_vantage_point().cell, d) <= 1  # that cell or a neighbour
+        for _ in range(360):  # half a tau later: G_p(d) = 0.61, still the strongest pull
+            s.step(1.0, uav_enu_m=uav)
+        level = s.maps["G_p"][d]
+        assert level == pytest.approx(math.exp(-0.5), rel=1e-3)
+        assert math.dist(s.next_vantage_point().cell, d) < _noise_radius(0.47, level)
+        # Forgotten after 5 tau: the proximity to the UAV wins instead.
+        for _ in range(5 * 720 - 360):
+            s.step(1.0, uav_enu_m=uav)
+        assert math.dist(s.next_vantage_point().cell, (2, 2)) < _noise_radius(0.1, 1.0) + 0.1
+
+
+def _search_from_home(params=None, seed=0, n_sites=40, dwell_s=20.0, dt_s=0.1):
+    s = _search(params, seed)
+    s.report((0.0, 0.0))  # the last report: the helipad at home, at takeoff
+    return s, rollout(s, start_enu_m=(0.0, 0.0), n_sites=n_sites, dwell_s=dwell_s, dt_s=dt_s)
+
+
+def _near_home(radius):
+    return {
+        (i, j) for i in range(GRID.n) for j in range(GRID.m) if math.dist((i, j), HOME) <= radius
+    }
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_search_spreads_outward_from_the_last_known_position(seed):
+    _, run = _search_from_home(seed=seed)
+    cells = run.cells
+    dist = [math.dist(c, HOME) for c in cells]
+    assert dist[0] < _noise_radius(0.47, 0.99)  # at (or next to) the last known position
+    assert len(set(cells)) == len(cells)  # no cell visited twice in 40 sites (20 min)
+    assert np.mean(dist[30:]) > np.mean(dist[10:20]) > np.mean(dist[:10])  # outward
+    assert _near_home(2.0) <= set(cells)  # every cell within 2 cells of it was searched
+    steps = [_cheb(a, b) for a, b in itertools.pairwise(cells)]
+    assert np.median(steps) == 1  # from neighbour to neighbour: a spiral, not jumps
+
+
+def test_forgetting_lets_the_search_come_back():
+    s = _search()
+    s.report((0.0, 0.0))
+    here = _enu(HOME)
+    s.visit(here)
+    s.step(0.1, uav_enu_m=here)
+    assert s.next_vantage_point().cell != HOME  # just searched: avoided
+    for _ in range(5 * 720):  # 5 tau later G_l is back to 0.993 and G_p to 0.007 ...
+        s.step(1.0, uav_enu_m=here)
+    s.report((0.0, 0.0))  # ... and a new report there brings the UAV back
+    assert s.maps["G_l"][HOME] > 0.99
+    assert math.dist(s.next_vantage_point().cell, HOME) < _noise_radius(0.47, 1.0)
+
+
+def test_the_literal_reading_does_not_spread_outward():
+    # tau = 0.2 s with kappa/phi acting for one 0.1 s step: visits and reports are
+    # forgotten within a second, so the search random-walks around the UAV.
+    for seed in range(4):
+        _, paper = _search_from_home(seed=seed)
+        _, literal = _search_from_home(LITERAL, seed=seed)
+        assert len(set(paper.cells)) == 40
+        assert len(set(literal.cells)) < 35  # it comes back to cells it has just searched
+        assert len(_near_home(2.0) & set(literal.cells)) < 10  # of the 13 it should cover
+
+
+# --------------------------------------------------------------------------- determinism
+
+
+def test_same_seed_same_vantage_points():
+    _, a = _search_from_home(seed=7, n_sites=25)
+    _, b = _search_from_home(seed=7, n_sites=25)
+    assert a.cells == b.cells and a.arrival_times_s == b.arrival_times_s
+    _, c = _search_from_home(seed=8, n_sites=25)
+    assert c.cells != a.cells
+
+
+def test_a_copied_or_pickled_search_continues_identically():
+    original = _search(seed=5)
+    original.report(_enu((18, 12)))
+    for k in range(20):
+        original.step(0.1, uav_enu_m=(1.0 * k, 0.0))
+    clones = [copy.deepcopy(original), pickle.loads(pickle.dumps(original))]
+    for search in [original, *clones]:
+        search.visit(_enu((18, 12)))
+        search.step(0.1, uav_enu_m=(30.0, 0.0))
+    want = original.maps
+    for clone in clones:
+        assert clone.next_vantage_point().cell == original.next_vantage_point().cell
+        for key in want:
+            assert np.array_equal(clone.maps[key], want[key])
+        assert clone.maps["G_l"][18, 12] < 1e-3  # the visit reached the clone's own maps
+
+
+def test_different_seeds_differ_only_through_g_a():
+    a, b = _search(seed=1), _search(seed=2)
+    for s in (a, b):  # the same scripted inputs
+        s.report(_enu((12, 17)))
+        for k in range(30):
+            s.step(0.1, uav_enu_m=(3.0 * k, -2.0 * k))
+        s.visit(_enu((13, 17)))
+        s.step(0.1, uav_enu_m=(90.0, -60.0))
+    ma, mb = a.maps, b.maps
+    for key in ("G_v", "G_p", "G_l"):
+        assert np.array_equal(ma[key], mb[key])
+    assert not np.array_equal(ma["G_a"], mb["G_a"])
+    np.testing.assert_allclose(
+        ma["Psi"] - mb["Psi"], 0.03 / 4 * (ma["G_a"] - mb["G_a"]), rtol=0, atol=1e-15
+    )
+    no_noise = SearchParams(w_v=0.1, w_p=0.5, w_l=0.4, w_a=0.0)
+    _, x = _search_from_home(no_noise, seed=1, n_sites=15)
+    _, y = _search_from_home(no_noise, seed=2, n_sites=15)
+    assert x.cells == y.cells
+
+
+# --------------------------------------------------------------------------- inputs
+
+
+def test_reports_and_visits_outside_the_grid_are_ignored_and_counted():
+    s = _search()
+    before = s.maps
+    assert s.report((2000.0, 0.0)) is False
+    assert s.visit((0.0, -466.0)) is False
+    assert s.reports_ignored == 1 and s.reports_applied == 0 and s.visits == 0
+    after = s.maps
+    for key in before:
+        assert np.array_equal(before[key], after[key])
+    assert s.last_known_cell == HOME
+    s.step(0.1, uav_enu_m=(5000.0, 0.0))  # the UAV itself may be outside: no clamping
+    assert s.uav_cell == (15 + 5000.0 / 30, 15.0)
+
+
+@pytest.mark.parametrize(
+    ("call", "message"),
+    [
+        (
+            lambda s: s.step(720.0, uav_enu_m=(0, 0)),
+            "dt_s = 720.0: must be < tau_s = 720.0 for stable Euler steps",
+        ),
+        (lambda s: s.step(0.0, uav_enu_m=(0, 0)), "dt_s = 0.0: must be a finite number > 0"),
+        (lambda s: s.step(-0.1, uav_enu_m=(0, 0)), "dt_s = -0.1: must be a finite number > 0"),
+        (lambda s: s.step(math.nan, uav_enu_m=(0, 0)), "dt_s = nan: must be a finite number > 0"),
+        (lambda s: s.step("0.1", uav_enu_m=(0, 0)), "dt_s = '0.1': must be a number of seconds"),
+        (
+            lambda s: s.step(0.1, uav_enu_m=(math.nan, 0.0)),
+            "uav_enu_m must be finite, got (nan, 0.0)",
+        ),
+        (
+            lambda s: s.step(0.1, uav_enu_m=(1.0,)),
+            "uav_enu_m must have 2 or 3 components (x, y[, z]), got (1.0,)",
+        ),
+        (lambda s: s.report((0.0, math.inf)), "enu_m must be finite, got (0.0, inf)"),
+        (lambda s: s.visit([math.nan, 1.0]), "enu_m must be finite, got [nan, 1.0]"),
+        (lambda s: s.report("here"), "enu_m must be an ENU position (x, y) in metres, got 'here'"),
+    ],
+)
+def test_bad_inputs_name_the_argument_and_value(call, message):
+    s = _search()
+    with pytest.raises(ValueError) as info:
+        call(s)
+    assert str(info.value) == message
+
+
+@pytest.mark.parametrize(
+    ("build", "error", "message"),
+    [
+        (lambda: SearchParams(w_v=0.2), ConfigError, "w_v + w_p + w_l + w_a = 1.1: must sum to 1"),
+        (lambda: SearchParams(sigma_v=-1.0), ConfigError, "sigma_v = -1.0: must be > 0"),
+        (lambda: SearchParams(tau_s=-5.0), ConfigError, "tau_s = -5.0: must be > 0"),
+        (
+            lambda: SearchParams(tau_s=0.2, dt_s=0.2),
+            ConfigError,
+            "dt_s = 0.2: must be < tau_s = 0.2 for stable Euler steps",
+        ),
+        (lambda: GridSpec(0, 30), ValueError, "n must be an integer >= 1, got 0"),
+        (
+            lambda: GlobalSearch(GRID, rng=0),
+            ValueError,
+            "rng must be a numpy.random.Generator, got 0",
+        ),
+        (
+            lambda: GlobalSearch(GridSpec(10, 10), SearchParams(), rng=np.random.default_rng()),
+            ValueError,
+            "grid shape (10, 10) does not match params grid_n x grid_m = 30 x 30",
+        ),
+        (
+            lambda: GlobalSearch(GRID, SearchParams(cell_m=25.0), rng=np.random.default_rng()),
+            ValueError,
+            "grid cell_m = 30.0 does not match params cell_m = 25.0",
+        ),
+        (
+            lambda: GlobalSearch(GRID, rng=np.random.default_rng(), frame=(38.0, -9.0)),
+            ValueError,
+            "frame must be a LocalFrame or None, got (38.0, -9.0)",
+        ),
+    ],
+)
+def test_bad_parameters_name_the_parameter_and_value(build, error, message):
+    with pytest.raises(error) as info:
+        build()
+    assert str(info.value).startswith(message)
