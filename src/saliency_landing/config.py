@@ -237,7 +237,9 @@ class ObjectParams:
     """Objects of interest (eq. 9-11)."""
 
     alpha_s: float = 0.7  #: weight of mean saliency against box similarity in eq. (9)
-    threshold: Literal["otsu", "fraction"] = "otsu"  #: how S is thresholded
+    #: how S is thresholded. Otsu on S sits in its long background tail: measured at 30 m,
+    #: it merges the ASV with the sea around it (boxes ~3x too big, mean saliency diluted)
+    threshold: Literal["otsu", "fraction"] = "fraction"
     threshold_fraction: float = 0.5  #: with threshold = "fraction": fraction of max(S)
     min_area_px: int = 30  #: smallest object kept, in full-image pixels
 
@@ -263,12 +265,19 @@ class TrackerParams:
     min_mass: float = (
         1e-3  #: total mass (sum of the suppressed map in the window) below which the target is lost
     )
+    #: lost when the window's peak falls below this fraction of the frame's peak
+    min_peak_fraction: float = 0.2
+    #: pyramid level CamShift runs at (0 = full image): OpenCV pads the window by 10 px a
+    #: side when it resizes it, 40 image px on the 160x120 map, which merges nearby objects
+    camshift_level: int = 0
 
     def __post_init__(self):
+        check(self.camshift_level >= 0, "camshift_level", self.camshift_level, "must be >= 0")
         check_unit("suppression_tau", self.suppression_tau)
         check(self.max_iterations >= 1, "max_iterations", self.max_iterations, "must be >= 1")
         check_positive("epsilon_px", self.epsilon_px)
         check_nonnegative("min_mass", self.min_mass)
+        check_unit("min_peak_fraction", self.min_peak_fraction)
 
 
 @dataclass(frozen=True)
@@ -279,10 +288,30 @@ class HelipadParams:
     circle_radius_m: float = 0.45  #: radius r of the white circle around the H
     delta: float = 0.25  #: radius tolerance: search radii in [gamma(1-delta), gamma(1+delta)]
     xi: float = 7.0  #: dissimilarity threshold of eq. (13), on log-scaled Hu moments
+    #: eq. (13)-(15) use min(xi, max_dissimilarity): with -log10 moments, true pads give
+    #: d <= ~0.4 and the nearest look-alikes d >= ~1.1, so the paper's xi = 7 never binds
+    max_dissimilarity: float = 0.8
     alpha: float = 0.3  #: weight of the success ratio in eq. (15)
+    #: eq. (15) also requires |D| / frames >= this (0 = the paper's rule)
+    min_hit_ratio: float = 0.0
     hough_method: Literal["gradient", "gradient-alt"] = "gradient"
     hough_param1: float = 100.0  #: Canny high threshold
     hough_param2: float = 30.0  #: accumulator threshold (or circle perfectness for gradient-alt)
+    #: Hough runs on the pyramid level where gamma is nearest this, in pixels
+    hough_target_radius_px: float = 24.0
+    max_candidates: int = 6  #: strongest Hough circles inspected per frame
+    #: m_i = -log10(max(|h_i|, hu_floor)); with 1e-12 the noise of the vanishing
+    #: phi3..phi7 dominates eq. (12) (true pads measure d ~ 9, above xi = 7)
+    hu_floor: float = 1e-4
+    #: the moments are those of the disk of this fraction of the ring's radius: the H
+    interior_fraction: float = 0.85
+    min_contrast: float = 40.0  #: grey levels between the binarised H and its background
+    #: the ring must outshine the gap inside it by this fraction of the H's contrast
+    min_ring_contrast: float = 0.3
+    #: the H's centroid may sit this fraction of the radius off the Hough centre
+    max_center_shift: float = 0.15
+    #: relative tolerance of the H's area fraction against the template's
+    fill_tolerance: float = 0.5
 
     def __post_init__(self):
         check_positive("size_m", self.size_m)
@@ -295,9 +324,24 @@ class HelipadParams:
         )
         check(0 < self.delta < 1, "delta", self.delta, "must be in (0, 1)")
         check_positive("xi", self.xi)
+        check_positive("max_dissimilarity", self.max_dissimilarity)
         check_unit("alpha", self.alpha)
+        check_unit("min_hit_ratio", self.min_hit_ratio)
         check_positive("hough_param1", self.hough_param1)
         check_positive("hough_param2", self.hough_param2)
+        check_positive("hough_target_radius_px", self.hough_target_radius_px)
+        check(self.max_candidates >= 1, "max_candidates", self.max_candidates, "must be >= 1")
+        check(0 < self.hu_floor < 1, "hu_floor", self.hu_floor, "must be in (0, 1)")
+        check(
+            0 < self.interior_fraction < 1,
+            "interior_fraction",
+            self.interior_fraction,
+            "must be in (0, 1)",
+        )
+        check_nonnegative("min_contrast", self.min_contrast)
+        check_nonnegative("min_ring_contrast", self.min_ring_contrast)
+        check_positive("max_center_shift", self.max_center_shift)
+        check_positive("fill_tolerance", self.fill_tolerance)
 
 
 @dataclass(frozen=True)
@@ -307,6 +351,8 @@ class MarkerParams:
     dictionary: str = "DICT_4X4_50"
     size_m: float = 0.3  #: printed side of the marker under the UAV
     corner_refinement: Literal["none", "subpix", "contour", "apriltag"] = "subpix"
+    marker_id: int = -1  #: the UAV's marker id; -1 accepts any id (the largest marker wins)
+    edge_refinement: bool = True  #: corners from lines fitted to the marker's edges (undistorted)
 
     def __post_init__(self):
         check(
@@ -316,6 +362,7 @@ class MarkerParams:
             "must name a cv2.aruco dictionary",
         )
         check_positive("size_m", self.size_m)
+        check(self.marker_id >= -1, "marker_id", self.marker_id, "must be >= 0, or -1 for any")
 
 
 # --------------------------------------------------------------------------- search
