@@ -68,6 +68,8 @@ class AsvState:
     lon_deg: float
     heading_rad: float  #: ENU heading of the bow
     velocity_enu_mps: np.ndarray  #: (2,) or (3,) ground velocity estimate
+    roll_rad: float = 0.0  #: deck attitude from the ASV's IMU (the deck camera tilts with it)
+    pitch_rad: float = 0.0
 
 
 @dataclass(frozen=True)

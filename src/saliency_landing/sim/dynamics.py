@@ -1,0 +1,636 @@
+"""UAV dynamics at the autopilot level: setpoint tracking, wind, tilt, battery, touchdown.
+
+The model stands in for a PX4/ArduPilot multirotor flying offboard/guided setpoints. It is
+not a rigid-body simulation; it reproduces what the mission controller can observe of one:
+
+* **Position loop** (P): ``v_sp = k_p (p_sp - p_est) + v_ff``, limited horizontally to the
+  command's ``max_speed_mps`` (or ``max_speed_xy_mps``) and vertically to the climb and
+  descent limits. It acts on the autopilot's *estimate* ``p_est = p + nav_error`` (GPS bias,
+  glitches), so a GPS error moves the real vehicle, as it does in the field.
+* **Velocity loop**: a first-order response ``dv/dt = (v_sp - v) / tau`` with an
+  acceleration limit; the loop compensates the rotor drag of its own motion and an
+  estimate of the external (wind) acceleration that converges with ``disturbance_tau_s``
+  (the role of PX4's velocity integrator). Unsaturated and in still air, position follows
+  ``tau p'' + p' + k_p p = k_p p_sp``: with ``k_p tau = 1/4`` (the defaults) it is critically
+  damped with ``omega = 2 k_p`` and a 5 % settling time of 4.744 / omega = 2.37 s.
+* **Plant**: thrust acceleration plus linear rotor drag on the air-relative velocity,
+  ``dv/dt = a_thrust - c_d (v - w)``; the wind ``w`` comes from :class:`WindModel`
+  (mean + Ornstein-Uhlenbeck gusts + fault spikes). Tilt is the direction of the thrust
+  vector ``(a_x, a_y, a_z + g)``, limited to ``max_tilt_rad``.
+* **Yaw**: P on the wrapped yaw error with a rate limit.
+* **Motors cut** (DISARM or empty battery): free fall with drag, horizontal velocity kept.
+* **Battery**: ``battery_fraction = 1 - airborne time / endurance`` (the scenario's
+  ``duration_s``); at 0 the motors stop.
+
+:class:`ContactModel` puts the vehicle on whatever is under it (``World.surface_under``):
+it rides the deck before takeoff, and records the first :class:`Touchdown` after it has
+flown (crashed in the water or above ``crash_speed_mps``).
+
+Attitude convention: ``rpy = (roll, pitch, yaw)`` with body axes x forward (heading),
+y left, z up and ``R_body_to_world = Rz(yaw) Ry(pitch) Rx(roll)`` (:func:`~.world.rotation_rpy`);
+accelerating forward tilts the nose down, which is a *positive* pitch in this FLU frame.
+The vehicle's position is the centre of its underside (feet plane), where the marker is.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..config import check, check_nonnegative, check_positive
+from ..mission.messages import AutopilotCommand, CommandKind
+from .world import rotation_rpy
+
+GRAVITY_MPS2 = 9.80665
+
+
+@dataclass(frozen=True)
+class MultirotorParams:
+    """Autopilot-level multirotor model (defaults near PX4's multicopter position controller)."""
+
+    position_gain_xy: float = 1.0  #: 1/s, P gain of the horizontal position loop (MPC_XY_P)
+    position_gain_z: float = 1.0  #: 1/s, P gain of the vertical position loop (MPC_Z_P)
+    velocity_tau_s: float = 0.25  #: s, first-order lag of the velocity loop
+    max_speed_xy_mps: float = 8.0  #: m/s, horizontal limit when a command gives none
+    max_climb_mps: float = 3.0  #: m/s (MPC_Z_VEL_MAX_UP)
+    max_descent_mps: float = 1.5  #: m/s (MPC_Z_VEL_MAX_DN)
+    max_accel_xy_mps2: float = 3.0  #: m/s^2, horizontal acceleration limit (MPC_ACC_HOR)
+    max_accel_up_mps2: float = 4.0  #: m/s^2
+    max_accel_down_mps2: float = 3.0  #: m/s^2
+    max_tilt_rad: float = math.radians(35.0)  #: rad, limit of the thrust vector's tilt
+    yaw_gain: float = 2.0  #: 1/s, P gain on the yaw error
+    max_yaw_rate_rps: float = math.radians(45.0)  #: rad/s (MPC_YAWRAUTO_MAX)
+    drag_xy_per_s: float = 0.35  #: 1/s, linear rotor drag on the horizontal airspeed
+    drag_z_per_s: float = 0.5  #: 1/s, linear drag on the vertical speed
+    disturbance_tau_s: float = 1.0  #: s, convergence of the wind-acceleration estimate; 0 = none
+    takeoff_speed_mps: float = 0.2  #: m/s, a landed vehicle lifts off above this climb setpoint
+    takeoff_clearance_m: float = 0.2  #: m, touchdowns count once the feet have been this high
+    crash_speed_mps: float = 4.0  #: m/s, touchdown sink rate above which the landing is a crash
+    max_substep_s: float = 0.02  #: s, integration step (a control tick is split into these)
+
+    def __post_init__(self):
+        for name in (
+            "position_gain_xy",
+            "position_gain_z",
+            "velocity_tau_s",
+            "max_speed_xy_mps",
+            "max_climb_mps",
+            "max_descent_mps",
+            "max_accel_xy_mps2",
+            "max_accel_up_mps2",
+            "max_accel_down_mps2",
+            "yaw_gain",
+            "max_yaw_rate_rps",
+            "crash_speed_mps",
+            "max_substep_s",
+        ):
+            check_positive(name, getattr(self, name))
+        for name in (
+            "drag_xy_per_s",
+            "drag_z_per_s",
+            "disturbance_tau_s",
+            "takeoff_speed_mps",
+            "takeoff_clearance_m",
+        ):
+            check_nonnegative(name, getattr(self, name))
+        check(
+            0 < self.max_tilt_rad < math.pi / 2,
+            "max_tilt_rad",
+            self.max_tilt_rad,
+            "must be in (0, pi/2)",
+        )
+        check(
+            self.max_accel_down_mps2 < GRAVITY_MPS2,
+            "max_accel_down_mps2",
+            self.max_accel_down_mps2,
+            f"must be < g = {GRAVITY_MPS2}",
+        )
+
+    def settling_time_s(self, band: float = 0.05) -> float:
+        """Time for an unsaturated position step to stay within ``band`` of its size (s).
+
+        Solves the closed loop ``tau p'' + p' + k_p p = k_p p_sp`` (horizontal gain) for the
+        last instant at which the error equals ``band``.
+        """
+        check(0 < band < 1, "band", band, "must be in (0, 1)")
+        return _settling_time(self.position_gain_xy, self.velocity_tau_s, band)
+
+
+def _step_error(k: float, tau: float, t: float) -> float:
+    """Normalised error e(t) = 1 - p(t)/p_sp of ``tau p'' + p' + k p = k p_sp`` from rest."""
+    disc = 1.0 - 4.0 * k * tau
+    if abs(disc) < 1e-12:  # critically damped
+        w = 1.0 / (2.0 * tau)
+        return (1.0 + w * t) * math.exp(-w * t)
+    if disc > 0:  # two real poles s1, s2 < 0
+        r = math.sqrt(disc)
+        s1, s2 = (-1.0 + r) / (2 * tau), (-1.0 - r) / (2 * tau)
+        return (s2 * math.exp(s1 * t) - s1 * math.exp(s2 * t)) / (s2 - s1)
+    sigma, wd = 1.0 / (2 * tau), math.sqrt(-disc) / (2 * tau)
+    return math.exp(-sigma * t) * (math.cos(wd * t) + sigma / wd * math.sin(wd * t))
+
+
+def _settling_time(k: float, tau: float, band: float) -> float:
+    # Scan for the last crossing of |e| = band, then bisect it.
+    dt = 1e-3 * tau
+    t_end = 40.0 * max(tau, 1.0 / k)
+    last = 0.0
+    t = 0.0
+    while t < t_end:
+        if abs(_step_error(k, tau, t)) > band:
+            last = t
+        t += dt
+    lo, hi = last, last + dt
+    for _ in range(60):
+        mid = 0.5 * (lo + hi)
+        if abs(_step_error(k, tau, mid)) > band:
+            lo = mid
+        else:
+            hi = mid
+    return 0.5 * (lo + hi)
+
+
+def step_response(params: MultirotorParams, times_s) -> np.ndarray:
+    """Analytic unsaturated still-air horizontal step response ``p(t)/p_sp`` at ``times_s`` (N,)."""
+    k, tau = params.position_gain_xy, params.velocity_tau_s
+    return np.array([1.0 - _step_error(k, tau, float(t)) for t in np.asarray(times_s).ravel()])
+
+
+def rpy_from_matrix(R) -> tuple[float, float, float]:
+    """(roll, pitch, yaw) radians of a body-to-world rotation: the inverse of :func:`~.world.rotation_rpy`."""
+    R = np.asarray(R, dtype=np.float64)
+    pitch = -math.asin(max(-1.0, min(1.0, float(R[2, 0]))))
+    roll = math.atan2(float(R[2, 1]), float(R[2, 2]))
+    yaw = math.atan2(float(R[1, 0]), float(R[0, 0]))
+    return roll, pitch, yaw
+
+
+def wrap_angle(a: float) -> float:
+    """``a`` wrapped to [-pi, pi)."""
+    return (a + math.pi) % (2.0 * math.pi) - math.pi
+
+
+# --------------------------------------------------------------------------- wind
+
+
+class WindModel:
+    """Mean wind plus Ornstein-Uhlenbeck gusts plus scripted spikes, horizontal ENU (m/s).
+
+    Each horizontal gust component follows ``dg = -g / tau dt + sigma sqrt(2 / tau) dW``,
+    advanced with its exact discretisation ``g <- g phi + sigma sqrt(1 - phi^2) n``,
+    ``phi = exp(-dt / tau)``, so its statistics do not depend on the step size. The gust
+    starts from its stationary distribution. ``spike`` maps time (s) to an added (2,) wind.
+    """
+
+    def __init__(
+        self,
+        mean_mps,
+        gust_std_mps: float,
+        gust_tau_s: float,
+        rng: np.random.Generator,
+        *,
+        spike: Callable[[float], tuple[float, float]] | None = None,
+    ):
+        mean = np.asarray(mean_mps, dtype=np.float64).ravel()
+        if mean.shape != (2,) or not np.all(np.isfinite(mean)):
+            raise ValueError(f"mean_mps must be 2 finite numbers, got {mean_mps!r}")
+        check_nonnegative("gust_std_mps", gust_std_mps, ValueError)
+        check_positive("gust_tau_s", gust_tau_s, ValueError)
+        self._mean = (float(mean[0]), float(mean[1]))
+        self._sigma = float(gust_std_mps)
+        self._tau = float(gust_tau_s)
+        self._rng = rng
+        self._spike = spike
+        g = rng.standard_normal(2) * self._sigma
+        self._gust = [float(g[0]), float(g[1])]
+
+    @classmethod
+    def from_scenario(cls, wind, rng: np.random.Generator, *, spike=None) -> WindModel:
+        """From a scenario's ``[wind]`` table (``mean_mps``, ``gust_std_mps``, ``gust_tau_s``)."""
+        return cls(wind.mean_mps, wind.gust_std_mps, wind.gust_tau_s, rng, spike=spike)
+
+    def advance(self, dt: float) -> None:
+        """Advance the gust process by ``dt`` seconds."""
+        phi = math.exp(-dt / self._tau)
+        n = self._rng.standard_normal(2)
+        q = self._sigma * math.sqrt(max(0.0, 1.0 - phi * phi))
+        self._gust[0] = self._gust[0] * phi + q * float(n[0])
+        self._gust[1] = self._gust[1] * phi + q * float(n[1])
+
+    def velocity(self, t: float) -> tuple[float, float]:
+        """Wind (east, north) m/s at time ``t`` for the current gust state."""
+        wx = self._mean[0] + self._gust[0]
+        wy = self._mean[1] + self._gust[1]
+        if self._spike is not None:
+            sx, sy = self._spike(t)
+            wx += sx
+            wy += sy
+        return wx, wy
+
+
+# --------------------------------------------------------------------------- vehicle
+
+
+class MultirotorModel:
+    """The UAV as its autopilot flies it; see the module docstring for the equations.
+
+    State is kept in Python floats (a control tick is a few microseconds of arithmetic);
+    the ``position_enu`` etc. properties return fresh arrays.
+    """
+
+    def __init__(self, params: MultirotorParams | None = None, *, endurance_s: float = 1800.0):
+        check_positive("endurance_s", endurance_s, ValueError)
+        self.params = params if params is not None else MultirotorParams()
+        self.endurance_s = float(endurance_s)
+        self.reset((0.0, 0.0, 0.0))
+
+    # -- state ---------------------------------------------------------------------------
+    def reset(self, position_enu, yaw_rad: float = 0.0, *, landed: bool = True) -> None:
+        """Put the vehicle at rest at ``position_enu`` (3,), armed, battery full."""
+        p = _vec3("position_enu", position_enu)
+        self._p = p
+        self._v = [0.0, 0.0, 0.0]
+        self._yaw = float(yaw_rad)
+        self._roll = 0.0
+        self._pitch = 0.0
+        self._dist = [0.0, 0.0]  # estimate of the external horizontal acceleration
+        self._hold: tuple[float, float, float, float] | None = None
+        self.armed = True
+        self.landed = bool(landed)
+        self.flight_time_s = 0.0
+
+    def place(self, position_enu, velocity_enu, rpy) -> None:
+        """Impose the state from outside (riding a deck); clears the wind estimate."""
+        self._p = _vec3("position_enu", position_enu)
+        self._v = _vec3("velocity_enu", velocity_enu)
+        self._roll, self._pitch, self._yaw = (float(a) for a in rpy)
+        self._dist = [0.0, 0.0]
+
+    @property
+    def position_enu(self) -> np.ndarray:
+        return np.array(self._p)
+
+    @property
+    def velocity_enu(self) -> np.ndarray:
+        return np.array(self._v)
+
+    @property
+    def yaw_rad(self) -> float:
+        return self._yaw
+
+    @property
+    def attitude_rpy(self) -> np.ndarray:
+        return np.array([self._roll, self._pitch, self._yaw])
+
+    @property
+    def battery_fraction(self) -> float:
+        """Remaining energy in [0, 1]: 1 - airborne time / endurance."""
+        remaining = self.endurance_s - self.flight_time_s
+        return remaining / self.endurance_s if remaining > 1e-9 else 0.0
+
+    @property
+    def motors_on(self) -> bool:
+        return self.armed and self.endurance_s - self.flight_time_s > 1e-9
+
+    # -- stepping --------------------------------------------------------------------------
+    def step(
+        self,
+        command: AutopilotCommand,
+        dt: float,
+        wind_enu=(0.0, 0.0),
+        nav_error_enu=(0.0, 0.0, 0.0),
+        *,
+        horizontal_control: bool = True,
+    ) -> None:
+        """Advance ``dt`` seconds under ``command`` in the horizontal wind ``wind_enu`` (2,) m/s.
+
+        ``nav_error_enu`` (3,) m is the autopilot's position-estimate error (estimate minus
+        truth), held over the step. ``horizontal_control=False`` levels the vehicle with no
+        horizontal thrust (altitude still held), so it drifts with the wind.
+        DISARM cuts the motors for good. A landed vehicle stays put (idle) unless the command
+        asks it to climb faster than ``takeoff_speed_mps``.
+        """
+        if not (isinstance(dt, int | float) and math.isfinite(dt) and dt > 0):
+            raise ValueError(f"dt must be a finite number > 0, got {dt!r}")
+        prm = self.params
+        kind = command.kind
+        if kind is CommandKind.DISARM:
+            self.armed = False
+        wx, wy = float(wind_enu[0]), float(wind_enu[1])
+        ex, ey, ez = (float(e) for e in nav_error_enu)
+        mode, sp, ff, yaw_sp, vmax = self._setpoint(command, ex, ey, ez)
+        if self.landed:
+            if not self.motors_on:
+                return
+            vz_wanted = ff[2]
+            if mode == 0:
+                vz_wanted += prm.position_gain_z * (sp[2] - self._p[2] - ez)
+            if vz_wanted <= prm.takeoff_speed_mps:
+                return  # the landed detector keeps the motors at idle
+            self.landed = False
+        n = max(1, math.ceil(dt / prm.max_substep_s - 1e-9))
+        h = dt / n
+        tau = prm.velocity_tau_s
+        kxy, kz = prm.position_gain_xy, prm.position_gain_z
+        cd, cdz = prm.drag_xy_per_s, prm.drag_z_per_s
+        amax, aup, adn = prm.max_accel_xy_mps2, prm.max_accel_up_mps2, prm.max_accel_down_mps2
+        vclimb, vdesc = prm.max_climb_mps, prm.max_descent_mps
+        tan_tilt = math.tan(prm.max_tilt_rad)
+        # Exact solutions over a substep of dv/dt = (v_inf - v) / T: v decays by phi, and
+        # the position gains v_inf h + (v - v_inf) T (1 - phi).
+        phi = math.exp(-h / tau)
+        pint = tau * (1.0 - phi)
+        phid = math.exp(-h * cd)
+        pintd = (1.0 - phid) / cd if cd > 0 else h
+        phiz = math.exp(-h * cdz)
+        pintz = (1.0 - phiz) / cdz if cdz > 0 else h
+        obs = 1.0 - math.exp(-h / prm.disturbance_tau_s) if prm.disturbance_tau_s > 0 else 0.0
+        p, v, dist = self._p, self._v, self._dist
+        for _ in range(n):
+            vx, vy, vz = v
+            if not self.motors_on:  # free fall with drag, towards the wind and terminal speed
+                vt = -GRAVITY_MPS2 / cdz if cdz > 0 else None
+                nvx, nvy = wx + (vx - wx) * phid, wy + (vy - wy) * phid
+                p[0] += wx * h + (vx - wx) * pintd
+                p[1] += wy * h + (vy - wy) * pintd
+                if vt is None:
+                    nvz = vz - GRAVITY_MPS2 * h
+                    p[2] += vz * h - 0.5 * GRAVITY_MPS2 * h * h
+                else:
+                    nvz = vt + (vz - vt) * phiz
+                    p[2] += vt * h + (vz - vt) * pintz
+                v[0], v[1], v[2] = nvx, nvy, nvz
+                continue
+            if mode == 1:  # velocity setpoint
+                sx, sy, sz = ff
+            else:
+                sx = kxy * (sp[0] - p[0] - ex) + ff[0]
+                sy = kxy * (sp[1] - p[1] - ey) + ff[1]
+                sz = kz * (sp[2] - p[2] - ez) + ff[2]
+            s = math.hypot(sx, sy)
+            if s > vmax:
+                sx, sy = sx * vmax / s, sy * vmax / s
+            sz = min(vclimb, max(-vdesc, sz))
+            # vertical: the loop compensates gravity and drag exactly
+            dz = (sz - vz) / tau
+            if -adn <= dz <= aup:
+                nvz = sz + (vz - sz) * phi
+                p[2] += sz * h + (vz - sz) * pint
+            else:
+                dz = aup if dz > aup else -adn
+                nvz = vz + h * dz
+                p[2] += 0.5 * h * (vz + nvz)
+            thrust_z = dz + cdz * vz + GRAVITY_MPS2
+            if horizontal_control:
+                dx, dy = (sx - vx) / tau, (sy - vy) / tau
+                tx, ty = dx + cd * vx - dist[0], dy + cd * vy - dist[1]
+                lim = thrust_z * tan_tilt
+                if math.hypot(dx, dy) <= amax and math.hypot(tx, ty) <= lim:
+                    # unsaturated: dv/dt = (s - v) / tau + (c_d w - estimate), exactly
+                    ix = sx + tau * (cd * wx - dist[0])
+                    iy = sy + tau * (cd * wy - dist[1])
+                    nvx, nvy = ix + (vx - ix) * phi, iy + (vy - iy) * phi
+                    p[0] += ix * h + (vx - ix) * pint
+                    p[1] += iy * h + (vy - iy) * pint
+                else:
+                    a = math.hypot(dx, dy)
+                    if a > amax:
+                        dx, dy = dx * amax / a, dy * amax / a
+                        tx, ty = dx + cd * vx - dist[0], dy + cd * vy - dist[1]
+                    t = math.hypot(tx, ty)
+                    if t > lim:
+                        tx, ty = tx * lim / t, ty * lim / t
+                    nvx = vx + h * (tx - cd * (vx - wx))
+                    nvy = vy + h * (ty - cd * (vy - wy))
+                    p[0] += 0.5 * h * (vx + nvx)
+                    p[1] += 0.5 * h * (vy + nvy)
+            else:  # level, no horizontal thrust: relaxes to the wind at rate c_d
+                tx = ty = 0.0
+                nvx, nvy = wx + (vx - wx) * phid, wy + (vy - wy) * phid
+                p[0] += wx * h + (vx - wx) * pintd
+                p[1] += wy * h + (vy - wy) * pintd
+            if obs:
+                # The IMU-measured external acceleration is the wind's drag c_d w; the
+                # estimate (PX4's velocity integrator) converges to it.
+                dist[0] += (cd * wx - dist[0]) * obs
+                dist[1] += (cd * wy - dist[1]) * obs
+            self._tilt_from_thrust(tx, ty, thrust_z)
+            if yaw_sp is not None:
+                rate = prm.yaw_gain * wrap_angle(yaw_sp - self._yaw)
+                rate = min(prm.max_yaw_rate_rps, max(-prm.max_yaw_rate_rps, rate))
+                self._yaw = wrap_angle(self._yaw + rate * h)
+            self.flight_time_s += h
+            v[0], v[1], v[2] = nvx, nvy, nvz
+
+    def _setpoint(self, command: AutopilotCommand, ex: float, ey: float, ez: float):
+        """(mode, position setpoint, feed-forward/velocity, yaw setpoint, speed limit)."""
+        prm = self.params
+        kind = command.kind
+        vmax = prm.max_speed_xy_mps
+        if command.max_speed_mps is not None:
+            ms = command.max_speed_mps
+            if not (math.isfinite(ms) and ms > 0):
+                raise ValueError(f"command.max_speed_mps must be > 0, got {ms!r}")
+            vmax = float(ms)
+        yaw_sp = None if command.yaw_rad is None else float(command.yaw_rad)
+        if kind is CommandKind.HOLD or kind is CommandKind.DISARM:
+            if self._hold is None:
+                self._hold = (self._p[0] + ex, self._p[1] + ey, self._p[2] + ez, self._yaw)
+            hx, hy, hz, hyaw = self._hold
+            return 0, (hx, hy, hz), (0.0, 0.0, 0.0), hyaw if yaw_sp is None else yaw_sp, vmax
+        self._hold = None
+        if kind is CommandKind.POSITION:
+            if command.position_enu_m is None:
+                raise ValueError("command.position_enu_m is None for a POSITION command")
+            sp = _vec3("command.position_enu_m", command.position_enu_m)
+            ff = (
+                (0.0, 0.0, 0.0)
+                if command.velocity_enu_mps is None
+                else _vec3("command.velocity_enu_mps", command.velocity_enu_mps)
+            )
+            return 0, sp, ff, yaw_sp, vmax
+        if kind is CommandKind.VELOCITY:
+            if command.velocity_enu_mps is None:
+                raise ValueError("command.velocity_enu_mps is None for a VELOCITY command")
+            ff = _vec3("command.velocity_enu_mps", command.velocity_enu_mps)
+            return 1, (0.0, 0.0, 0.0), ff, yaw_sp, vmax
+        raise ValueError(f"command.kind = {kind!r}: unknown command kind")  # pragma: no cover
+
+    def _tilt_from_thrust(self, tx: float, ty: float, tz: float) -> None:
+        # Body z along the thrust vector; express it in the yaw frame, then Ry(pitch) Rx(roll).
+        c, s = math.cos(self._yaw), math.sin(self._yaw)
+        fx = c * tx + s * ty
+        fy = -s * tx + c * ty
+        self._pitch = math.atan2(fx, tz)
+        self._roll = math.atan2(-fy, math.hypot(fx, tz))
+
+
+def _vec3(name: str, value) -> list[float]:
+    try:
+        x, y, z = (float(a) for a in value)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be 3 numbers, got {value!r}") from None
+    if not (math.isfinite(x) and math.isfinite(y) and math.isfinite(z)):
+        raise ValueError(f"{name} must be finite, got {value!r}")
+    return [x, y, z]
+
+
+# --------------------------------------------------------------------------- contact
+
+
+@dataclass(frozen=True, eq=False)
+class Touchdown:
+    """The first contact with a surface after the UAV has flown.
+
+    ``position_enu`` (3,) is the contact point; ``helipad_error_m`` the horizontal distance
+    from it to the true helipad centre; ``impact_speed_mps`` the sink rate relative to the
+    surface at contact; ``crashed`` when the surface is the water or the sink rate exceeds
+    ``MultirotorParams.crash_speed_mps``.
+    """
+
+    time_s: float
+    position_enu: np.ndarray
+    surface: str  #: "target" | "decoy" | "water" | "ground"
+    helipad_error_m: float | None
+    impact_speed_mps: float
+    crashed: bool
+
+
+class ContactModel:
+    """Keeps the UAV on the surface under it and detects touchdown, using a ``World``.
+
+    ``world`` needs ``surface_under(t, x, y)``, ``helipad_pose(t)`` and, for landings on
+    decoys, ``decoy_pose3d(index, t)`` (:class:`~.world.World`). While in contact the UAV rides its carrier: the target's deck
+    (with heading, roll, pitch and heave), a decoy, or a fixed point of water/ground.
+    """
+
+    def __init__(self, world, params: MultirotorParams | None = None):
+        self.world = world
+        self.params = params if params is not None else MultirotorParams()
+        self.touchdown: Touchdown | None = None
+        self.height_above_surface_m = 0.0
+        self.surface_kind = "target"
+        self._cleared = False
+        self._carrier: tuple = ("target", None, np.zeros(3), np.eye(3))
+        self._prev_p = [0.0, 0.0, 0.0]
+        self._prev_v = [0.0, 0.0, 0.0]
+        self._prev_clearance = 0.0
+
+    def start_on_helipad(self, model: MultirotorModel, t: float) -> None:
+        """Reset ``model`` onto the helipad centre at time ``t``, yawed along the ASV's bow."""
+        c, R = self.world.helipad_pose(t)
+        yaw = rpy_from_matrix(R)[2]
+        model.reset(c, yaw, landed=True)
+        self.touchdown = None
+        self._cleared = False
+        self._carrier = ("target", None, np.zeros(3), np.eye(3))
+        self.surface_kind = "target"
+        self.height_above_surface_m = 0.0
+        p, rpy = self._carrier_pose(t)
+        model.place(p, (0.0, 0.0, 0.0), rpy)
+        self._prev_p = list(p)
+
+    def update(self, model: MultirotorModel, t0: float, t1: float) -> Touchdown | None:
+        """Resolve contact after ``model`` was stepped from ``t0`` to ``t1``.
+
+        Returns the :class:`Touchdown` if it happened in this step (it is also kept in
+        :attr:`touchdown`); later contacts are resolved the same way but not recorded.
+        """
+        dt = t1 - t0
+        if model.landed:  # idle on its carrier
+            self._ride(model, t1, dt, None)
+            return None
+        p1, v1 = model._p, model._v
+        hit = self.world.surface_under(t1, p1[0], p1[1])
+        c1 = p1[2] - hit.height_m
+        if c1 > 0:
+            if c1 >= self.params.takeoff_clearance_m:
+                self._cleared = True
+            self._remember(p1, v1, c1, hit.kind)
+            return None
+        c0 = self._prev_clearance
+        f = c0 / (c0 - c1) if c0 - c1 > 0 else 1.0
+        p0, v0 = self._prev_p, self._prev_v
+        xc = p0[0] + f * (p1[0] - p0[0])
+        yc = p0[1] + f * (p1[1] - p0[1])
+        vzc = v0[2] + f * (v1[2] - v0[2])
+        tc = t0 + f * dt
+        hit_c = self.world.surface_under(t1, xc, yc)
+        before = self.world.surface_under(t0, xc, yc)
+        surface_vz = (hit_c.height_m - before.height_m) / dt if before.kind == hit_c.kind else 0.0
+        sink = max(0.0, surface_vz - vzc)
+        result = None
+        if self._cleared and self.touchdown is None:
+            c, _ = self.world.helipad_pose(t1)
+            err = math.hypot(xc - float(c[0]), yc - float(c[1]))
+            result = Touchdown(
+                time_s=tc,
+                position_enu=np.array([xc, yc, hit_c.height_m]),
+                surface=hit_c.kind,
+                helipad_error_m=err,
+                impact_speed_mps=sink,
+                crashed=hit_c.kind == "water" or sink > self.params.crash_speed_mps,
+            )
+            self.touchdown = result
+        same = self._carrier[0] == hit_c.kind and (
+            hit_c.kind != "decoy" or self._carrier[1] == getattr(hit_c, "decoy_index", None)
+        )
+        if self._cleared or not same:
+            self._attach(model, t1, (xc, yc, hit_c.height_m), hit_c)
+        # else: a lift-off that the deck caught up with; stay where we were on it
+        model.landed = True
+        self._ride(model, t1, dt, v1[2])
+        return result
+
+    # -- carriers --------------------------------------------------------------------------
+    def _remember(self, p, v, clearance: float, kind: str) -> None:
+        self._prev_p = list(p)
+        self._prev_v = list(v)
+        self._prev_clearance = clearance
+        self.height_above_surface_m = clearance
+        self.surface_kind = kind
+
+    def _deck_pose(self, kind: str, index: int | None, t: float):
+        if kind == "target":
+            return self.world.helipad_pose(t)
+        return self.world.decoy_pose3d(index, t)
+
+    def _attach(self, model: MultirotorModel, t: float, point, hit) -> None:
+        kind = hit.kind
+        if kind in ("target", "decoy"):
+            # Fixed to the deck (it rolls, pitches, heaves and sails); land level on it,
+            # keeping only the yaw relative to its bow.
+            index = getattr(hit, "decoy_index", None)
+            c, R = self._deck_pose(kind, index, t)
+            offset = R.T @ (np.asarray(point, dtype=np.float64) - c)
+            offset[2] = 0.0
+            rel = R.T @ rotation_rpy(model._roll, model._pitch, model._yaw)
+            rel_yaw = math.atan2(float(rel[1, 0]), float(rel[0, 0]))
+            self._carrier = (kind, index, offset, rotation_rpy(0.0, 0.0, rel_yaw))
+        else:  # water or ground: stays where it came down
+            self._carrier = (kind, float(point[0]), float(point[1]), model._yaw)
+
+    def _carrier_pose(self, t: float) -> tuple[list[float], tuple[float, float, float]]:
+        car = self._carrier
+        if car[0] in ("target", "decoy"):
+            c, R = self._deck_pose(car[0], car[1], t)
+            p = c + R @ car[2]
+            return [float(p[0]), float(p[1]), float(p[2])], rpy_from_matrix(R @ car[3])
+        x, y = car[1], car[2]
+        return [x, y, self.world.surface_under(t, x, y).height_m], (0.0, 0.0, car[3])
+
+    def _ride(self, model: MultirotorModel, t1: float, dt: float, own_vz: float | None) -> None:
+        p, rpy = self._carrier_pose(t1)
+        prev = self._prev_p
+        v = [(p[k] - prev[k]) / dt for k in range(3)]
+        if own_vz is not None and own_vz > v[2]:
+            v[2] = own_vz  # still pushing upwards from the deck: keep the climb it built up
+        model.place(p, v, rpy)
+        self._prev_p = list(p)
+        self._prev_v = list(v)
+        self._prev_clearance = 0.0
+        self.height_above_surface_m = 0.0
+        self.surface_kind = self._carrier[0]

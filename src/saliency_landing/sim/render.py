@@ -1,0 +1,1610 @@
+"""Rendered cameras: the UAV's gimbal-stabilised nadir camera and the deck's upward fisheye.
+
+Both renderers are exact in geometry and cheap per frame. Nothing is ever drawn over
+the whole world: tileable textures and sprites are synthesised once (from
+:attr:`World.appearance_seed`) and each frame warps only what the camera sees.
+
+Downward camera (:class:`DownCameraRenderer`), per frame:
+
+* the surface is two periodic texture layers mapped onto the plane z = 0 by the exact
+  ground-to-pixel affine of a nadir pinhole (``camera.ground_to_pixel``): a fine
+  single-channel layer (wave facets moving at the short waves' phase speed, or grass
+  blades) at full resolution, and a colour layer (water colour, whitecaps and foam
+  drifting at 3 % of the wind, or grass, dry areas and dark clumps) at half resolution.
+  Each comes from a mip-map level whose texels are about one pixel;
+* the sun's glint is the Cox & Munk (1954) specular model, evaluated per ray on a
+  coarse grid: facet-slope probability ``exp(-tan^2 b / s^2) / (pi s^2 cos^4 b)`` with
+  the sea state's slope variance s^2, Schlick's Fresnel factor and
+  ``1 / (4 cos(view) cos^4 b)``; the fine layer modulates it into glitter;
+* platforms (the target ASV, decoy ASVs, on grass a structure) are a hull side (the
+  convex hull of the waterline and the deck outline), a shadow cast along the sun, and
+  the deck: its outline, gunwale and equipment as anti-aliased polygons projected
+  exactly, and the helipad, a sprite drawn by :func:`perception.helipad.helipad_pattern`
+  warped by the exact homography of the tilted, heaving deck plane. Decks are lit by
+  the sun (Lambert) as they roll and pitch. Buoys are shaded discs on a cylinder,
+  debris a flat irregular sprite;
+* motion blur along the image velocity over the shutter time, exposure (shutter and
+  gain, applied before the sensor saturates), additive Gaussian read noise.
+
+Upward camera (:class:`UpCameraRenderer`): the fisheye's per-pixel rays are computed
+once; each frame maps the rays in the region of the UAV's marker plate through the
+homography of the underside's plane (the ArUco marker from
+``cv2.aruco.generateImageMarker`` on a white quiet zone on a dark plate) with
+``cv2.remap``; the six arms and motors are polygons projected through the fisheye; all
+against a CIE standard clear sky (ISO 15469 type 12) with the sun's disc and aureole.
+Veiling glare from the lens adds light everywhere, strongly around the sun: when the
+sun is just behind the UAV the marker's contrast collapses (the paper's Sec. VII-B
+warning). A camera looking up at a UAV that sits on it sees the dark airframe only.
+
+Pixel conventions are OpenCV's: the centre of the top-left pixel is (0, 0).
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import cv2
+import numpy as np
+
+from ..camera import FisheyeCamera, PinholeCamera, downward_camera, nadir_rotation, upward_camera
+from ..perception.helipad import RING_OUTER, helipad_pattern
+from .scenario import Scenario, load_scenario
+from .world import SeaState, World, hull_outline, rotation_rpy
+
+#: Deck frame (x bow, y port, z up) -> upward camera frame (x port, y stern, z zenith).
+CAM_FROM_DECK = np.array([[0.0, 1.0, 0.0], [-1.0, 0.0, 0.0], [0.0, 0.0, 1.0]])
+
+_DETAIL_TEXEL_M = 0.01  # fine layer: 2048 texels = 20.48 m period
+_DETAIL_TILE = 2048
+_COLOUR_TEXEL_M = 0.10  # colour layer: 1024 texels = 102.4 m period
+_TILE = 1024
+_SPRITE_PPM = 256.0  # deck sprites: texels per metre at the finest level
+_MAX_TEXELS_PER_PX = 1.25  # mip-map choice: at most this many texels per pixel
+_NOISE_EXTRA = 0.25  # the noise tile is this much larger than a frame (random windows)
+
+
+# ============================================================================ truth
+
+
+@dataclass(frozen=True, eq=False)
+class DownTruth:
+    """What the downward frame shows, from the true geometry.
+
+    ``helipad_center_px`` is the projection of the helipad's centre (``None`` when it is
+    not below the camera), ``helipad_radius_px`` the projected outer radius of its white
+    ring, ``helipad_in_view`` whether any part of the helipad square is in the image and
+    ``helipad_fully_in_view`` whether all of it is. Boxes are ``(x, y, w, h)`` integer
+    pixels of the object's silhouette clipped to the image, ``None`` when out of view;
+    ``decoy_boxes_px`` follows ``scenario.decoys``.
+    """
+
+    helipad_center_px: tuple[float, float] | None
+    helipad_radius_px: float
+    helipad_in_view: bool
+    helipad_fully_in_view: bool
+    target_box_px: tuple[int, int, int, int] | None
+    decoy_boxes_px: tuple[tuple[int, int, int, int] | None, ...]
+    helipad_corners_px: np.ndarray | None = None  #: (4, 2) corners of the helipad square
+    helipad_distance_m: float = 0.0  #: camera height above the helipad's centre
+
+
+@dataclass(frozen=True, eq=False)
+class UpTruth:
+    """What the upward frame shows: the marker's corners (TL, TR, BR, BL as ArUco orders
+    them) projected through the fisheye, ``None`` when the marker is not above the camera;
+    ``marker_visible`` when all four are in the image and nothing hides the marker;
+    ``marker_position_cam_m`` the marker's centre ``(3,)`` in the camera frame."""
+
+    marker_corners_px: np.ndarray | None
+    marker_visible: bool
+    marker_position_cam_m: np.ndarray
+
+
+# ============================================================================ helpers
+
+
+class _Mip:
+    """A mip-map: each level half the size of the previous, box-filtered (INTER_AREA)."""
+
+    def __init__(self, base: np.ndarray, texels_per_m: float, levels: int):
+        self.levels = [base]
+        for _ in range(levels - 1):
+            img = self.levels[-1]
+            h, w = img.shape[:2]
+            if h % 2 or w % 2 or h < 8 or w < 8:
+                break
+            self.levels.append(cv2.resize(img, (w // 2, h // 2), interpolation=cv2.INTER_AREA))
+        self.texels_per_m = [texels_per_m / 2**k for k in range(len(self.levels))]
+
+    def level(self, px_per_m: float) -> int:
+        """The finest level with at most ``_MAX_TEXELS_PER_PX`` texels per pixel."""
+        for k, tpm in enumerate(self.texels_per_m):
+            if tpm <= _MAX_TEXELS_PER_PX * px_per_m:
+                return k
+        return len(self.levels) - 1
+
+    def pick(self, px_per_m: float) -> tuple[np.ndarray, float]:
+        """That level's image and its texels per metre."""
+        k = self.level(px_per_m)
+        return self.levels[k], self.texels_per_m[k]
+
+
+def _spectral_field(rng: np.random.Generator, n: int, texel_m: float, amplitude) -> np.ndarray:
+    """A periodic ``(n, n)`` float32 random field of unit std; ``amplitude(kx, ky)`` shapes its
+    spectrum (rad/m, ENU axes: columns run east, rows run south)."""
+    # White noise drawn directly in the half-plane spectrum (irfft2 keeps it real).
+    spec = rng.standard_normal((n, n // 2 + 1)) + 1j * rng.standard_normal((n, n // 2 + 1))
+    kx = 2 * np.pi * np.fft.rfftfreq(n, texel_m)[None, :]
+    ky = -2 * np.pi * np.fft.fftfreq(n, texel_m)[:, None]
+    kx = np.where((kx == 0) & (ky == 0), 1e-6, kx)  # the mean: zeroed below
+    amp = amplitude(kx, ky)
+    amp[0, 0] = 0.0
+    field = np.fft.irfft2(spec * amp, s=(n, n))
+    std = field.std()
+    return (field / std if std > 0 else field).astype(np.float32)
+
+
+def _rgb_to_bgr(rgb) -> np.ndarray:
+    return np.array([rgb[2], rgb[1], rgb[0]], dtype=np.float32)
+
+
+def _premultiply(bgr: np.ndarray, alpha: np.ndarray) -> np.ndarray:
+    """BGRA uint8 with colour premultiplied by alpha (so bilinear warps blend correctly)."""
+    a = alpha.astype(np.float32) / 255.0
+    out = np.empty((*bgr.shape[:2], 4), np.uint8)
+    out[..., :3] = np.clip(bgr * a[..., None] + 0.5, 0, 255).astype(np.uint8)
+    out[..., 3] = alpha
+    return out
+
+
+class _Scratch:
+    """Reusable work buffers (fresh large arrays cost page faults on every frame)."""
+
+    def __init__(self):
+        self._bufs: dict[tuple, np.ndarray] = {}
+
+    def get(self, name: str, shape: tuple[int, ...], full: tuple[int, ...]) -> np.ndarray:
+        """A ``shape`` view of the buffer ``name`` of size ``full`` (uint8)."""
+        key = (name, full)
+        buf = self._bufs.get(key)
+        if buf is None:
+            buf = self._bufs[key] = np.empty(full, np.uint8)
+        return buf[tuple(slice(0, n) for n in shape)]
+
+
+def _blend_premultiplied(
+    dst: np.ndarray, src_bgra: np.ndarray, scratch: _Scratch, gain: float = 1.0
+) -> None:
+    """``dst = dst * (1 - a) + gain * src`` in place, for a premultiplied BGRA ``src``."""
+    h, w = dst.shape[:2]
+    H, W = 1 << 11, 1 << 11  # scratch capacity (larger than any frame)
+    alpha = cv2.extractChannel(src_bgra, 3, dst=scratch.get("alpha", (h, w), (H, W)))
+    if cv2.countNonZero(alpha) == 0:
+        return
+    inv = cv2.bitwise_not(alpha, dst=alpha)
+    inv3 = cv2.merge([inv, inv, inv], dst=scratch.get("inv3", (h, w, 3), (H, W, 3)))
+    cv2.multiply(dst, inv3, dst=dst, scale=1 / 255)
+    colour = cv2.cvtColor(
+        src_bgra, cv2.COLOR_BGRA2BGR, dst=scratch.get("colour3", (h, w, 3), (H, W, 3))
+    )
+    if abs(gain - 1.0) > 0.002:
+        cv2.convertScaleAbs(colour, dst=colour, alpha=gain)
+    cv2.add(dst, colour, dst=dst)
+
+
+def _clip_box(poly: np.ndarray, width: int, height: int) -> tuple[int, int, int, int] | None:
+    """Integer bounding box of the part of convex polygon ``poly`` (N, 2) inside the image."""
+    lo, hi = poly.min(axis=0), poly.max(axis=0)
+    if lo[0] >= -0.5 and lo[1] >= -0.5 and hi[0] <= width - 0.5 and hi[1] <= height - 0.5:
+        x0, y0 = math.floor(lo[0] + 0.5), math.floor(lo[1] + 0.5)
+        x1, y1 = math.ceil(hi[0] + 0.5), math.ceil(hi[1] + 0.5)
+        return (int(x0), int(y0), int(x1 - x0), int(y1 - y0))
+    if hi[0] < -0.5 or hi[1] < -0.5 or lo[0] > width - 0.5 or lo[1] > height - 0.5:
+        return None
+    hull = cv2.convexHull(poly.astype(np.float32))
+    frame = np.array(
+        [[-0.5, -0.5], [width - 0.5, -0.5], [width - 0.5, height - 0.5], [-0.5, height - 0.5]],
+        np.float32,
+    )
+    area, inter = cv2.intersectConvexConvex(hull, frame)
+    if area <= 1e-6 or inter is None:
+        return None
+    pts = inter.reshape(-1, 2)
+    x0 = max(0, math.floor(pts[:, 0].min() + 0.5))
+    y0 = max(0, math.floor(pts[:, 1].min() + 0.5))
+    x1 = min(width, math.ceil(pts[:, 0].max() + 0.5))
+    y1 = min(height, math.ceil(pts[:, 1].max() + 0.5))
+    if x1 <= x0 or y1 <= y0:
+        return None
+    return (int(x0), int(y0), int(x1 - x0), int(y1 - y0))
+
+
+def _inset_directions(pts: np.ndarray) -> np.ndarray:
+    """Per vertex of the convex polygon ``pts`` (N, 2, in order, distinct vertices): the
+    displacement that moves every edge a unit distance inwards."""
+    e = np.roll(pts, -1, axis=0) - pts
+    length = np.maximum(np.hypot(e[:, 0], e[:, 1]), 1e-12)
+    twice_area = float(
+        np.sum(pts[:, 0] * np.roll(pts[:, 1], -1) - np.roll(pts[:, 0], -1) * pts[:, 1])
+    )
+    n = np.stack([-e[:, 1], e[:, 0]], axis=1) / length[:, None] * math.copysign(1.0, twice_area)
+    prev = np.roll(n, 1, axis=0)  # the inward normals of the edges meeting at each vertex
+    return (prev + n) / (1.0 + np.sum(prev * n, axis=1))[:, None]
+
+
+def _inset_convex(pts: np.ndarray, d: float) -> np.ndarray:
+    """The convex polygon ``pts`` (N, 2), in order, with every edge moved ``d`` inwards."""
+    e = np.roll(pts, -1, axis=0) - pts
+    pts = pts[np.hypot(e[:, 0], e[:, 1]) > 1e-9]  # drop repeated vertices
+    if len(pts) < 3:
+        return pts
+    return pts + d * _inset_directions(pts)
+
+
+def _poly(pts: np.ndarray, bgr) -> tuple:
+    """A flat part to draw: its vertices, their inset directions and its colour."""
+    pts = np.asarray(pts, dtype=np.float64)
+    return pts, _inset_directions(pts), tuple(float(v) for v in bgr)
+
+
+#: OpenCV's anti-aliased fills spill ~0.65 px beyond a polygon's edges (measured on
+#: squares and rectangles of 5-40 px); edges are moved in by that much before filling.
+_AA_SPILL_PX = 0.65
+
+
+def _fill_convex(img: np.ndarray, pts: np.ndarray, colour, *, hull: bool = True) -> None:
+    """Anti-aliased filled convex polygon (pixels ``(N, 2)``) whose coverage matches its
+    area: with ``hull``, of the points' convex hull moved in by OpenCV's spill; otherwise
+    the caller has moved the polygon in already."""
+    if hull:
+        pts = cv2.convexHull(pts.astype(np.float32)).reshape(-1, 2).astype(np.float64)
+        if len(pts) >= 3:
+            e = np.roll(pts, -1, axis=0) - pts
+            width = float(np.min(np.hypot(e[:, 0], e[:, 1])))
+            pts = _inset_convex(pts, min(_AA_SPILL_PX, 0.3 * width))
+    cv2.fillConvexPoly(img, np.round(pts * 16).astype(np.int32), colour, cv2.LINE_AA, 4)
+
+
+def _noise_tile(
+    rng: np.random.Generator, std_dn: float, frame_size: int
+) -> tuple[np.ndarray, np.ndarray]:
+    """Positive and negative parts (flat uint8) of Gaussian noise, for saturating add/subtract."""
+    n = int(frame_size * (1 + _NOISE_EXTRA))
+    noise = np.round(rng.standard_normal(n) * std_dn)
+    noise = np.clip(noise, -255, 255)
+    return np.maximum(noise, 0).astype(np.uint8), np.maximum(-noise, 0).astype(np.uint8)
+
+
+def _add_noise(frame: np.ndarray, tiles, rng: np.random.Generator) -> None:
+    """Add read noise: a random contiguous window of the precomputed noise (i.i.d. per pixel)."""
+    pos, neg = tiles
+    size = frame.size
+    start = int(rng.integers(0, pos.size - size + 1))
+    cv2.add(frame, pos[start : start + size].reshape(frame.shape), dst=frame)
+    cv2.subtract(frame, neg[start : start + size].reshape(frame.shape), dst=frame)
+
+
+def _as_vector(value, n: int, name: str) -> np.ndarray:
+    arr = np.asarray(value, dtype=np.float64).ravel()
+    if arr.shape != (n,) or not np.all(np.isfinite(arr)):
+        raise ValueError(f"{name} must be {n} finite numbers, got {value!r}")
+    return arr
+
+
+# ============================================================================ textures
+
+
+def _detail_wavelength(sea: SeaState) -> float:
+    """Wavelength (m) of the short waves in the fine layer: 15 % of the peak's, 0.3-2.5 m."""
+    return float(np.clip(0.15 * sea.peak_wavelength_m, 0.3, 2.5)) if sea.state else 2.0
+
+
+def _sea_textures(rng: np.random.Generator, world: World, sea: SeaState):
+    """Fine wave-facet layer (uint8, mean 128) and colour layer (BGRA) of the sea."""
+    sun = world.sun_direction_enu
+    sun_h = sun[:2] / max(np.linalg.norm(sun[:2]), 1e-9)
+    wd = world.wave_direction_rad
+    wave_dir = np.array([math.cos(wd), math.sin(wd)])
+
+    def band(wavelength_m: float, spread_exp: float, width: float):
+        kp = 2 * math.pi / wavelength_m
+
+        def amplitude(kx, ky):
+            kx, ky = kx.astype(np.float32), ky.astype(np.float32)
+            k = np.hypot(kx, ky) + np.float32(1e-9)
+            # cos^2s of half the angle to the wind, (1 + cos)/2 to the s; its square root.
+            half = np.clip(0.5 + 0.5 * (kx * wave_dir[0] + ky * wave_dir[1]) / k, 0, 1)
+            spread = half ** np.float32(spread_exp / 2)
+            shape = np.exp(-np.square(np.log(k / np.float32(kp)) / np.float32(width)))
+            return shape * spread * np.abs(kx * sun_h[0] + ky * sun_h[1]) / k
+
+        return amplitude
+
+    # Facet slopes towards the sun of the short wind waves (the tile holds up to ~5 m) and
+    # of the ripples on them; facets that face the bright part of the sky make ribbons.
+    lam = _detail_wavelength(sea)
+    waves = _spectral_field(rng, _DETAIL_TILE, _DETAIL_TEXEL_M, band(lam, 10.0, 0.45))
+    ripples = _spectral_field(rng, _DETAIL_TILE, _DETAIL_TEXEL_M, band(lam / 5, 3.0, 0.6))
+    z = waves + 0.6 * ripples
+    z /= z.std()
+    ribbons = 1.0 / (1.0 + np.exp(-(z - 0.8) / 0.35))
+    ribbons = (ribbons - ribbons.mean()) / ribbons.std()
+    contrast = (0.025, 0.08, 0.12, 0.15, 0.18, 0.20)[sea.state]
+    detail = np.clip(128.0 * (1.0 + contrast * ribbons) + 0.5, 0, 255).astype(np.uint8)
+
+    n = _TILE
+    patches = _spectral_field(
+        rng,
+        n,
+        _COLOUR_TEXEL_M,
+        lambda kx, ky: np.hypot(kx, ky) ** -1.5 * np.exp(-((np.hypot(kx, ky) / 1.2) ** 2)),
+    )
+    bright = _spectral_field(
+        rng,
+        n,
+        _COLOUR_TEXEL_M,
+        lambda kx, ky: np.hypot(kx, ky) ** -1.0 * np.exp(-((np.hypot(kx, ky) / 3.0) ** 2)),
+    )
+    deep = _rgb_to_bgr((26, 58, 86))
+    green = _rgb_to_bgr((38, 78, 84))
+    mix = 0.5 + 0.2 * np.tanh(patches)
+    colour = deep[None, None, :] * (1 - mix[..., None]) + green[None, None, :] * mix[..., None]
+    colour *= (1.0 + (0.03 + 0.01 * sea.state) * bright)[..., None]
+    if sea.state >= 2:  # swell shading: long waves tilt the facets towards the sun
+        k_p = (2 * math.pi / sea.peak_period_s) ** 2 / 9.81
+
+        def swell(kx, ky):
+            k = np.hypot(kx, ky) + 1e-9
+            cos_t = (kx * wave_dir[0] + ky * wave_dir[1]) / k
+            return (
+                np.exp(-(((k - k_p) / (0.3 * k_p)) ** 2))
+                * np.clip(cos_t, 0, None) ** 4
+                * np.abs(kx * sun_h[0] + ky * sun_h[1])
+            )
+
+        colour *= (1.0 + 0.02 * sea.state * _spectral_field(rng, n, _COLOUR_TEXEL_M, swell))[
+            ..., None
+        ]
+    foam = np.zeros((n, n), np.float32)
+    cover = sea.whitecap_fraction
+    if cover > 0:
+        # Whitecaps: compact patches, longer across the wind than along it.
+        along = wave_dir
+        across = np.array([-wave_dir[1], wave_dir[0]])
+
+        def caps(kx, ky):
+            ka = kx * along[0] + ky * along[1]
+            kc = kx * across[0] + ky * across[1]
+            return np.exp(-((ka * 0.45) ** 2) - (kc * 0.9) ** 2)
+
+        field = _spectral_field(rng, n, _COLOUR_TEXEL_M, caps)
+        thr = np.quantile(field, 1 - cover)
+        foam = np.clip((field - thr) / 0.25, 0, 1)
+        if sea.state >= 4:  # streaks of residual foam along the wind
+
+            def streaks(kx, ky):
+                ka = kx * along[0] + ky * along[1]
+                kc = kx * across[0] + ky * across[1]
+                return np.exp(-((ka * 3.0) ** 2) - (kc * 0.25) ** 2)
+
+            s = _spectral_field(rng, n, _COLOUR_TEXEL_M, streaks)
+            foam = np.maximum(foam, 0.35 * np.clip((s - 1.6) / 0.8, 0, 1))
+    white = _rgb_to_bgr((235, 240, 240))
+    colour = colour * (1 - foam[..., None]) + white[None, None, :] * foam[..., None]
+    bgra = np.empty((n, n, 4), np.uint8)
+    bgra[..., :3] = np.clip(colour + 0.5, 0, 255).astype(np.uint8)
+    bgra[..., 3] = 255
+    return detail, bgra
+
+
+def _grass_textures(rng: np.random.Generator, world: World):
+    """Fine grass-blade layer (uint8, mean 128) and colour layer (BGRA) with dark clumps."""
+    blades = _spectral_field(
+        rng,
+        _DETAIL_TILE,
+        _DETAIL_TEXEL_M,
+        lambda kx, ky: np.hypot(kx, ky) ** -0.5 * np.exp(-((np.hypot(kx, ky) / 120.0) ** 2)),
+    )
+    tufts = _spectral_field(
+        rng,
+        _DETAIL_TILE,
+        _DETAIL_TEXEL_M,
+        lambda kx, ky: np.exp(-(((np.hypot(kx, ky) - 15.0) / 8.0) ** 2)),
+    )
+    detail = np.clip(128.0 * (1.0 + 0.16 * blades + 0.10 * tufts), 0, 255).astype(np.uint8)
+
+    n = _TILE
+    lush = _rgb_to_bgr((72, 110, 44))
+    dry = _rgb_to_bgr((140, 134, 78))
+    dryness = _spectral_field(
+        rng,
+        n,
+        _COLOUR_TEXEL_M,
+        lambda kx, ky: np.hypot(kx, ky) ** -1.8 * np.exp(-((np.hypot(kx, ky) / 2.0) ** 2)),
+    )
+    shade = _spectral_field(
+        rng,
+        n,
+        _COLOUR_TEXEL_M,
+        lambda kx, ky: np.hypot(kx, ky) ** -1.0 * np.exp(-((np.hypot(kx, ky) / 6.0) ** 2)),
+    )
+    mix = np.clip(0.25 + 0.22 * dryness, 0, 1)
+    colour = lush[None, None, :] * (1 - mix[..., None]) + dry[None, None, :] * mix[..., None]
+    colour *= (1.0 + 0.08 * shade)[..., None]
+    # Dark clumps about the helipad's size: from high above they look like it.
+    area = (n * _COLOUR_TEXEL_M) ** 2
+    count = int(rng.poisson(world.scenario.surface.patches_per_100m2 * area / 100.0))
+    mask = np.zeros((n, n), np.uint8)
+    core = np.zeros((n, n), np.uint8)
+    ppm = 1.0 / _COLOUR_TEXEL_M
+    for _ in range(count):
+        cx, cy = rng.uniform(0, n, size=2)
+        r = rng.uniform(0.45, 0.8) * ppm
+        k = int(rng.integers(6, 11))
+        ang = np.sort(rng.uniform(0, 2 * np.pi, k))
+        rad = r * rng.uniform(0.75, 1.1, k)
+        for dx in (-n, 0, n):  # wrap around the tile's edges
+            for dy in (-n, 0, n):
+                if not (-2 * r < cx + dx < n + 2 * r and -2 * r < cy + dy < n + 2 * r):
+                    continue
+                pts = np.stack([cx + dx + rad * np.cos(ang), cy + dy + rad * np.sin(ang)], 1)
+                cv2.fillPoly(mask, [np.round(pts * 16).astype(np.int32)], 255, cv2.LINE_AA, 4)
+                if rng.uniform() < 0.6:
+                    c = (round((cx + dx) * 16), round((cy + dy) * 16))
+                    cv2.circle(core, c, round(0.3 * r * 16), 255, -1, cv2.LINE_AA, 4)
+    m = cv2.GaussianBlur(mask, (0, 0), 0.8).astype(np.float32)[..., None] / 255.0
+    c = cv2.GaussianBlur(core, (0, 0), 0.8).astype(np.float32)[..., None] / 255.0
+    dark = _rgb_to_bgr((30, 46, 22))
+    straw = _rgb_to_bgr((120, 112, 70))
+    colour = colour * (1 - m) + dark[None, None, :] * m
+    colour = colour * (1 - c) + straw[None, None, :] * c
+    bgra = np.empty((n, n, 4), np.uint8)
+    bgra[..., :3] = np.clip(colour + 0.5, 0, 255).astype(np.uint8)
+    bgra[..., 3] = 255
+    return detail, bgra
+
+
+# ============================================================================ sprites
+
+
+@dataclass
+class _Body:
+    """A drawable object on the plane through its top centre: flat convex polygons, an
+    optional sprite (centred), and the planform whose prism makes its side and shadow."""
+
+    kind: str  # "target" | "asv" | "buoy" | "debris"
+    index: int | None  # decoy index
+    polys: list  # [(polygon (N, 2) in the top's frame, BGR)], drawn in order
+    sprite: _Mip | None
+    extent_m: tuple[float, float]  # the sprite's metric size along the top's x and y
+    outline: np.ndarray | None  # (N, 2) planform, for the side and shadow; None: flat
+    side_bgr: tuple[float, float, float]
+    bound_m: float  # radius that contains the object and its shadow
+
+    def __post_init__(self):
+        # All polygons' vertices in one array, projected together each frame.
+        self.poly_pts = np.concatenate([p for p, _, _ in self.polys]) if self.polys else None
+        self.poly_dirs = np.concatenate([d for _, d, _ in self.polys]) if self.polys else None
+        ends = np.cumsum([len(p) for p, _, _ in self.polys])
+        self.poly_slices = [
+            slice(e - len(p), e) for e, (p, _, _) in zip(ends, self.polys, strict=True)
+        ]
+
+    def prism(self, centre: np.ndarray, R: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The top outline (N, 3) and the waterline (N, 3, z = 0) of the body at this pose."""
+        top = centre + (R[:, :2] @ self.outline.T).T
+        heading = math.atan2(R[1, 0], R[0, 0])
+        c, s = math.cos(heading), math.sin(heading)
+        base = np.zeros_like(top)
+        base[:, 0] = centre[0] + c * self.outline[:, 0] - s * self.outline[:, 1]
+        base[:, 1] = centre[1] + s * self.outline[:, 0] + c * self.outline[:, 1]
+        return top, base
+
+
+def _sprite_frame(length_m: float, width_m: float, ppm: float, multiple: int = 32):
+    cols = int(math.ceil(length_m * ppm / multiple) * multiple + multiple)
+    rows = int(math.ceil(width_m * ppm / multiple) * multiple + multiple)
+    return cols, rows
+
+
+def _deck_to_texel(pts_m: np.ndarray, cols: int, rows: int, ppm: float) -> np.ndarray:
+    """Deck metres (x bow, y port) -> sprite texel coordinates (col right = bow, row down = starboard)."""
+    col = ppm * (pts_m[:, 0] + cols / (2 * ppm)) - 0.5
+    row = ppm * (rows / (2 * ppm) - pts_m[:, 1]) - 0.5
+    return np.stack([col, row], axis=1)
+
+
+def _platform_design(
+    rng: np.random.Generator,
+    length_m: float,
+    width_m: float,
+    shape: str,
+    hull_rgb,
+    helipad_size_m: float | None,
+) -> tuple[list, _Mip | None, float, np.ndarray]:
+    """The deck of an ASV (or of a structure on grass) seen from above.
+
+    Returns the flat parts as convex polygons in the deck frame with their BGR colours,
+    in drawing order (the hull's edge, the deck inside its 5 cm gunwale, equipment fore
+    and aft, a hatch), the
+    helipad sprite (premultiplied BGRA mip-map drawn by :func:`helipad_pattern`, centred on
+    the deck, with a transparent margin) or None, the sprite's side in metres, and the
+    hull's planform.
+    """
+    outline = hull_outline(length_m, width_m, shape)
+    hull = _rgb_to_bgr(hull_rgb)
+    deck = hull * 0.93
+    polys = [_poly(outline, hull * 0.6), _poly(_inset_convex(outline, 0.05), deck)]
+    # Equipment fore and aft of the centre (hatches, boxes, a solar panel).
+    keep_clear = (helipad_size_m or 0.0) / 2 + 0.12
+    zones = [(keep_clear, 0.5 * length_m - 0.3 * length_m * (shape == "boat") - 0.05)]
+    zones.append((-(0.5 * length_m - 0.08), -keep_clear))
+    palette = [(55, 55, 58), (95, 48, 25), (165, 165, 160), (40, 40, 40), (60, 90, 150)]
+    for lo, hi in zones:
+        if hi - lo < 0.15:
+            continue
+        for _ in range(int(rng.integers(0, 3))):
+            w = rng.uniform(0.12, min(0.6, hi - lo))
+            h = rng.uniform(0.12, 0.7 * width_m)
+            x = rng.uniform(lo, hi - w)
+            y = rng.uniform(-0.4 * width_m, 0.4 * width_m - h)
+            box = np.array([[x, y], [x + w, y], [x + w, y + h], [x, y + h]])
+            polys.append(_poly(box, palette[int(rng.integers(len(palette)))]))
+    if helipad_size_m is None and rng.uniform() < 0.6:  # a decoy's centre: a hatch
+        side = rng.uniform(0.4, 0.8) * min(width_m, 0.4 * length_m)
+        sq = np.array([[-1, -1], [1, -1], [1, 1], [-1, 1]]) * side / 2
+        polys.append(_poly(sq, deck * 0.8))
+        polys.append(_poly(sq * 0.85, deck * 0.95))
+    if helipad_size_m is None:
+        return polys, None, 0.0, outline
+    side_px = max(32, round(_SPRITE_PPM * helipad_size_m / 32) * 32)
+    ppm = side_px / helipad_size_m
+    margin = 16  # transparent texels around the square, for anti-aliased edges
+    size = side_px + 2 * margin
+    pad = helipad_pattern(side_px).astype(np.float32)
+    bgr = np.zeros((size, size, 3), np.float32)
+    bgr[margin:-margin, margin:-margin] = (18.0 + pad * ((238.0 - 18.0) / 255.0))[..., None]
+    alpha = np.zeros((size, size), np.uint8)
+    alpha[margin:-margin, margin:-margin] = 255
+    return polys, _Mip(_premultiply(bgr, alpha), ppm, levels=6), size / ppm, outline
+
+
+def _buoy_sprite(radius_m: float, rgb, sun_enu: np.ndarray) -> tuple[_Mip, tuple[float, float]]:
+    """The top of a buoy: a disc shaded as a shallow dome lit by the sun, with a dark rim."""
+    ppm = _SPRITE_PPM
+    cols, rows = _sprite_frame(2 * radius_m, 2 * radius_m, ppm)
+    yy, xx = np.mgrid[0:rows, 0:cols].astype(np.float32)
+    x = ((xx + 0.5) - cols / 2) / (radius_m * ppm)
+    y = -((yy + 0.5) - rows / 2) / (radius_m * ppm)
+    r2 = x**2 + y**2
+    nz = np.sqrt(np.clip(1 - 0.35 * r2, 0.05, 1))
+    lambert = np.clip((0.35 * x * sun_enu[0] + 0.35 * y * sun_enu[1] + nz * sun_enu[2]), 0, 1)
+    shade = 0.45 + 0.55 * lambert / max(sun_enu[2], 0.2)
+    bgr = _rgb_to_bgr(rgb)[None, None, :] * np.clip(shade, 0, 1.15)[..., None]
+    rim = (r2 > 0.85**2) & (r2 <= 1.0)
+    bgr[rim] *= 0.6
+    alpha = np.zeros((rows, cols), np.uint8)
+    cv2.circle(
+        alpha,
+        (round((cols / 2 - 0.5) * 16), round((rows / 2 - 0.5) * 16)),
+        round(radius_m * ppm * 16),
+        255,
+        -1,
+        cv2.LINE_AA,
+        4,
+    )
+    return _Mip(_premultiply(bgr, alpha), ppm, levels=6), (cols / ppm, rows / ppm)
+
+
+def _debris_sprite(rng: np.random.Generator, radius_m: float, rgb) -> tuple[_Mip, tuple]:
+    """Floating debris: an irregular flat blob with some texture."""
+    ppm = _SPRITE_PPM
+    cols, rows = _sprite_frame(2 * radius_m, 2 * radius_m, ppm)
+    k = int(rng.integers(7, 13))
+    ang = np.sort(rng.uniform(0, 2 * np.pi, k))
+    rad = radius_m * rng.uniform(0.55, 1.0, k)
+    pts = np.stack([rad * np.cos(ang), rad * np.sin(ang)], 1)
+    alpha = np.zeros((rows, cols), np.uint8)
+    tex = _deck_to_texel(pts, cols, rows, ppm)
+    cv2.fillPoly(alpha, [np.round(tex * 16).astype(np.int32)], 255, cv2.LINE_AA, 4)
+    grain = _spectral_field(
+        rng, max(rows, cols), 1 / ppm, lambda kx, ky: np.exp(-((np.hypot(kx, ky) / 40.0) ** 2))
+    )[:rows, :cols]
+    bgr = _rgb_to_bgr(rgb)[None, None, :] * (1.0 + 0.12 * grain)[..., None]
+    return _Mip(_premultiply(bgr, alpha), ppm, levels=6), (cols / ppm, rows / ppm)
+
+
+class SceneAppearance:
+    """The textures and sprites of one world, synthesised from ``world.appearance_seed``.
+
+    Built once per world and shared by its renderers (:func:`scene_appearance`); it takes
+    about half a second and ~30 MB.
+    """
+
+    def __init__(self, world: World):
+        rng = np.random.default_rng([world.appearance_seed, 0])
+        scenario = world.scenario
+        self.is_sea = world.is_sea
+        if world.is_sea:
+            sea = world.sea
+            assert sea is not None
+            self.detail_tile, colour = _sea_textures(rng, world, sea)
+            wd = world.wave_direction_rad
+            lam = _detail_wavelength(sea)
+            c = math.sqrt(9.81 * lam / (2 * math.pi)) if sea.state > 0 else 0.2
+            self.detail_velocity = c * np.array([math.cos(wd), math.sin(wd)])
+            self.colour_velocity = 0.03 * np.asarray(scenario.wind.mean_mps, dtype=np.float64)
+        else:
+            self.detail_tile, colour = _grass_textures(rng, world)
+            self.detail_velocity = np.zeros(2)
+            self.colour_velocity = np.zeros(2)
+        self.detail = _Mip(self.detail_tile, 1 / _DETAIL_TEXEL_M, levels=7)
+        self.colour = _Mip(colour, 1 / _COLOUR_TEXEL_M, levels=6)
+        self.bodies: list[_Body] = []
+        target = scenario.target
+        sun = world.sun_direction_enu
+        shadow_len = 1.0 / math.tan(math.asin(min(1.0, sun[2])))
+        polys, sprite, side_m, outline = _platform_design(
+            rng,
+            target.length_m,
+            target.width_m,
+            world.hull_shape,
+            target.hull_color,
+            target.helipad_size_m,
+        )
+        side = tuple(float(v) for v in _rgb_to_bgr(target.hull_color) * 0.55)
+        bound = math.hypot(target.length_m, target.width_m) / 2 + target.deck_height_m * (
+            shadow_len + 1
+        )
+        self.bodies.append(
+            _Body(
+                "target",
+                None,
+                polys,
+                sprite,
+                (side_m, side_m),
+                outline,
+                side,
+                bound + 3.0,
+            )
+        )
+        for k, d in enumerate(scenario.decoys):
+            height = d.deck_height_m or 0.0
+            polys, sprite, extent = [], None, (0.0, 0.0)
+            if d.kind == "asv":
+                polys, _, _, outline = _platform_design(
+                    rng, d.length_m, d.width_m, world.hull_shape, d.hull_color, None
+                )
+                side = tuple(float(v) for v in _rgb_to_bgr(d.hull_color) * 0.55)
+                bound = math.hypot(d.length_m, d.width_m) / 2
+            elif d.kind == "buoy":
+                sprite, extent = _buoy_sprite(d.radius_m, d.color, sun)
+                angles = np.linspace(0, 2 * np.pi, 24, endpoint=False)
+                outline = d.radius_m * np.stack([np.cos(angles), np.sin(angles)], 1)
+                side = tuple(float(v) for v in _rgb_to_bgr(d.color) * 0.5)
+                bound = d.radius_m
+            else:
+                sprite, extent = _debris_sprite(rng, d.radius_m, d.color)
+                outline, side, bound = None, (0.0, 0.0, 0.0), d.radius_m
+            bound += height * (shadow_len + 1) + 3.0
+            self.bodies.append(_Body(d.kind, k, polys, sprite, extent, outline, side, bound))
+        # Sparkle of the glint: lognormal in the facet brightness, mean 1 (LUT value / 64).
+        z = (np.arange(256) - float(self.detail_tile.mean())) / max(
+            float(self.detail_tile.std()), 1e-6
+        )
+        sigma = (0.25, 0.7, 1.0, 1.0, 1.0, 1.0)[world.sea.state] if world.is_sea else 0.0
+        self.sparkle_lut = np.clip(64.0 * np.exp(sigma * z - sigma**2 / 2), 0, 255).astype(np.uint8)
+
+
+def scene_appearance(world: World) -> SceneAppearance:
+    """The world's :class:`SceneAppearance`, built on first use and kept with the world."""
+    cache = world.__dict__.setdefault("_render_cache", {})
+    if "appearance" not in cache:
+        cache["appearance"] = SceneAppearance(world)
+    return cache["appearance"]
+
+
+# ============================================================================ downward
+
+
+class DownCameraRenderer:
+    """Frames of the UAV's gimbal-stabilised nadir camera (top of the image = UAV heading).
+
+    ``shutter_s`` is the exposure time at ``exposure = 1`` (the blur length scales with
+    it); ``noise`` adds the sensor's read noise (Gaussian, 2 DN); ``glint_gain`` scales the
+    Cox-Munk glint (1 = physical: the sun's irradiance against a sea of ~65 DN). A camera
+    with lens distortion (``camera.dist``) is rendered undistorted, then remapped.
+    """
+
+    def __init__(
+        self,
+        world: World,
+        camera: PinholeCamera | None = None,
+        *,
+        shutter_s: float = 1 / 250,
+        noise: bool = True,
+        glint_gain: float = 1.0,
+    ):
+        if not isinstance(world, World):
+            raise ValueError(f"world must be a World, got {type(world).__name__}")
+        self.world = world
+        self.camera = camera if camera is not None else downward_camera()
+        if not isinstance(self.camera, PinholeCamera):
+            raise ValueError(f"camera must be a PinholeCamera, got {type(self.camera).__name__}")
+        if not (math.isfinite(shutter_s) and shutter_s >= 0):
+            raise ValueError(f"shutter_s must be a finite number >= 0, got {shutter_s!r}")
+        self.shutter_s = float(shutter_s)
+        self.noise = bool(noise)
+        self.glint_gain = float(glint_gain)
+        self.appearance = scene_appearance(world)
+        self._pad_cache: dict = {}
+        self._scratch = _Scratch()
+        self._glint_key, self._glint_last = None, None
+        cam = self.camera
+        self._noise = _noise_tile(
+            np.random.default_rng([world.appearance_seed, 1]), 2.0, cam.width * cam.height * 3
+        )
+        self._size = (int(cam.width), int(cam.height))
+        self._half = ((cam.width + 1) // 2, (cam.height + 1) // 2)
+        # Rays of a coarse grid (about every 16th pixel), at the pixel centres that
+        # cv2.resize aligns with the grid's samples when it upsamples to the full frame.
+        gw, gh = (cam.width + 15) // 16, (cam.height + 15) // 16
+        sx, sy = cam.width / gw, cam.height / gh
+        gx, gy = np.meshgrid((np.arange(gw) + 0.5) * sx - 0.5, (np.arange(gh) + 0.5) * sy - 0.5)
+        nrm = cam.undistort_points(np.stack([gx.ravel(), gy.ravel()], 1))
+        rays = np.concatenate([nrm, np.ones((len(nrm), 1))], 1)
+        self._rays = (rays / np.linalg.norm(rays, axis=1, keepdims=True)).T  # (3, N), camera
+        self._grid = (gw, gh)
+        self._distortion_map = None
+        if np.any(cam.dist):
+            # Render undistorted, then remap: each output pixel reads its undistorted position.
+            xs, ys = np.meshgrid(np.arange(cam.width), np.arange(cam.height))
+            n = cam.undistort_points(np.stack([xs.ravel(), ys.ravel()], 1))
+            u = cam.K[0, 0] * n[:, 0] + cam.K[0, 2]
+            v = cam.K[1, 1] * n[:, 1] + cam.K[1, 2]
+            m = np.stack([u, v], 1).reshape(cam.height, cam.width, 2).astype(np.float32)
+            self._distortion_map = cv2.convertMaps(m, None, cv2.CV_16SC2)
+
+    # --------------------------------------------------------------- geometry
+
+    def _pixel_to_ground(self, C: np.ndarray, yaw: float, z: float) -> np.ndarray:
+        """3x3 affine: pixel (u, v, 1) -> ENU (x, y, 1) on the horizontal plane at height z."""
+        K = self.camera.K
+        a = C[2] - z
+        s, c = math.sin(yaw), math.cos(yaw)
+        fx, fy, cx, cy = K[0, 0], K[1, 1], K[0, 2], K[1, 2]
+        return np.array(
+            [
+                [s * a / fx, -c * a / fy, C[0] - s * a * cx / fx + c * a * cy / fy],
+                [-c * a / fx, -s * a / fy, C[1] + c * a * cx / fx + s * a * cy / fy],
+                [0.0, 0.0, 1.0],
+            ]
+        )
+
+    def _project(self, R_cam: np.ndarray, C: np.ndarray, pts: np.ndarray) -> np.ndarray:
+        """Pixels (N, 2) of ENU points (N, 3), undistorted (distortion is applied last)."""
+        p = (pts - C) @ R_cam.T
+        K = self.camera.K
+        z = p[:, 2]
+        return np.stack([K[0, 0] * p[:, 0] / z + K[0, 2], K[1, 1] * p[:, 1] / z + K[1, 2]], 1)
+
+    def _texture(self, mip: _Mip, px_m: float, ground: np.ndarray, shift: np.ndarray, dsize, dst):
+        k = mip.level(1.0 / px_m)
+        tpm = mip.texels_per_m[k]
+        n = mip.levels[k].shape[0]
+        img = self._padded(mip, k, dsize)
+        pad = (img.shape[0] - n) // 2
+        # ENU -> texel: col = (x - sx) tpm - 0.5, row = -(y - sy) tpm - 0.5 (periodic).
+        T = np.array([[tpm, 0.0, -shift[0] * tpm - 0.5], [0.0, -tpm, shift[1] * tpm - 0.5]])
+        A = T @ ground
+        centre = A @ np.array([dsize[0] / 2, dsize[1] / 2, 1.0])
+        # Move the view's centre into the central period of the padded tile: the whole view
+        # then reads inside the image (OpenCV's border handling is ~4x slower).
+        A[:, 2] += pad - np.floor(centre / n) * n
+        return cv2.warpAffine(
+            img,
+            A,
+            dsize,
+            dst=dst,
+            flags=cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP,
+            borderMode=cv2.BORDER_REPLICATE,  # never reached; twice as fast as BORDER_WRAP
+        )
+
+    def _padded(self, mip: _Mip, k: int, dsize) -> np.ndarray:
+        """Mip level ``k`` of a periodic tile, wrapped out by half the view's diagonal."""
+        key = (id(mip), k, dsize)
+        if key not in self._pad_cache:
+            pad = math.ceil(_MAX_TEXELS_PER_PX * math.hypot(*dsize) / 2) + 2
+            img = mip.levels[k]
+            reps = 1 + 2 * math.ceil(pad / img.shape[0])
+            tiled = np.tile(img, (reps, reps) + (1,) * (img.ndim - 2))
+            start = (reps // 2) * img.shape[0] - pad
+            stop = start + img.shape[0] + 2 * pad
+            self._pad_cache[key] = np.ascontiguousarray(tiled[start:stop, start:stop])
+        return self._pad_cache[key]
+
+    def _glint(self, yaw_rad: float, exposure: float):
+        """The mean glint at half resolution (uint8, DN / 2) and the region where it shows,
+        or None. It depends only on the yaw (the camera is nadir): computed per 0.25 deg of
+        yaw, at most 0.6 px off at the image's edge, and kept for the next frame."""
+        sea = self.world.sea
+        if sea is None or self.glint_gain <= 0:
+            return None
+        step = math.radians(0.25)
+        key = (round((yaw_rad % (2 * math.pi)) / step), exposure)
+        if key == self._glint_key:
+            return self._glint_last
+        coarse = self._glint_coarse(nadir_rotation(key[0] * step), exposure, sea)
+        result = None
+        if coarse is not None:
+            # At half resolution, where half pixel j is full pixel 2j (cv2.pyrUp): the
+            # coarse sample k sits at full pixel (k + 0.5) W / gw - 0.5.
+            hw, hh = self._half
+            gw, gh = self._grid
+            W, H = self._size
+            sx, sy = W / gw, H / gh
+            A = np.array([[2 / sx, 0.0, 0.5 / sx - 0.5], [0.0, 2 / sy, 0.5 / sy - 0.5]])
+            g = cv2.warpAffine(
+                coarse, A, (hw, hh), flags=cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP,
+                borderMode=cv2.BORDER_REPLICATE,
+            )  # fmt: skip
+            rows = np.flatnonzero(coarse.max(axis=1))
+            cols = np.flatnonzero(coarse.max(axis=0))
+            x0, x1 = max(0, int((cols[0] - 1) * sx / 2)), min(hw, int((cols[-1] + 2) * sx / 2) + 1)
+            y0, y1 = max(0, int((rows[0] - 1) * sy / 2)), min(hh, int((rows[-1] + 2) * sy / 2) + 1)
+            result = (np.ascontiguousarray(g[y0:y1, x0:x1]), (x0, y0, x1, y1))
+        self._glint_key, self._glint_last = key, result
+        return result
+
+    def _glint_coarse(self, R_cam: np.ndarray, exposure: float, sea: SeaState):
+        """Cox-Munk mean sun glint on the coarse ray grid (uint8, DN / 2), or None if negligible."""
+        s = R_cam @ self.world.sun_direction_enu
+        v = -self._rays  # towards the camera
+        h = v + s[:, None]
+        h /= np.linalg.norm(h, axis=0, keepdims=True)
+        cos_b = np.clip(-h[2], 1e-3, 1.0)  # facet normal vs up (camera -z)
+        cos_v = np.clip(-v[2], 1e-3, 1.0)
+        cos_w = np.clip(np.sum(v * h, axis=0), 0.0, 1.0)
+        sig2 = sea.slope_variance
+        tan2 = 1.0 / cos_b**2 - 1.0
+        cos4 = cos_b**4
+        p = np.exp(-tan2 / sig2) / (math.pi * sig2 * cos4)
+        rho = 0.0209 + 0.9791 * (1.0 - cos_w) ** 5
+        # L_glint / L_sea = E_sun rho p / (4 cos_v cos^4 b) / L_sea, E_sun / L_sea ~ 143 sr.
+        dn = 65.0 * 35.7 * rho * p / (cos_v * cos4) * exposure * self.glint_gain
+        if float(dn.max()) < 4.0:
+            return None
+        gw, gh = self._grid
+        return np.clip(dn.reshape(gh, gw) / 2, 0, 255).astype(np.uint8)  # half scale: to 510 DN
+
+    # --------------------------------------------------------------- render
+
+    def render(
+        self,
+        t: float,
+        position_enu,
+        yaw_rad: float,
+        velocity_enu,
+        rng: np.random.Generator,
+        *,
+        exposure: float = 1.0,
+    ) -> tuple[np.ndarray, DownTruth]:
+        """The frame ``(H, W, 3) uint8 BGR`` seen at time ``t`` from ``position_enu`` (3,)
+        ENU m (z above the datum), image top along ``yaw_rad``, moving at ``velocity_enu``
+        (2,) or (3,) m/s; and its :class:`DownTruth`. ``rng`` draws the sensor noise;
+        ``exposure`` scales gain and shutter time (1 = nominal)."""
+        C = _as_vector(position_enu, 3, "position_enu")
+        vel = np.asarray(velocity_enu, dtype=np.float64).ravel()
+        if vel.shape not in ((2,), (3,)) or not np.all(np.isfinite(vel)):
+            raise ValueError(f"velocity_enu must be 2 or 3 finite numbers, got {velocity_enu!r}")
+        if not (math.isfinite(yaw_rad)):
+            raise ValueError(f"yaw_rad must be finite, got {yaw_rad!r}")
+        if not (math.isfinite(exposure) and exposure > 0):
+            raise ValueError(f"exposure must be a finite number > 0, got {exposure!r}")
+        world, app = self.world, self.appearance
+        if C[2] <= 0.05:  # in the water (after a crash) or in the grass: nothing to see
+            frame = np.full((self._size[1], self._size[0], 3), 12, np.uint8)
+            if self.noise:
+                _add_noise(frame, self._noise, rng)
+            decoys = (None,) * len(world.scenario.decoys)
+            return frame, DownTruth(None, 0.0, False, False, None, decoys)
+        t = float(t)
+        W, H = self._size
+        cam = self.camera
+        f = cam.focal_px
+        R_cam = nadir_rotation(yaw_rad)
+        px_m = C[2] / f  # ground sampling distance at the datum
+
+        # Surface: fine layer at full resolution times colour layer at half resolution.
+        buf = self._scratch
+        ground = self._pixel_to_ground(C, yaw_rad, 0.0)
+        detail = self._texture(
+            app.detail, px_m, ground, app.detail_velocity * t, (W, H), buf.get("d", (H, W), (H, W))
+        )
+        # Half-resolution pixel j is full-resolution pixel 2j for cv2.pyrUp.
+        half_to_full = np.array([[2.0, 0.0, 0.0], [0.0, 2.0, 0.0], [0.0, 0.0, 1.0]])
+        hw, hh = self._half
+        colour = self._texture(
+            app.colour,
+            2 * px_m,
+            ground @ half_to_full,
+            app.colour_velocity * t,
+            self._half,
+            buf.get("h4", (hh, hw, 4), (hh, hw, 4)),
+        )
+        if exposure != 1.0:
+            cv2.convertScaleAbs(colour, dst=colour, alpha=exposure)
+        # The bodies in view, and their shadows on the surface (at half resolution: soft).
+        helipad = world.helipad_pose(t)
+        visible = []
+        for body in app.bodies:
+            pose = helipad if body.kind == "target" else world.decoy_pose3d(body.index, t)
+            if self._in_view(body, pose[0], C, R_cam):
+                visible.append((body, pose))
+        glint = self._glint(yaw_rad, exposure)
+        if glint is not None:  # glitter (at half resolution), then the shadows dim it too
+            g, (x0, y0, x1, y1) = glint
+            h, w = y1 - y0, x1 - x0
+            facets = self._texture(
+                app.detail,
+                2 * px_m,
+                np.array([[1.0, 0, x0], [0, 1.0, y0], [0, 0, 1.0]]) @ ground @ half_to_full,
+                app.detail_velocity * t,
+                (w, h),
+                buf.get("hd", (h, w), (hh, hw)),
+            )
+            sparkle = cv2.LUT(facets, app.sparkle_lut, dst=facets)
+            cv2.multiply(g, sparkle, dst=sparkle, scale=2 / 64)
+            roi = colour[y0:y1, x0:x1]
+            cv2.add(
+                roi, cv2.merge([sparkle] * 4, dst=buf.get("g4", (h, w, 4), (hh, hw, 4))), dst=roi
+            )
+        self._shadows(colour, visible, C, R_cam)
+        # (BGRA: OpenCV's 4-channel paths are faster than its 3-channel ones.)
+        colour = cv2.pyrUp(colour, dst=buf.get("u4", (H, W, 4), (H, W, 4)), dstsize=(W, H))
+        colour = cv2.cvtColor(colour, cv2.COLOR_BGRA2BGR, dst=buf.get("c3", (H, W, 3), (H, W, 3)))
+        detail3 = cv2.merge([detail, detail, detail], dst=buf.get("d3", (H, W, 3), (H, W, 3)))
+        frame = np.empty((H, W, 3), np.uint8)
+        cv2.multiply(colour, detail3, dst=frame, scale=1 / 128)
+
+        # Bodies: hull side, then the top.
+        target_box = None
+        decoy_boxes: list = [None] * len(world.scenario.decoys)
+        for body, pose in visible:
+            box = self._draw_body(frame, body, *pose, C, R_cam, exposure)
+            if body.kind == "target":
+                target_box = box
+            else:
+                decoy_boxes[body.index] = box
+
+        # Motion blur over the shutter time, along the image velocity of the ground.
+        shutter = self.shutter_s * exposure
+        v_img = -(R_cam[:2, :2] @ vel[:2]) * f / C[2]
+        blur_px = float(np.hypot(*v_img)) * shutter
+        if blur_px >= 0.5:
+            frame = cv2.filter2D(frame, -1, _line_kernel(v_img * shutter))
+        if self._distortion_map is not None:
+            frame = cv2.remap(frame, *self._distortion_map, cv2.INTER_LINEAR)
+        if self.noise:
+            _add_noise(frame, self._noise, rng)
+        return frame, self._truth(helipad, C, R_cam, target_box, decoy_boxes)
+
+    def _in_view(self, body: _Body, centre, C, R_cam) -> bool:
+        """Whether the body, below the camera, has its bounding circle touching the image."""
+        depth = C[2] - centre[2]
+        if depth <= 0.05:  # at or above the camera: cannot be seen
+            return False
+        W, H = self._size
+        K = self.camera.K
+        d = centre - C
+        cx = K[0, 2] + K[0, 0] * float(R_cam[0] @ d) / depth
+        cy = K[1, 2] + K[1, 1] * float(R_cam[1] @ d) / depth
+        r = body.bound_m * self.camera.focal_px / depth
+        return -r <= cx <= W + r and -r <= cy <= H + r
+
+    def _shadows(self, colour: np.ndarray, visible, C, R_cam) -> None:
+        """Darken the half-resolution surface colour (BGRA) in the bodies' shadows, cast along
+        the sun."""
+        world = self.world
+        sun = world.sun_direction_enu
+        hh, hw = colour.shape[:2]
+        amount = round(255 * (0.3 if world.is_sea else 0.5))
+        hulls = []
+        for body, (centre, R) in visible:
+            if body.outline is None:
+                continue
+            top, base = body.prism(centre, R)
+            shadow = top - top[:, 2:3] * (sun / sun[2])[None, :]
+            px = self._project(R_cam, C, np.concatenate([shadow, base])) / 2  # pyrUp: 2j -> j
+            hulls.append(cv2.convexHull(px.astype(np.float32)).reshape(-1, 2))
+        if not hulls:
+            return
+        pts = np.concatenate(hulls)
+        x0, y0 = (max(0, int(v) - 1) for v in np.floor(pts.min(axis=0)))
+        x1, y1 = (int(v) + 2 for v in np.ceil(pts.max(axis=0)))
+        x1, y1 = min(hw, x1), min(hh, y1)
+        if x1 <= x0 or y1 <= y0:
+            return
+        h, w = y1 - y0, x1 - x0
+        mask = self._scratch.get("sh", (h, w), (hh, hw))
+        mask[:] = 0
+        for hull in hulls:
+            q = np.round((hull - [x0, y0]) * 16).astype(np.int32)
+            cv2.fillConvexPoly(mask, q, amount, lineType=cv2.LINE_AA, shift=4)
+        keep = cv2.bitwise_not(mask, dst=mask)
+        keep4 = cv2.merge([keep] * 4, dst=self._scratch.get("sh4", (h, w, 4), (hh, hw, 4)))
+        roi = colour[y0:y1, x0:x1]
+        cv2.multiply(roi, keep4, dst=roi, scale=1 / 255)
+
+    def _draw_body(self, frame, body: _Body, centre, R, C, R_cam, exposure):
+        """Draw one object in view (hull side, then its top); return its clipped box or None."""
+        W, H = self._size
+        sun = self.world.sun_direction_enu
+        # Lambert lighting of the (tilted) top: sun plus a fifth of it as skylight.
+        light = (0.2 + max(0.0, float(R[:, 2] @ sun))) / (0.2 + sun[2]) * exposure
+        silhouette = None
+        if body.outline is not None and centre[2] > 0.01:  # a flat top has no side
+            silhouette = self._project(R_cam, C, np.concatenate(body.prism(centre, R)))
+            _fill_convex(frame, silhouette, tuple(v * exposure for v in body.side_bgr))
+        if body.polys:
+            # Polygons moved in (on the deck) by OpenCV's anti-aliasing spill, ~0.65 px.
+            spill_m = _AA_SPILL_PX * (C[2] - centre[2]) / self.camera.focal_px
+            flat = body.poly_pts + spill_m * body.poly_dirs
+            px = np.round(self._project(R_cam, C, centre + flat @ R[:, :2].T) * 16).astype(np.int32)
+            for sl, (_, _, bgr) in zip(body.poly_slices, body.polys, strict=True):
+                colour = tuple(min(255.0, v * light) for v in bgr)
+                cv2.fillConvexPoly(frame, px[sl], colour, cv2.LINE_AA, 4)
+        if body.sprite is not None:
+            self._draw_sprite(frame, body, centre, R, C, R_cam, light)
+        if silhouette is None:
+            ex, ey = body.extent_m
+            corners = np.array([[-ex, -ey], [ex, -ey], [ex, ey], [-ex, ey]]) / 2
+            silhouette = self._project(R_cam, C, centre + (R[:, :2] @ corners.T).T)
+        return _clip_box(silhouette, W, H)
+
+    def _draw_sprite(self, frame, body: _Body, centre, R, C, R_cam, gain) -> None:
+        """Warp a body's sprite by the homography of its plane into its image region."""
+        W, H = self._size
+        ex, ey = body.extent_m
+        depth = C[2] - centre[2]
+        img, tpm = body.sprite.pick(self.camera.focal_px / depth)
+        rows, cols = img.shape[:2]
+        T = np.array(
+            [[1 / tpm, 0.0, 0.5 / tpm - ex / 2], [0.0, -1 / tpm, ey / 2 - 0.5 / tpm], [0, 0, 1.0]]
+        )
+        plane = np.column_stack([R[:, 0], R[:, 1], centre - C])
+        Hm = self.camera.K @ R_cam @ plane @ T
+        corners = np.array(
+            [[-0.5, -0.5], [cols - 0.5, -0.5], [cols - 0.5, rows - 0.5], [-0.5, rows - 0.5]]
+        )
+        pc = cv2.perspectiveTransform(corners.reshape(-1, 1, 2), Hm).reshape(-1, 2)
+        x0 = max(0, math.floor(pc[:, 0].min()))
+        y0 = max(0, math.floor(pc[:, 1].min()))
+        x1 = min(W, math.ceil(pc[:, 0].max()) + 1)
+        y1 = min(H, math.ceil(pc[:, 1].max()) + 1)
+        if x1 <= x0 or y1 <= y0:
+            return
+        shift = np.array([[1.0, 0, -x0], [0, 1.0, -y0], [0, 0, 1.0]])
+        warped = cv2.warpPerspective(
+            img,
+            shift @ Hm,
+            (x1 - x0, y1 - y0),
+            dst=self._scratch.get("w4", (y1 - y0, x1 - x0, 4), (H, W, 4)),
+            flags=cv2.INTER_LINEAR,
+            borderMode=cv2.BORDER_CONSTANT,
+            borderValue=(0, 0, 0, 0),
+        )
+        _blend_premultiplied(frame[y0:y1, x0:x1], warped, self._scratch, gain)
+
+    def _truth(self, helipad, C, R_cam, target_box, decoy_boxes) -> DownTruth:
+        world = self.world
+        W, H = self._size
+        centre, R = helipad
+        s = world.scenario.target.helipad_size_m
+        depth = C[2] - centre[2]
+        if depth <= 0:
+            return DownTruth(None, 0.0, False, False, target_box, tuple(decoy_boxes))
+        sq = np.array([[-1, 1], [1, 1], [1, -1], [-1, -1]], dtype=np.float64) * s / 2
+        pts = np.vstack([centre[None, :], centre + (R[:, :2] @ sq.T).T])
+        cam_pts = (pts - C) @ R_cam.T
+        px = self.camera.project(cam_pts)
+        corners = px[1:]
+        inside = (
+            (corners[:, 0] >= -0.5)
+            & (corners[:, 0] <= W - 0.5)
+            & (corners[:, 1] >= -0.5)
+            & (corners[:, 1] <= H - 0.5)
+        )
+        in_view = _clip_box(corners, W, H) is not None
+        return DownTruth(
+            helipad_center_px=(float(px[0, 0]), float(px[0, 1])),
+            helipad_radius_px=float(self.camera.focal_px * RING_OUTER * s / depth),
+            helipad_in_view=bool(in_view),
+            helipad_fully_in_view=bool(inside.all()),
+            target_box_px=target_box,
+            decoy_boxes_px=tuple(decoy_boxes),
+            helipad_corners_px=corners,
+            helipad_distance_m=float(depth),
+        )
+
+
+def _line_kernel(extent_px: np.ndarray) -> np.ndarray:
+    """A normalised, anti-aliased line kernel spanning the vector ``extent_px`` (motion blur)."""
+    length = float(np.hypot(*extent_px))
+    half = math.ceil(length / 2) + 1
+    size = 2 * half + 1
+    k = np.zeros((size, size), np.float32)
+    n = max(2, math.ceil(length * 4))
+    for a in np.linspace(-0.5, 0.5, n):
+        x, y = half + a * extent_px[0], half + a * extent_px[1]
+        x0, y0 = math.floor(x), math.floor(y)
+        fx, fy = x - x0, y - y0
+        k[y0, x0] += (1 - fx) * (1 - fy)
+        k[y0, x0 + 1] += fx * (1 - fy)
+        k[y0 + 1, x0] += (1 - fx) * fy
+        k[y0 + 1, x0 + 1] += fx * fy
+    return k / k.sum()
+
+
+# ============================================================================ upward
+
+
+def _cie_clear_sky(cos_z: np.ndarray, gamma: np.ndarray, sun_zenith: float) -> np.ndarray:
+    """Relative luminance L / L_zenith of the CIE standard clear sky (ISO 15469, type 12)."""
+    a, b, c, d, e = -1.0, -0.32, 10.0, -3.0, 0.45
+
+    def indicatrix(g):  # scattering indicatrix of the angle g from the sun
+        return 1 + c * (np.exp(d * g) - math.exp(d * math.pi / 2)) + e * np.cos(g) ** 2
+
+    def gradation(cz):  # luminance gradation with the cosine of the zenith angle
+        return 1 + a * np.exp(b / np.clip(cz, 1e-3, None))
+
+    return (indicatrix(gamma) * gradation(cos_z)) / (
+        indicatrix(np.float64(sun_zenith)) * gradation(np.float64(1.0))
+    )
+
+
+@dataclass(frozen=True)
+class _Airframe:
+    """The UAV's underside in the marker's plane (metres; x forward, y right): a dark plate
+    carrying the marker on a white quiet zone two cells wide (a sprite), six arms and six
+    motors."""
+
+    sprite: _Mip
+    extent_m: float  # side of the sprite (the plate plus a transparent margin)
+    plate_m: float  # half side of the plate
+    arms: np.ndarray  # (6, 4, 2) quads
+    motors: np.ndarray  # (6, 12, 2) polygons
+    inset: np.ndarray  # (6 * 4 + 6 * 12, 2) inset directions of the arms' and motors' vertices
+    arm_length_m: float
+    arm_width_m: float
+    motor_radius_m: float
+
+
+def _airframe(marker_size_m: float, marker_id: int, dictionary: str) -> _Airframe:
+    """The underside of the paper's hexacopter (Fig. 1) around a marker of this size."""
+    aruco_dict = cv2.aruco.getPredefinedDictionary(getattr(cv2.aruco, dictionary))
+    cells = aruco_dict.markerSize + 2
+    cell_px = 32
+    marker_px = cells * cell_px
+    ppm = marker_px / marker_size_m
+    quiet = 2 * marker_size_m / cells  # two cells of white around the marker
+    plate = marker_size_m / 2 + quiet + 0.04
+    size = int(math.ceil(2 * plate * ppm / 32) * 32) + 32  # 16 transparent texels each side
+    if (size - marker_px) % 2:
+        size += 32
+    c = (size - 1) / 2  # texel coordinate of the centre
+    alpha = np.zeros((size, size), np.uint8)
+    half = plate * ppm
+    cv2.rectangle(
+        alpha, (round((c - half + 0.5) * 16), round((c - half + 0.5) * 16)),
+        (round((c + half - 0.5) * 16), round((c + half - 0.5) * 16)), 255, -1, cv2.LINE_AA, 4,
+    )  # fmt: skip
+    bgr = np.full((size, size, 3), 22.0, np.float32)  # dark airframe
+    q0 = (size - marker_px) // 2 - 2 * cell_px
+    q1 = q0 + marker_px + 4 * cell_px
+    bgr[q0:q1, q0:q1] = 235.0  # white quiet zone
+    marker = cv2.aruco.generateImageMarker(aruco_dict, int(marker_id), cells)
+    marker = cv2.resize(marker, (marker_px, marker_px), interpolation=cv2.INTER_NEAREST)
+    m0 = (size - marker_px) // 2
+    bgr[m0 : m0 + marker_px, m0 : m0 + marker_px] = np.where(marker > 127, 235.0, 14.0)[..., None]
+    arm_len, arm_w, motor_r = max(0.45, plate + 0.2), 0.035, 0.045
+    arms, motors = [], []
+    ring = np.linspace(0, 2 * np.pi, 12, endpoint=False)
+    for k in range(6):
+        a = math.pi / 6 + k * math.pi / 3
+        d, n = np.array([math.cos(a), math.sin(a)]), np.array([-math.sin(a), math.cos(a)])
+        end = arm_len * d
+        arms.append([n * arm_w / 2, end + n * arm_w / 2, end - n * arm_w / 2, -n * arm_w / 2])
+        motors.append(end + motor_r * np.stack([np.cos(ring), np.sin(ring)], 1))
+    return _Airframe(
+        sprite=_Mip(_premultiply(bgr, alpha), ppm, levels=5),
+        extent_m=size / ppm,
+        plate_m=plate,
+        arms=np.array(arms),
+        motors=np.array(motors),
+        inset=np.concatenate([_inset_directions(np.asarray(p)) for p in arms + motors]),
+        arm_length_m=arm_len,
+        arm_width_m=arm_w,
+        motor_radius_m=motor_r,
+    )
+
+
+class UpCameraRenderer:
+    """Frames of the deck's upward fisheye camera at the helipad's centre, looking at the
+    ArUco marker under the UAV (the marker's x axis along the UAV's heading, printed face
+    down, at the UAV's position; it tilts with the UAV).
+
+    ``underside_dn`` is the brightness of the marker's white in shade (lit from below by
+    the sea and the deck), ``zenith_dn`` the clear sky at the zenith, both at
+    ``exposure = 1``; ``glare_dn`` the lens's veiling glare next to the sun.
+    """
+
+    def __init__(
+        self,
+        world: World,
+        camera: FisheyeCamera | None = None,
+        *,
+        marker_size_m: float,
+        marker_id: int = 0,
+        dictionary: str = "DICT_4X4_50",
+        noise: bool = True,
+        zenith_dn: float = 95.0,
+        underside_dn: float = 110.0,
+        glare_dn: float = 160.0,
+    ):
+        if not isinstance(world, World):
+            raise ValueError(f"world must be a World, got {type(world).__name__}")
+        self.world = world
+        self.camera = camera if camera is not None else upward_camera()
+        if not isinstance(self.camera, FisheyeCamera):
+            raise ValueError(f"camera must be a FisheyeCamera, got {type(self.camera).__name__}")
+        if not (math.isfinite(marker_size_m) and marker_size_m > 0):
+            raise ValueError(f"marker_size_m must be a finite number > 0, got {marker_size_m!r}")
+        if not isinstance(getattr(cv2.aruco, str(dictionary), None), int):
+            raise ValueError(f"dictionary must name a cv2.aruco dictionary, got {dictionary!r}")
+        n_ids = cv2.aruco.getPredefinedDictionary(getattr(cv2.aruco, dictionary)).bytesList
+        if not (0 <= int(marker_id) < n_ids.shape[0]):
+            raise ValueError(f"marker_id must be in 0..{n_ids.shape[0] - 1}, got {marker_id!r}")
+        self.marker_size_m = float(marker_size_m)
+        self.marker_id = int(marker_id)
+        self.dictionary = str(dictionary)
+        self.noise = bool(noise)
+        self.zenith_dn = float(zenith_dn)
+        self.underside_gain = float(underside_dn) / 235.0
+        self.glare_dn = float(glare_dn)
+        cam = self.camera
+        W, H = int(cam.width), int(cam.height)
+        self._size = (W, H)
+        xs, ys = np.meshgrid(np.arange(W, dtype=np.float64), np.arange(H, dtype=np.float64))
+        norm = cam.undistort_points(np.stack([xs.ravel(), ys.ravel()], 1))
+        self._norm = norm.reshape(H, W, 2).astype(np.float32)  # x/z, y/z of each pixel's ray
+        # Coarse grid of rays (about every 16th pixel) at cv2.resize's sample positions.
+        gw, gh = (W + 15) // 16, (H + 15) // 16
+        sx, sy = W / gw, H / gh
+        gx, gy = np.meshgrid((np.arange(gw) + 0.5) * sx - 0.5, (np.arange(gh) + 0.5) * sy - 0.5)
+        nrm = cam.undistort_points(np.stack([gx.ravel(), gy.ravel()], 1))
+        rays = np.concatenate([nrm, np.ones((len(nrm), 1))], 1)
+        self._rays = (rays / np.linalg.norm(rays, axis=1, keepdims=True)).T
+        self._grid = (gw, gh)
+        self.airframe = _airframe(self.marker_size_m, self.marker_id, self.dictionary)
+        self.sprite, self._extent = self.airframe.sprite, self.airframe.extent_m
+        self._noise = _noise_tile(np.random.default_rng([world.appearance_seed, 2]), 2.0, W * H * 3)
+        self._scratch = _Scratch()
+        sun = world.sun_direction_enu
+        self._sun_zenith = math.acos(min(1.0, sun[2]))
+
+    def _sky(self, R_cw: np.ndarray, exposure: float):
+        """Sky (coarse BGR uint8), the lens's veiling glare from the sun and from the sky
+        around it (coarse float DN), and the sun's direction in the camera frame."""
+        world = self.world
+        rays_w = R_cw.T @ self._rays
+        sun = world.sun_direction_enu
+        cos_g = np.clip(sun @ rays_w, -1, 1)
+        gamma = np.arccos(cos_g)
+        cos_z = rays_w[2]
+        lum = _cie_clear_sky(np.clip(cos_z, 0.0, 1.0), gamma, self._sun_zenith)
+        dn = self.zenith_dn * lum
+        # Deep blue at the zenith, whiter towards the horizon and the sun (BGR, unit luma).
+        whiten = np.clip(1.0 - cos_z, 0, 1) ** 2 * 0.6 + np.clip(lum / 6.0, 0, 1) * 0.4
+        blue = np.array([1.0, 0.66, 0.42])[:, None] / 0.63
+        tint = blue * (1 - whiten) + whiten
+        sky = dn[None, :] * tint
+        below = cos_z <= 0  # the sea and the horizon, under a tilted deck
+        sky[:, below] = np.array([[70.0], [60.0], [45.0]])
+        gw, gh = self._grid
+        sky = np.clip(sky.T.reshape(gh, gw, 3) * exposure, 0, 255).astype(np.uint8, order="C")
+        # Veiling glare, a lens's point-spread tail: from the sun's disc (a core, a wide
+        # halo and a uniform veil when it shines into the lens) and from the bright sky
+        # around it (which a UAV in front of the sun does not hide).
+        gdeg = np.degrees(gamma)
+        halo = 100.0 / (100.0 + gdeg**2)  # ~1/angle^2 beyond 10 deg
+        sun_cam = R_cw @ sun
+        from_sun = self.glare_dn * (halo + 6.0 * np.exp(-gdeg / 1.2) + 0.08 * max(0.0, sun_cam[2]))
+        from_sky = 0.35 * self.glare_dn * halo
+        return (
+            sky,
+            (from_sun.reshape(gh, gw) * exposure, from_sky.reshape(gh, gw) * exposure),
+            sun_cam,
+        )
+
+    def render(
+        self,
+        t: float,
+        uav_position_enu,
+        uav_attitude_rpy,
+        rng: np.random.Generator,
+        *,
+        occluded: bool = False,
+        exposure: float = 1.0,
+    ) -> tuple[np.ndarray, UpTruth]:
+        """The upward frame ``(H, W, 3) uint8 BGR`` at time ``t`` with the UAV's underside
+        (marker) at ``uav_position_enu`` (3,) and attitude ``(roll, pitch, yaw)`` rad
+        (:func:`~.world.rotation_rpy`); and its :class:`UpTruth`. ``occluded`` hides the
+        marker behind something (a fault); ``rng`` draws the sensor noise (and the
+        occluder's angle); ``exposure`` scales the gain (1 = nominal)."""
+        p = _as_vector(uav_position_enu, 3, "uav_position_enu")
+        rpy = _as_vector(uav_attitude_rpy, 3, "uav_attitude_rpy")
+        if not (math.isfinite(exposure) and exposure > 0):
+            raise ValueError(f"exposure must be a finite number > 0, got {exposure!r}")
+        W, H = self._size
+        cam_pos, R_deck = self.world.helipad_pose(float(t))
+        R_cw = CAM_FROM_DECK @ R_deck.T  # world -> camera
+        R_bw = rotation_rpy(*rpy)  # body -> world
+        ax = R_cw @ R_bw[:, 0]  # marker x: the UAV's heading
+        ay = R_cw @ -R_bw[:, 1]  # marker y: the UAV's right (printed face down)
+        p0 = R_cw @ (p - cam_pos)
+        s = self.marker_size_m / 2
+        uv = np.array([[-s, s], [s, s], [s, -s], [-s, -s]])
+        corners_cam = p0[None, :] + uv[:, :1] * ax[None, :] + uv[:, 1:] * ay[None, :]
+        corners_px = None
+        if np.all(corners_cam[:, 2] > 1e-3):
+            corners_px = self.camera.project(corners_cam)
+
+        sky, (from_sun, from_sky), sun_cam = self._sky(R_cw, exposure)
+        covered = p0[2] < 0.08  # sitting on the camera
+        airframe = None if covered else self._underside_map(p0, ax, ay, corners_px)
+        # The sun's own glare only when its light enters the lens.
+        sun_blocked = covered or (airframe is not None and self._hides_sun(airframe, sun_cam))
+        glare = from_sky if sun_blocked else from_sky + from_sun
+        glare = np.clip(glare, 0, 255).astype(np.uint8)
+        cv2.add(sky, cv2.merge([glare, glare, glare]), dst=sky)
+        frame = cv2.resize(sky, (W, H), interpolation=cv2.INTER_LINEAR)
+        if sun_cam[2] > 0.05:  # the sun's disc, saturated
+            sp = self.camera.project(sun_cam[None, :])[0]
+            cv2.circle(frame, (round(sp[0] * 16), round(sp[1] * 16)), 5 * 16, (255, 255, 255),
+                       -1, cv2.LINE_AA, 4)  # fmt: skip
+        if covered:
+            frame[:] = 10
+        elif airframe is not None:
+            self._draw_underside(frame, airframe, glare, exposure)
+        if occluded and corners_px is not None and not covered:
+            self._draw_occluder(frame, corners_px, rng)
+        if self.noise:
+            _add_noise(frame, self._noise, rng)
+        visible = (
+            corners_px is not None
+            and not occluded
+            and not covered
+            and bool(
+                np.all(
+                    (corners_px[:, 0] >= 0)
+                    & (corners_px[:, 0] <= W - 1)
+                    & (corners_px[:, 1] >= 0)
+                    & (corners_px[:, 1] <= H - 1)
+                )
+            )
+        )
+        return frame, UpTruth(corners_px, visible, p0)
+
+    def _underside_map(self, p0, ax, ay, corners_px):
+        """Where the underside sprite lands: (mip image, its texel maps over the image region,
+        the region (x0, y0, x1, y1), the ray -> texel homography, the plane's matrix
+        ``[ax ay p0]``), or None if out of view."""
+        W, H = self._size
+        E = self._extent
+        # Sprite plane: P(u, v) = p0 + u ax + v ay, (u, v) metres, x right / y up on the print.
+        M = np.column_stack([ax, ay, p0])  # (u, v, 1) -> camera ray (unnormalised)
+        e = E / 2
+        edge = np.linspace(-e, e, 9)
+        border = np.concatenate(
+            [
+                np.stack([edge, np.full(9, e)], 1),
+                np.stack([np.full(9, e), edge], 1),
+                np.stack([edge, np.full(9, -e)], 1),
+                np.stack([np.full(9, -e), edge], 1),
+            ]
+        )
+        pts_cam = (M @ np.column_stack([border, np.ones(len(border))]).T).T
+        # Mip level from the marker's projected size.
+        if corners_px is not None:
+            sides = np.linalg.norm(corners_px - np.roll(corners_px, 1, axis=0), axis=1)
+            px_per_m = float(sides.mean()) / self.marker_size_m
+        else:
+            px_per_m = self.camera.focal_px / max(p0[2], 1e-3)
+        img, tpm = self.sprite.pick(px_per_m)
+        # Camera ray (x/z, y/z) -> texel: inverse of (u, v) -> ray, then metres -> texels.
+        tex = np.array(
+            [[tpm, 0.0, tpm * E / 2 - 0.5], [0.0, -tpm, tpm * E / 2 - 0.5], [0.0, 0.0, 1.0]]
+        )
+        Hn = tex @ np.linalg.inv(M)
+        if np.all(pts_cam[:, 2] > 1e-3):
+            bpx = self.camera.project(pts_cam)
+            x0 = max(0, math.floor(bpx[:, 0].min()) - 2)
+            y0 = max(0, math.floor(bpx[:, 1].min()) - 2)
+            x1 = min(W, math.ceil(bpx[:, 0].max()) + 3)
+            y1 = min(H, math.ceil(bpx[:, 1].max()) + 3)
+            if x1 <= x0 or y1 <= y0:
+                return None
+            maps = cv2.perspectiveTransform(self._norm[y0:y1, x0:x1], Hn)
+        else:
+            # Part of the airframe is level with the camera: intersect each ray with the
+            # plane and drop the rays that meet it behind the camera.
+            x0, y0, x1, y1 = 0, 0, W, H
+            n = self._norm.reshape(-1, 2)
+            rays = np.column_stack([n, np.ones(len(n))])
+            normal = np.cross(ax, ay)
+            lam = (normal @ p0) / (rays @ normal)
+            q = rays * lam[:, None]
+            u = (q - p0) @ ax
+            v = (q - p0) @ ay
+            col = tpm * (u + E / 2) - 0.5
+            row = tpm * (E / 2 - v) - 0.5
+            bad = ~(lam > 0)
+            col[bad] = row[bad] = -10.0
+            maps = np.stack([col, row], 1).reshape(H, W, 2).astype(np.float32)
+        return img, maps, (x0, y0, x1, y1), Hn, M
+
+    def _hides_sun(self, airframe, sun_cam) -> bool:
+        """Whether the opaque airframe (plate, arms, motors) covers the sun's disc."""
+        M = airframe[4]
+        if sun_cam[2] <= 0:
+            return False
+        normal = np.cross(M[:, 0], M[:, 1])
+        lam = float(normal @ M[:, 2]) / float(normal @ sun_cam)
+        if lam <= 0:  # the sun's ray does not meet the underside's plane
+            return False
+        q = lam * sun_cam - M[:, 2]
+        u, v = float(q @ M[:, 0]), float(q @ M[:, 1])  # ax, ay are unit vectors
+        a = self.airframe
+        if max(abs(u), abs(v)) <= a.plate_m:
+            return True
+        for k in range(6):
+            ang = math.pi / 6 + k * math.pi / 3
+            along = u * math.cos(ang) + v * math.sin(ang)
+            across = -u * math.sin(ang) + v * math.cos(ang)
+            if 0 <= along <= a.arm_length_m and abs(across) <= a.arm_width_m / 2:
+                return True
+            if math.hypot(along - a.arm_length_m, across) <= a.motor_radius_m:
+                return True
+        return False
+
+    def _draw_underside(self, frame, airframe, glare: np.ndarray, exposure) -> None:
+        """Composite the arms and the plate, plus the lens glare over them (``glare``: coarse)."""
+        img, maps, (x0, y0, x1, y1), _, _ = airframe
+        W, H = self._size
+        h, w = y1 - y0, x1 - x0
+        buf = self._scratch
+        sprite = cv2.remap(
+            img, maps, None, cv2.INTER_LINEAR, dst=buf.get("sp", (h, w, 4), (H, W, 4)),
+            borderMode=cv2.BORDER_CONSTANT, borderValue=(0, 0, 0, 0),
+        )  # fmt: skip
+        self._draw_arms(frame, airframe[4], exposure)
+        roi = frame[y0:y1, x0:x1]
+        _blend_premultiplied(roi, sprite, buf, self.underside_gain * exposure)
+        # The glare falls on the airframe too: bilinear from the coarse grid, as cv2.resize.
+        gh, gw = glare.shape
+        A = np.array(
+            [
+                [gw / W, 0.0, (x0 + 0.5) * gw / W - 0.5],
+                [0.0, gh / H, (y0 + 0.5) * gh / H - 0.5],
+            ]
+        )
+        g = cv2.warpAffine(
+            glare, A, (w, h), dst=buf.get("gl", (h, w), (H, W)),
+            flags=cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP, borderMode=cv2.BORDER_REPLICATE,
+        )  # fmt: skip
+        alpha = cv2.extractChannel(sprite, 3, dst=buf.get("ga", (h, w), (H, W)))
+        cv2.multiply(g, alpha, dst=g, scale=1 / 255)
+        cv2.add(roi, cv2.merge([g, g, g], dst=buf.get("g3", (h, w, 3), (H, W, 3))), dst=roi)
+
+    def _draw_arms(self, frame, M, exposure) -> None:
+        """The arms and motors, dark, as polygons projected through the fisheye."""
+        a = self.airframe
+        pts = np.concatenate([a.arms.reshape(-1, 2), a.motors.reshape(-1, 2)])
+        # Moved in by OpenCV's anti-aliasing spill at the plate's scale (~0.65 px).
+        scale = self.camera.focal_px / max(float(np.linalg.norm(M[:, 2])), 1e-3)
+        pts = pts + min(_AA_SPILL_PX / scale, 0.3 * a.arm_width_m) * a.inset
+        cam = (M @ np.column_stack([pts, np.ones(len(pts))]).T).T
+        ok = cam[:, 2] > 1e-3
+        px = np.zeros((len(pts), 2))
+        if ok.any():
+            px[ok] = self.camera.project(cam[ok])
+        colour = (22.0 * self.underside_gain * exposure,) * 3
+        n_arm = a.arms.shape[1]
+        for k in range(6):
+            sl = slice(k * n_arm, (k + 1) * n_arm)
+            if ok[sl].all():
+                _fill_convex(frame, px[sl], colour, hull=False)
+        base, n_mot = 6 * n_arm, a.motors.shape[1]
+        for k in range(6):
+            sl = slice(base + k * n_mot, base + (k + 1) * n_mot)
+            if ok[sl].all():
+                _fill_convex(frame, px[sl], colour, hull=False)
+
+    def _draw_occluder(self, frame, corners_px, rng) -> None:
+        """Something between the camera and the marker (a leg, spray on the lens)."""
+        centre = corners_px.mean(axis=0)
+        span = float(np.max(np.linalg.norm(corners_px - centre, axis=1)))
+        ang = float(rng.uniform(0, math.pi))
+        d = np.array([math.cos(ang), math.sin(ang)]) * span * 1.6
+        a, b = centre - d, centre + d
+        cv2.line(frame, (round(a[0] * 16), round(a[1] * 16)), (round(b[0] * 16), round(b[1] * 16)),
+                 (48, 48, 52), max(2, round(span * 0.9)), cv2.LINE_AA, 4)  # fmt: skip
+
+
+# ============================================================================ previews
+
+
+def save_preview(
+    scenario: Scenario | str,
+    out_dir: str | Path,
+    *,
+    seed: int = 0,
+    time_s: float = 0.0,
+    altitudes_m: tuple[float, ...] = (30.0, 15.0, 4.0),
+    up_heights_m: tuple[float, ...] = (3.0, 2.0, 1.0),
+) -> list[Path]:
+    """Write PNG frames of a scenario for a look: the downward camera above the helipad at
+    each of ``altitudes_m`` (and at 30 m above each decoy), the upward camera with the UAV
+    at each of ``up_heights_m`` above it. Returns the files written."""
+    sc = load_scenario(scenario) if isinstance(scenario, str) else scenario
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    world = World(sc, np.random.default_rng(seed))
+    down = DownCameraRenderer(world)
+    up = UpCameraRenderer(
+        world,
+        marker_size_m=sc.uav.marker_size_m,
+        marker_id=sc.uav.marker_id,
+        dictionary=sc.uav.marker_dictionary,
+    )
+    rng = np.random.default_rng(seed + 1)
+    centre, _ = world.helipad_pose(time_s)
+    heading = world.target_pose(time_s).heading_rad
+    written = []
+    for a in altitudes_m:
+        pos = [centre[0] + 0.1 * a, centre[1] - 0.05 * a, centre[2] + a]
+        img, _ = down.render(time_s, pos, heading + 0.4, [0.0, 0.0, 0.0], rng)
+        written.append(out / f"down_{a:g}m.png")
+        cv2.imwrite(str(written[-1]), img)
+    for k, pose in enumerate(world.decoy_poses(time_s)):
+        img, _ = down.render(time_s, [pose.x + 3, pose.y + 2, 30.0], 0.3, [0.0, 0.0, 0.0], rng)
+        written.append(out / f"down_decoy{k}_30m.png")
+        cv2.imwrite(str(written[-1]), img)
+    for h in up_heights_m:
+        pos = [centre[0] + 0.2, centre[1] - 0.1, centre[2] + h]
+        img, _ = up.render(time_s, pos, [0.03, -0.05, heading + 0.5], rng)
+        written.append(out / f"up_{h:g}m.png")
+        cv2.imwrite(str(written[-1]), img)
+    return written
+
+
+def main(argv: list[str] | None = None) -> int:
+    """``python -m saliency_landing.sim.render --scenario quick --out DIR``: preview frames."""
+    parser = argparse.ArgumentParser(description=main.__doc__)
+    parser.add_argument("--scenario", default="quick", help="built-in name or TOML path")
+    parser.add_argument("--out", required=True, help="directory for the PNG files")
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--time", type=float, default=0.0, help="mission time, seconds")
+    args = parser.parse_args(argv)
+    for path in save_preview(args.scenario, args.out, seed=args.seed, time_s=args.time):
+        print(path)
+    return 0
+
+
+if __name__ == "__main__":  # pragma: no cover
+    raise SystemExit(main())

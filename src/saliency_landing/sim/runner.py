@@ -1,0 +1,579 @@
+"""The simulator's runner: ``Simulation.reset(seed)`` and ``step(command, dt)``.
+
+One :class:`Simulation` serves the ports a real system has (DESIGN.md): the UAV side gets
+a :class:`~..mission.messages.VehicleState` from its sensors and, when asked, a down-camera
+frame; the ASV side gets an :class:`~..mission.messages.AsvState` and, when asked, an
+up-camera frame; both talk over a lossy :class:`~.comms.Link`. The :class:`GroundTruth`
+record is for evaluation only; the controller must never see it.
+
+Randomness: ``reset(seed)`` splits ``numpy.random.SeedSequence(seed)`` into independent
+streams (:data:`STREAMS`) for the world, the wind, each vehicle's sensors, the link, the
+scripted faults, each camera's frame faults and each camera's render noise, so rendering
+an extra frame or sending an extra packet changes nothing else. Same scenario, same seed
+and same calls give bit-identical observations. There is no wall clock anywhere.
+
+A step runs in this order: dynamics (the autopilot acts on its last navigation estimate)
+-> contact/touchdown -> wind and sensor biases advance -> time advances -> sensors,
+optional renders and frame faults, truth.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from ..camera import FisheyeCamera, PinholeCamera, downward_camera, upward_camera
+from ..config import Params
+from ..mission.controller import MissionPlan
+from ..mission.messages import AsvState, AutopilotCommand, PositionReport, VehicleState
+from .comms import Link, LinkParams
+from .dynamics import (
+    ContactModel,
+    MultirotorModel,
+    MultirotorParams,
+    Touchdown,
+    WindModel,
+    rpy_from_matrix,
+)
+from .faults import FaultInjector
+from .scenario import Scenario
+from .sensors import AsvSensors, SensorParams, UavSensors
+from .world import Pose2D, World
+
+if TYPE_CHECKING:
+    from .render import DownCameraRenderer, DownTruth, UpCameraRenderer, UpTruth
+
+_MIN_CAMERA_HEIGHT_M = 0.06  # the down renderer needs the camera above the datum
+
+#: Names of the independent random streams spawned from a run's seed, in spawn order.
+STREAMS = (
+    "world",
+    "wind",
+    "uav_sensors",
+    "asv_sensors",
+    "link",
+    "faults",
+    "frame_faults_down",
+    "frame_faults_up",
+    "render_down",
+    "render_up",
+)
+
+
+@dataclass(frozen=True, eq=False)
+class GroundTruth:
+    """What really happened at ``time_s`` (for evaluation and figures, never the controller)."""
+
+    time_s: float
+    uav_position_enu: np.ndarray  #: (3,) m, centre of the UAV's underside (where the marker is)
+    uav_velocity_enu: np.ndarray  #: (3,) m/s
+    uav_attitude_rpy: np.ndarray  #: (3,) rad, R = Rz(yaw) Ry(pitch) Rx(roll), body x fwd, y left
+    target_pose: Pose2D
+    helipad_enu: np.ndarray  #: (3,) m, helipad centre incl. deck height and heave
+    decoy_poses: list[Pose2D]
+    down: DownTruth | None  #: what the down camera saw, when it rendered this step
+    up: UpTruth | None  #: what the up camera saw, when it rendered this step
+    touchdown: Touchdown | None  #: the touchdown, once it has happened
+    wind_enu: np.ndarray  #: (2,) m/s, wind acting during the last step
+    battery_fraction: float
+    armed: bool = True
+    landed: bool = True  #: resting on a surface (deck before takeoff, or after touchdown)
+    surface_below: str = "target"  #: SurfaceHit.kind under the UAV
+    height_above_surface_m: float = 0.0
+    nav_error_enu: np.ndarray | None = None  #: (3,) m, the UAV's estimate minus the truth
+    down_fault: str | None = None  #: frame fault applied to this step's down frame
+    up_fault: str | None = None
+    marker_occluded: bool = False
+
+
+@dataclass(frozen=True, eq=False)
+class UavObservation:
+    """What the UAV's controller gets: its autopilot's state and maybe a down-camera frame."""
+
+    time_s: float
+    state: VehicleState
+    frame: np.ndarray | None  #: HxWx3 uint8 BGR, None when not rendered or dropped
+
+
+@dataclass(frozen=True, eq=False)
+class AsvObservation:
+    """What the ASV's station gets: its navigation state and maybe an up-camera frame."""
+
+    time_s: float
+    state: AsvState
+    frame: np.ndarray | None
+
+
+@dataclass(frozen=True, eq=False)
+class StepOutput:
+    """One step's observations for both sides, and the truth."""
+
+    uav: UavObservation
+    asv: AsvObservation
+    truth: GroundTruth
+
+    @property
+    def time_s(self) -> float:
+        return self.truth.time_s
+
+
+class Simulation:
+    """A scenario's world, UAV, ASV, link and faults, stepped by the caller.
+
+    ``vehicle``, ``uav_sensors``, ``asv_sensors`` and ``link`` override the default
+    models' parameters. Call :meth:`reset` before :meth:`step`. :attr:`done` becomes true
+    at touchdown or when ``scenario.duration_s`` is over; stepping on is allowed (the UAV
+    stays where it came down).
+    """
+
+    def __init__(
+        self,
+        scenario: Scenario,
+        *,
+        down_camera: PinholeCamera | None = None,
+        up_camera: FisheyeCamera | None = None,
+        vehicle: MultirotorParams | None = None,
+        uav_sensors: SensorParams | None = None,
+        asv_sensors: SensorParams | None = None,
+        link: LinkParams | None = None,
+    ):
+        if not isinstance(scenario, Scenario):
+            raise ValueError(f"scenario must be a Scenario, got {type(scenario).__name__}")
+        self.scenario = scenario
+        self.down_camera = down_camera
+        self.up_camera = up_camera
+        self.vehicle_params = vehicle if vehicle is not None else MultirotorParams()
+        self.uav_sensor_params = uav_sensors if uav_sensors is not None else SensorParams()
+        self.asv_sensor_params = asv_sensors if asv_sensors is not None else SensorParams()
+        self.link_params = link if link is not None else LinkParams()
+        self.world: World | None = None
+        self.seed: int | None = None
+        self.time_s = 0.0
+        self.done = False
+        self.touchdown: Touchdown | None = None
+        self._last: StepOutput | None = None
+
+    # -- the contract --------------------------------------------------------------------
+    def reset(self, seed: int, *, render_down: bool = False, render_up: bool = False) -> StepOutput:
+        """Start a run: the UAV armed on the helipad (moving with the deck) at t = 0."""
+        if isinstance(seed, bool) or not isinstance(seed, int | np.integer) or seed < 0:
+            raise ValueError(f"seed must be an integer >= 0, got {seed!r}")
+        sc = self.scenario
+        self.seed = int(seed)
+        children = np.random.SeedSequence(self.seed).spawn(len(STREAMS))
+        rng = {name: np.random.default_rng(s) for name, s in zip(STREAMS, children, strict=True)}
+        self._rng = rng
+        self.world = World(sc, rng["world"])
+        self._faults = FaultInjector(
+            sc.faults,
+            rng["faults"],
+            frame_rngs={"down": rng["frame_faults_down"], "up": rng["frame_faults_up"]},
+        )
+        self._wind = WindModel.from_scenario(sc.wind, rng["wind"], spike=self._faults.gust_spike)
+        self._uav_sensors = UavSensors(
+            self.world.frame,
+            rng["uav_sensors"],
+            self.uav_sensor_params,
+            glitch=self._faults.gps_glitch_offset,
+        )
+        self._asv_sensors = AsvSensors(self.world.frame, rng["asv_sensors"], self.asv_sensor_params)
+        self._link = Link(sc.comms, self._faults, rng["link"], self.link_params)
+        self._model = MultirotorModel(self.vehicle_params, endurance_s=sc.duration_s)
+        self._contact = ContactModel(self.world, self.vehicle_params)
+        self._contact.start_on_helipad(self._model, 0.0)
+        self._down: DownCameraRenderer | None = None
+        self._up: UpCameraRenderer | None = None
+        self._wind_now = self._wind.velocity(0.0)
+        self.time_s = 0.0
+        self._time_carry = 0.0
+        self.done = False
+        self.touchdown = None
+        self._last = self._observe(render_down, render_up)
+        return self._last
+
+    def step(
+        self,
+        command: AutopilotCommand,
+        dt: float,
+        *,
+        render_down: bool = False,
+        render_up: bool = False,
+    ) -> StepOutput:
+        """Fly ``command`` for ``dt`` seconds; render the down/up frames only if asked.
+
+        Frames go through the scenario's frame faults (dropped frames are ``None``). There
+        is no down frame once the UAV is down in the water.
+        """
+        if self.world is None:
+            raise RuntimeError("Simulation.step() before reset(seed)")
+        if not isinstance(command, AutopilotCommand):
+            raise ValueError(f"command must be an AutopilotCommand, got {command!r}")
+        if not (isinstance(dt, int | float) and math.isfinite(dt) and dt > 0):
+            raise ValueError(f"dt must be a finite number > 0, got {dt!r}")
+        t0 = self.time_s
+        # Compensated (Kahan) sum: 18000 steps of 0.1 s end on 1800.0, not 1799.9999999997.
+        y = dt - self._time_carry
+        t1 = t0 + y
+        self._time_carry = (t1 - t0) - y
+        self._wind_now = self._wind.velocity(t0)
+        self._model.step(command, dt, self._wind_now, self._uav_sensors.nav_error_enu)
+        touchdown = self._contact.update(self._model, t0, t1)
+        if touchdown is not None and self.touchdown is None:
+            self.touchdown = touchdown
+        self._wind.advance(dt)
+        self._uav_sensors.advance(dt)
+        self._asv_sensors.advance(dt)
+        self.time_s = t1
+        if self.touchdown is not None or t1 >= self.scenario.duration_s - 1e-9:
+            self.done = True
+        self._last = self._observe(render_down, render_up)
+        return self._last
+
+    def send(self, sender: str, message) -> bool:
+        """Send ``message`` from ``"uav"`` or ``"asv"`` now, over the current true distance.
+
+        The target's ``reports_position`` applies to :class:`PositionReport`: ``"never"``
+        drops them all, ``"takeoff-only"`` lets them through only before
+        ``depart_after_s``, ``"in-range"`` leaves them to the link. False when lost.
+        """
+        if self._last is None:
+            raise RuntimeError("Simulation.send() before reset(seed)")
+        if isinstance(message, PositionReport):
+            policy = self.scenario.target.reports_position
+            if policy == "never":
+                return False
+            if policy == "takeoff-only" and self.time_s >= self.scenario.target.depart_after_s:
+                return False
+        truth = self._last.truth
+        distance = float(np.linalg.norm(truth.uav_position_enu - truth.helipad_enu))
+        return self._link.send(sender, message, self.time_s, distance)
+
+    def receive(self, receiver: str) -> list:
+        """Messages that have reached ``"uav"`` or ``"asv"`` by now, oldest first."""
+        if self._last is None:
+            raise RuntimeError("Simulation.receive() before reset(seed)")
+        return self._link.receive(receiver, self.time_s)
+
+    # -- helpers -------------------------------------------------------------------------
+    @property
+    def link(self) -> Link:
+        """The run's link (for its delivery statistics)."""
+        return self._link
+
+    @property
+    def last(self) -> StepOutput | None:
+        """The latest :class:`StepOutput` (of :meth:`reset` or :meth:`step`)."""
+        return self._last
+
+    def _renderers(self) -> tuple[DownCameraRenderer, UpCameraRenderer]:
+        # Built on first use: a dynamics-only run never pays for textures.
+        if self._down is None:
+            from .render import DownCameraRenderer, UpCameraRenderer
+
+            uav = self.scenario.uav
+            self._down = DownCameraRenderer(self.world, self.down_camera)
+            self._up = UpCameraRenderer(
+                self.world,
+                self.up_camera,
+                marker_size_m=uav.marker_size_m,
+                marker_id=uav.marker_id,
+                dictionary=uav.marker_dictionary,
+            )
+        return self._down, self._up
+
+    def _observe(self, render_down: bool, render_up: bool) -> StepOutput:
+        t = self.time_s
+        world, model, contact = self.world, self._model, self._contact
+        p, v, rpy = model.position_enu, model.velocity_enu, model.attitude_rpy
+        state = self._uav_sensors.measure(
+            t,
+            p,
+            v,
+            model.yaw_rad,
+            contact.height_above_surface_m,
+            armed=model.armed,
+            landed=model.landed,
+            battery_fraction=model.battery_fraction,
+        )
+        pose = world.target_pose(t)
+        centre, R = world.helipad_pose(t)
+        deck_roll, deck_pitch, _ = rpy_from_matrix(R)
+        asv_state = self._asv_sensors.measure(
+            t, centre[:2], pose.heading_rad, world.target_velocity(t), deck_roll, deck_pitch
+        )
+        down_frame = up_frame = None
+        down_truth = up_truth = None
+        down_fault = up_fault = None
+        occluded = self._faults.marker_occluded(t)
+        if render_down or render_up:
+            down_r, up_r = self._renderers()
+            # A UAV down in the water has its camera awash: no frame.
+            if render_down and p[2] > _MIN_CAMERA_HEIGHT_M:
+                img, down_truth = down_r.render(t, p, model.yaw_rad, v, self._rng["render_down"])
+                down_frame, fault = self._faults.apply_frame_faults("down", img)
+                down_fault = None if fault is None else fault.kind
+            if render_up:
+                img, up_truth = up_r.render(t, p, rpy, self._rng["render_up"], occluded=occluded)
+                up_frame, fault = self._faults.apply_frame_faults("up", img)
+                up_fault = None if fault is None else fault.kind
+        truth = GroundTruth(
+            time_s=t,
+            uav_position_enu=p,
+            uav_velocity_enu=v,
+            uav_attitude_rpy=rpy,
+            target_pose=pose,
+            helipad_enu=centre,
+            decoy_poses=world.decoy_poses(t),
+            down=down_truth,
+            up=up_truth,
+            touchdown=self.touchdown,
+            wind_enu=np.array(self._wind_now),
+            battery_fraction=model.battery_fraction,
+            armed=model.armed,
+            landed=model.landed,
+            surface_below=contact.surface_kind,
+            height_above_surface_m=contact.height_above_surface_m,
+            nav_error_enu=np.array(self._uav_sensors.nav_error_enu),
+            down_fault=down_fault,
+            up_fault=up_fault,
+            marker_occluded=occluded,
+        )
+        return StepOutput(
+            uav=UavObservation(t, state, down_frame),
+            asv=AsvObservation(t, asv_state, up_frame),
+            truth=truth,
+        )
+
+
+# --------------------------------------------------------------------------- missions
+# Binding the pure controller and station to the simulator at the paper's rates.
+
+CONTROL_EVERY = 3  #: the controller runs every third 30 Hz station tick (10 Hz)
+STATION_DT_S = 1.0 / 30.0
+
+
+@dataclass
+class MissionResult:
+    """Everything one simulated mission produced; ``summary`` holds the DESIGN.md keys."""
+
+    summary: dict[str, Any]
+    events: list[dict[str, Any]]
+    trajectory: dict[str, np.ndarray]
+    vantage_points: list[dict[str, Any]]
+    inspections: list[dict[str, Any]]
+    search_snapshots: list[tuple[str, dict[str, np.ndarray]]]
+    perception_snapshots: list[dict[str, Any]]
+    grid: Any = None
+
+
+def mission_plan(scenario: Scenario) -> MissionPlan:
+    """What the UAV is told before takeoff: home, its task and its budget. Never the ASV's route."""
+    return MissionPlan(
+        home_lat_deg=scenario.home.lat,
+        home_lon_deg=scenario.home.lon,
+        remote_site_enu_m=tuple(float(v) for v in scenario.uav.remote_site),
+        task_s=float(scenario.uav.task_s),
+        budget_s=float(scenario.duration_s),
+        cruise_speed_mps=float(scenario.uav.speed_mps),
+    )
+
+
+def _detector_hit(detection, truth) -> bool:
+    if detection is None or truth is None or truth.helipad_center_px is None:
+        return False
+    d = math.hypot(detection.center_px[0] - truth.helipad_center_px[0],
+                   detection.center_px[1] - truth.helipad_center_px[1])
+    return d <= 0.5 * max(truth.helipad_radius_px, 2.0)
+
+
+def _outcome(touchdown) -> tuple[str, str | None]:
+    if touchdown is None:
+        return "timeout", None
+    if touchdown.surface == "water":
+        return "crashed", "water"
+    if touchdown.surface == "ground":
+        return "crashed", None
+    return ("crashed" if touchdown.crashed else "landed"), touchdown.surface
+
+
+def run_mission(
+    scenario: Scenario,
+    *,
+    seed: int,
+    params: Params | None = None,
+    search: str | None = None,
+    progress: bool = False,
+    snapshots: bool = True,
+) -> MissionResult:
+    """Fly one mission in the simulator: controller at 10 Hz, station at 30 Hz, over the lossy link.
+
+    Returns a :class:`MissionResult` whose summary is computed from the simulator's
+    ground truth (touchdown point, what was in view), never from the controller's beliefs.
+    """
+    from ..mission.controller import MissionController, Phase
+    from ..mission.messages import AutopilotCommand
+    from ..mission.station import HelipadStation
+
+    params = params or Params()
+    wall0 = time.perf_counter()
+    down_camera, up_camera = downward_camera(), upward_camera()
+    sim = Simulation(scenario, down_camera=down_camera, up_camera=up_camera)
+    out = sim.reset(seed)
+    ctrl_rng = np.random.default_rng(np.random.SeedSequence([int(seed), 0x5EA7C4]))
+    ctrl = MissionController(mission_plan(scenario), params, camera=down_camera, rng=ctrl_rng, search=search)
+    station = HelipadStation(
+        up_camera,
+        marker_size_m=scenario.uav.marker_size_m,
+        marker_id=scenario.uav.marker_id,
+        dictionary=scenario.uav.marker_dictionary,
+    )
+    command = AutopilotCommand.hold()
+    events: list[dict[str, Any]] = []
+    traj: dict[str, list] = {"t": [], "uav": [], "target": [], "decoys": [], "phase": []}
+    detector = {"frames": 0, "hits": 0}
+    phase_mission_s: dict[str, float] = {}
+    phase_wall_s: dict[str, float] = {}
+    search_snaps: list[tuple[str, dict[str, np.ndarray]]] = []
+    percep: list[dict[str, Any]] = []
+    seen_labels: set[str] = set()
+    outcome = None
+    bar = None
+    if progress:
+        from tqdm import tqdm
+
+        bar = tqdm(total=int(scenario.duration_s), unit="sim-s", desc=scenario.name, leave=False)
+    tick = 0
+    last_phase = ctrl.phase
+    last_wall = time.perf_counter()
+    while True:
+        t = sim.time_s
+        st = station.step(t, out.asv.state, out.asv.frame, sim.receive("asv"))
+        for msg in st.messages:
+            sim.send("asv", msg)
+        if tick % CONTROL_EVERY == 0:
+            down_truth = out.truth.down
+            frame = out.uav.frame
+            c = ctrl.step(t, out.uav.state, frame, sim.receive("uav"))
+            for msg in c.messages:
+                sim.send("uav", msg)
+            command = c.command
+            for tr in c.transitions:
+                events.append({"kind": "transition", **tr.to_json()})
+                if tr.target == Phase.LOCAL_SEARCH or tr.target == Phase.PREP_DESCENT:
+                    search_snaps.append((f"t = {t:.0f} s, site {ctrl.sites_visited}",
+                                         {k: v.copy() for k, v in ctrl.search.maps.items()}))
+            for ev in c.events:
+                events.append({"kind": "event", **ev})
+            dbg = c.perception
+            if dbg.detector_ran and down_truth is not None and down_truth.helipad_fully_in_view:
+                detector["frames"] += 1
+                detector["hits"] += int(_detector_hit(dbg.detection, down_truth))
+            if snapshots and frame is not None and dbg.maps is not None:
+                label = _snapshot_label(ctrl, dbg)
+                if label and label not in seen_labels:
+                    seen_labels.add(label)
+                    percep.append({"label": label, "time_s": t, "frame": frame.copy(),
+                                   "saliency": dbg.maps.saliency.copy(), "scale": dbg.maps.scale,
+                                   "track": dbg.track, "detection": dbg.detection,
+                                   "objects": list(dbg.objects[:5]),
+                                   "altitude_m": float(out.uav.state.position_enu_m[2])})
+            tp = out.truth.target_pose
+            traj["t"].append(t)
+            traj["uav"].append(np.asarray(out.truth.uav_position_enu, dtype=np.float64).copy())
+            traj["target"].append((tp.x, tp.y, tp.heading_rad))
+            traj["decoys"].append([(d.x, d.y) for d in out.truth.decoy_poses])
+            traj["phase"].append(ctrl.phase.value)
+            if ctrl.phase == Phase.ABORT:
+                outcome = ("aborted", None)
+        now = time.perf_counter()
+        phase_wall_s[last_phase.value] = phase_wall_s.get(last_phase.value, 0.0) + now - last_wall
+        last_wall = now
+        phase_mission_s[ctrl.phase.value] = phase_mission_s.get(ctrl.phase.value, 0.0) + STATION_DT_S
+        last_phase = ctrl.phase
+        if outcome is not None:
+            break
+        render_down = command.camera_on and (tick + 1) % CONTROL_EVERY == 0
+        out = sim.step(command, STATION_DT_S, render_down=render_down,
+                       render_up=station.camera_active(t + STATION_DT_S))
+        tick += 1
+        if bar is not None and tick % 30 == 0:
+            bar.update(1)
+            bar.set_postfix_str(ctrl.phase.value)
+        if out.truth.touchdown is not None or sim.done:
+            outcome = _outcome(out.truth.touchdown)
+            break
+    if bar is not None:
+        bar.close()
+    td = out.truth.touchdown
+    summary = {
+        "scenario": scenario.name,
+        "seed": int(seed),
+        "search": ctrl.search_strategy,
+        "outcome": outcome[0],
+        "landed_on": outcome[1],
+        "landing_error_m": None if td is None or td.helipad_error_m is None else round(float(td.helipad_error_m), 4),
+        "sites_visited": ctrl.sites_visited,
+        "inspections": ctrl.inspections,
+        "time_to_find_s": None if ctrl.time_found_s is None else round(ctrl.time_found_s, 2),
+        "mission_time_s": round(float(sim.time_s), 2),
+        "wall_time_s": round(time.perf_counter() - wall0, 3),
+        "frames_processed": ctrl.frames_processed,
+        "station_frames": station.frames_processed,
+        "detector": detector,
+        "abort_reason": ctrl.abort_reason,
+        "final_phase": ctrl.phase.value,
+        "phase_time_s": {k: round(v, 1) for k, v in phase_mission_s.items()},
+        "phase_wall_s": {k: round(v, 3) for k, v in phase_wall_s.items()},
+    }
+    if td is not None:
+        summary["touchdown"] = {"time_s": round(float(td.time_s), 2),
+                                "position_enu_m": [round(float(v), 3) for v in td.position_enu],
+                                "surface": td.surface, "impact_speed_mps": round(float(td.impact_speed_mps), 3)}
+    trajectory = {
+        "t": np.asarray(traj["t"]),
+        "uav": np.asarray(traj["uav"]).reshape(-1, 3),
+        "target": np.asarray(traj["target"]).reshape(-1, 3),
+        "decoys": np.asarray(traj["decoys"], dtype=np.float64).reshape(len(traj["t"]), -1, 2),
+        "phase": np.asarray(traj["phase"]),
+    }
+    return MissionResult(
+        summary=summary,
+        events=events,
+        trajectory=trajectory,
+        vantage_points=list(ctrl.vantage_points),
+        inspections=list(ctrl.inspection_log),
+        search_snapshots=search_snaps,
+        perception_snapshots=percep,
+        grid=ctrl.grid,
+    )
+
+
+def _snapshot_label(ctrl, dbg) -> str | None:
+    """Key moments worth a figure (the paper's Figs. 2, 3, 9-11)."""
+    from ..mission.controller import Phase
+
+    phase, sub = ctrl.phase, ctrl.sub
+    if phase == Phase.TAKEOFF_LEARN:
+        if dbg.detection is not None:
+            return "takeoff: detector guides learning"
+        if dbg.track is not None and not dbg.track.lost:
+            return "takeoff: CamShift guides learning"
+    if phase == Phase.LOCAL_SEARCH and dbg.objects:
+        return f"local search: objects of interest (site {ctrl.sites_visited})" if ctrl.sites_visited <= 1 else \
+            "local search: objects of interest"
+    if phase == Phase.CLOSE_IN and sub == "phase1" and dbg.track is not None:
+        return "close-in phase 1: CamShift"
+    if phase == Phase.CLOSE_IN and dbg.detection is not None:
+        return "close-in phase 2: moment detector"
+    return None
+
+
+def run_mission_summary(
+    scenario: Scenario, *, seed: int, params: Params | None = None, search: str | None = None
+) -> dict[str, Any]:
+    """The summary of :func:`run_mission` alone (what campaigns collect)."""
+    return run_mission(scenario, seed=seed, params=params, search=search, snapshots=False).summary

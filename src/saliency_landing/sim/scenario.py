@@ -1,0 +1,613 @@
+"""Scenario files: the simulated mission's world, vehicles, link and faults (DESIGN.md schema).
+
+A scenario is a tree of frozen dataclasses built from TOML with
+:func:`saliency_landing.config.from_mapping`, so an unknown key, a wrong type or an
+out-of-range value raises :class:`~saliency_landing.errors.ScenarioError` naming the key
+path and the value (``target.speed_mps = -1.0: must be >= 0``). Every key but ``name``
+has a default. Built-in scenarios ship as package data (``data/scenarios/*.toml``).
+
+Units are SI. Angles are in degrees only in fields whose name ends in ``_deg`` (they are
+written for people); code converts them to radians where it uses them. Headings
+(``heading_deg``, ``target_drift_heading_deg``) are ENU, counter-clockwise from east,
+like every yaw in the project; ``sun_azimuth_deg`` is a compass bearing (clockwise from
+north), as in solar tables. Colours are RGB 0-255 (images are BGR). Positions are ENU
+metres from home, the helipad's position at takeoff.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import functools
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from importlib import resources
+from pathlib import Path
+from typing import Any, Literal
+
+import numpy as np
+
+from ..config import check, check_finite, check_nonnegative, check_positive, check_unit, to_dict
+from ..config import from_mapping as _from_mapping
+from ..config import read_toml as _read_toml
+from ..errors import ScenarioError
+
+_check = functools.partial(check, error=ScenarioError)
+_finite = functools.partial(check_finite, error=ScenarioError)
+_positive = functools.partial(check_positive, error=ScenarioError)
+_nonnegative = functools.partial(check_nonnegative, error=ScenarioError)
+_unit = functools.partial(check_unit, error=ScenarioError)
+
+RGB = tuple[int, int, int]
+XY = tuple[float, float]
+Interval = tuple[float, float]
+
+#: Default look of decoys that do not say otherwise.
+BUOY_COLOR: RGB = (255, 120, 0)
+DEBRIS_COLOR: RGB = (120, 100, 80)
+BUOY_HEIGHT_M = 0.6  #: height of a buoy's top above the water
+DEBRIS_HEIGHT_M = 0.05
+
+
+def _rgb(name: str, value: RGB) -> None:
+    _check(all(0 <= c <= 255 for c in value), name, value, "must be RGB values in 0..255")
+
+
+def _xy(name: str, value: XY) -> None:
+    _check(all(math.isfinite(v) for v in value), name, value, "must be finite")
+
+
+def _intervals(name: str, value: tuple[Interval, ...]) -> None:
+    for k, (start, end) in enumerate(value):
+        _check(
+            math.isfinite(start) and math.isfinite(end) and 0 <= start < end,
+            f"{name}[{k}]",
+            (start, end),
+            "must be [start_s, end_s] with 0 <= start_s < end_s",
+        )
+
+
+def _times(name: str, value: tuple[float, ...]) -> None:
+    for k, v in enumerate(value):
+        _check(math.isfinite(v) and v >= 0, f"{name}[{k}]", v, "must be a time >= 0")
+
+
+def _range(name: str, value, lo: float, hi: float) -> None:
+    if value is None:
+        return
+    a, b = value
+    _check(
+        math.isfinite(a) and math.isfinite(b) and lo <= a <= b <= hi,
+        name,
+        value,
+        f"must be [low, high] with {lo:g} <= low <= high <= {hi:g}",
+    )
+
+
+def hull_shape(surface_kind: str) -> str:
+    """The platform's planform: a pointed ``"boat"`` on the sea, a rectangular ``"box"`` on grass."""
+    return "boat" if surface_kind == "sea" else "box"
+
+
+def hull_outline(length_m: float, width_m: float, shape: str = "boat") -> np.ndarray:
+    """The hull's planform, ``(N, 2)`` metres in the platform frame (x to the bow, y to port).
+
+    A ``"boat"`` is a rectangle whose fore 30 % tapers to a blunt bow (convex hexagon);
+    a ``"box"`` is a plain rectangle (a structure on land). Vertices run counter-clockwise.
+    """
+    hl, hw = length_m / 2, width_m / 2
+    if shape == "box":
+        return np.array([[-hl, -hw], [hl, -hw], [hl, hw], [-hl, hw]], dtype=np.float64)
+    if shape != "boat":
+        raise ValueError(f"shape must be 'boat' or 'box', got {shape!r}")
+    shoulder = hl - 0.3 * length_m
+    return np.array(
+        [[-hl, -hw], [shoulder, -hw], [hl, -hw / 3], [hl, hw / 3], [shoulder, hw], [-hl, hw]],
+        dtype=np.float64,
+    )
+
+
+def _max_helipad_m(length_m: float, width_m: float, shape: str) -> float:
+    """Side of the largest centred square that fits inside :func:`hull_outline`."""
+    if shape == "box":
+        return min(length_m, width_m)
+    # Within the rectangular part (x <= shoulder = 0.2 L) and the width.
+    return min(width_m, 0.4 * length_m)
+
+
+def _circumradius(length_m: float, width_m: float) -> float:
+    return math.hypot(length_m, width_m) / 2
+
+
+# --------------------------------------------------------------------------- sections
+
+
+@dataclass(frozen=True)
+class Home:
+    """Geodetic position of the helipad at takeoff (the ENU origin), degrees."""
+
+    lat: float = 38.6606
+    lon: float = -9.2034
+
+    def __post_init__(self):
+        _finite("lat", self.lat)
+        _check(-80 <= self.lat <= 84, "lat", self.lat, "must be in [-80, 84] (the UTM domain)")
+        _finite("lon", self.lon)
+        _check(-180 <= self.lon <= 180, "lon", self.lon, "must be in [-180, 180]")
+
+
+@dataclass(frozen=True)
+class Surface:
+    """What lies under the vehicles: the sea in a sea state, or grass with patches."""
+
+    kind: Literal["sea", "grass"] = "sea"
+    sea_state: int = 2  #: 0..5 (WMO): waves, glint, whitecaps, deck motion; ignored on grass
+    sun_elevation_deg: float = 50.0  #: sun above the horizon
+    sun_azimuth_deg: float = 135.0  #: compass bearing of the sun, clockwise from north
+    patches_per_100m2: float = 1.0  #: on grass: dark clumps that look like the helipad from high up
+
+    def __post_init__(self):
+        _check(0 <= self.sea_state <= 5, "sea_state", self.sea_state, "must be in 0..5")
+        _finite("sun_elevation_deg", self.sun_elevation_deg)
+        _check(
+            5 <= self.sun_elevation_deg <= 90,
+            "sun_elevation_deg",
+            self.sun_elevation_deg,
+            "must be in [5, 90]",
+        )
+        _finite("sun_azimuth_deg", self.sun_azimuth_deg)
+        _check(
+            0 <= self.sun_azimuth_deg < 360,
+            "sun_azimuth_deg",
+            self.sun_azimuth_deg,
+            "must be in [0, 360)",
+        )
+        _nonnegative("patches_per_100m2", self.patches_per_100m2)
+        _check(
+            self.patches_per_100m2 <= 20,
+            "patches_per_100m2",
+            self.patches_per_100m2,
+            "must be <= 20",
+        )
+
+
+@dataclass(frozen=True)
+class Target:
+    """The ASV (or, on grass, the structure) that carries the helipad at its deck's centre."""
+
+    hull_color: RGB = (250, 250, 245)
+    length_m: float = 3.0
+    width_m: float = 2.0
+    helipad_size_m: float = 1.0  #: side of the black helipad square
+    deck_height_m: float = 0.5  #: deck top above the water (or ground) at rest
+    route: tuple[XY, ...] = ((0.0, 0.0),)  #: ENU waypoints; the first is home, (0, 0)
+    speed_mps: float = 0.0
+    depart_after_s: float = 0.0  #: the route is followed from this time on
+    reports_position: Literal["never", "takeoff-only", "in-range"] = "takeoff-only"
+    heading_deg: float | None = None  #: heading before departure; default along the first leg
+
+    def __post_init__(self):
+        _rgb("hull_color", self.hull_color)
+        _positive("length_m", self.length_m)
+        _positive("width_m", self.width_m)
+        _positive("helipad_size_m", self.helipad_size_m)
+        _nonnegative("deck_height_m", self.deck_height_m)
+        _check(len(self.route) >= 1, "route", self.route, "must hold at least one waypoint")
+        for k, p in enumerate(self.route):
+            _xy(f"route[{k}]", p)
+        _check(
+            self.route[0] == (0.0, 0.0),
+            "route[0]",
+            self.route[0],
+            "must be [0, 0], the helipad's position at takeoff (home)",
+        )
+        _nonnegative("speed_mps", self.speed_mps)
+        _nonnegative("depart_after_s", self.depart_after_s)
+        if self.heading_deg is not None:
+            _finite("heading_deg", self.heading_deg)
+
+
+@dataclass(frozen=True)
+class Decoy:
+    """A distractor: an ASV without helipad, a buoy (a floating cylinder) or floating debris.
+
+    Unset sizes and colours are filled in by :class:`Scenario`: an ``"asv"`` takes the
+    target's hull, a buoy is orange, 0.5 m in radius and 0.6 m high.
+    """
+
+    kind: Literal["asv", "buoy", "debris"] = "buoy"
+    position: XY = (0.0, 0.0)
+    hull_color: RGB | None = None  #: asv: default the target's
+    color: RGB | None = None  #: buoy / debris colour
+    radius_m: float = 0.5  #: buoy / debris
+    length_m: float | None = None  #: asv: default the target's
+    width_m: float | None = None
+    heading_deg: float = 0.0  #: ENU, counter-clockwise from east
+    deck_height_m: float | None = None  #: top above the water: asv deck / buoy top
+
+    def __post_init__(self):
+        _xy("position", self.position)
+        for name in ("hull_color", "color"):
+            if getattr(self, name) is not None:
+                _rgb(name, getattr(self, name))
+        _positive("radius_m", self.radius_m)
+        for name in ("length_m", "width_m"):
+            if getattr(self, name) is not None:
+                _positive(name, getattr(self, name))
+        _finite("heading_deg", self.heading_deg)
+        if self.deck_height_m is not None:
+            _nonnegative("deck_height_m", self.deck_height_m)
+
+    def footprint_radius_m(self) -> float:
+        """Radius of a circle around the decoy's planform, metres (for overlap checks)."""
+        if self.kind == "asv":
+            return _circumradius(self.length_m or 0.0, self.width_m or 0.0)
+        return self.radius_m
+
+
+@dataclass(frozen=True)
+class Uav:
+    """The UAV's task and the ArUco marker on its underside (Sec. VI)."""
+
+    remote_site: XY = (300.0, 200.0)  #: ENU metres: where its task is
+    task_s: float = 120.0  #: time spent there
+    speed_mps: float = 5.0  #: cruise speed
+    marker_size_m: float = 0.3
+    marker_id: int = 0
+    marker_dictionary: str = "DICT_4X4_50"
+
+    def __post_init__(self):
+        _xy("remote_site", self.remote_site)
+        _nonnegative("task_s", self.task_s)
+        _positive("speed_mps", self.speed_mps)
+        _positive("marker_size_m", self.marker_size_m)
+        size = _aruco_dictionary_size(self.marker_dictionary)
+        _check(
+            size is not None,
+            "marker_dictionary",
+            self.marker_dictionary,
+            "must name a cv2.aruco predefined dictionary such as 'DICT_4X4_50'",
+        )
+        _check(
+            0 <= self.marker_id < size,
+            "marker_id",
+            self.marker_id,
+            f"must be in 0..{size - 1} for {self.marker_dictionary}",
+        )
+
+
+def _aruco_dictionary_size(name: str) -> int | None:
+    import cv2
+
+    value = getattr(cv2.aruco, name, None) if name.startswith("DICT_") else None
+    if not isinstance(value, int):
+        return None
+    return int(cv2.aruco.getPredefinedDictionary(value).bytesList.shape[0])
+
+
+@dataclass(frozen=True)
+class Wind:
+    """Mean wind and gusts (Ornstein-Uhlenbeck with time constant ``gust_tau_s``)."""
+
+    mean_mps: XY = (2.0, 0.0)  #: ENU
+    gust_std_mps: float = 0.8
+    gust_tau_s: float = 2.0
+
+    def __post_init__(self):
+        _xy("mean_mps", self.mean_mps)
+        _nonnegative("gust_std_mps", self.gust_std_mps)
+        _positive("gust_tau_s", self.gust_tau_s)
+
+
+@dataclass(frozen=True)
+class Comms:
+    """The UAV-ASV link: reliable below about ``range_m``, lost far away."""
+
+    range_m: float = 100.0
+    latency_s: float = 0.1
+
+    def __post_init__(self):
+        _positive("range_m", self.range_m)
+        _nonnegative("latency_s", self.latency_s)
+
+
+@dataclass(frozen=True)
+class Faults:
+    """Scripted faults: GPS glitches, link blackouts, bad frames, gust spikes, marker occlusion."""
+
+    gps_glitch_at_s: tuple[float, ...] = ()
+    gps_glitch_m: float = 6.0
+    gps_glitch_duration_s: float = 5.0
+    blackout: tuple[Interval, ...] = ()  #: [[start_s, end_s], ...] of link blackouts
+    frame_drop_rate: float = 0.0
+    frame_corrupt_rate: float = 0.0
+    gust_spike_at_s: tuple[float, ...] = ()
+    gust_spike_mps: float = 8.0
+    marker_occlusion: tuple[Interval, ...] = ()  #: [[start_s, end_s], ...]
+
+    def __post_init__(self):
+        _times("gps_glitch_at_s", self.gps_glitch_at_s)
+        _nonnegative("gps_glitch_m", self.gps_glitch_m)
+        _positive("gps_glitch_duration_s", self.gps_glitch_duration_s)
+        _intervals("blackout", self.blackout)
+        _unit("frame_drop_rate", self.frame_drop_rate)
+        _unit("frame_corrupt_rate", self.frame_corrupt_rate)
+        _check(
+            self.frame_drop_rate + self.frame_corrupt_rate <= 1,
+            "frame_corrupt_rate",
+            self.frame_corrupt_rate,
+            f"must be <= 1 - frame_drop_rate = {1 - self.frame_drop_rate:g}",
+        )
+        _times("gust_spike_at_s", self.gust_spike_at_s)
+        _nonnegative("gust_spike_mps", self.gust_spike_mps)
+        _intervals("marker_occlusion", self.marker_occlusion)
+
+
+@dataclass(frozen=True)
+class Randomize:
+    """Ranges a campaign draws each mission from (:func:`draw_variation`); unset = keep."""
+
+    target_drift_m: Interval | None = None  #: distance the target moves from home
+    target_drift_heading_deg: Interval | None = None  #: its direction (ENU); default [0, 360]
+    wind_mean_mps: Interval | None = None  #: mean wind speed; direction uniform
+    sea_state: tuple[int, int] | None = None
+    decoys: tuple[int, int] | None = None  #: number of decoys
+
+    def __post_init__(self):
+        _range("target_drift_m", self.target_drift_m, 0.0, 2000.0)
+        _range("target_drift_heading_deg", self.target_drift_heading_deg, -360.0, 720.0)
+        _range("wind_mean_mps", self.wind_mean_mps, 0.0, 30.0)
+        _range("sea_state", self.sea_state, 0, 5)
+        _range("decoys", self.decoys, 0, 50)
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """One simulated mission (DESIGN.md "Scenario files")."""
+
+    name: str
+    description: str = ""
+    duration_s: float = 1800.0  #: mission time budget
+    home: Home = field(default_factory=Home)
+    surface: Surface = field(default_factory=Surface)
+    target: Target = field(default_factory=Target)
+    decoys: tuple[Decoy, ...] = ()
+    uav: Uav = field(default_factory=Uav)
+    wind: Wind = field(default_factory=Wind)
+    comms: Comms = field(default_factory=Comms)
+    faults: Faults = field(default_factory=Faults)
+    randomize: Randomize = field(default_factory=Randomize)
+
+    def __post_init__(self):
+        _check(bool(self.name.strip()), "name", self.name, "must not be empty")
+        _positive("duration_s", self.duration_s)
+        target = self.target
+        shape = hull_shape(self.surface.kind)
+        fit = _max_helipad_m(target.length_m, target.width_m, shape)
+        _check(
+            target.helipad_size_m <= fit + 1e-9,
+            "target.helipad_size_m",
+            target.helipad_size_m,
+            f"must fit on the deck: at most {fit:g} m on a {target.length_m:g} m x "
+            f"{target.width_m:g} m {shape}",
+        )
+        decoys = tuple(_resolve_decoy(d, target) for d in self.decoys)
+        object.__setattr__(self, "decoys", decoys)
+        r_target = _circumradius(target.length_m, target.width_m)
+        ends = [("start", target.route[0]), ("end", target.route[-1])]
+        for k, d in enumerate(decoys):
+            r = d.footprint_radius_m()
+            for which, p in ends:
+                gap = math.dist(d.position, p)
+                _check(
+                    gap >= r + r_target,
+                    f"decoys[{k}].position",
+                    d.position,
+                    f"overlaps the target at its {which} position {p} "
+                    f"({gap:.2f} m apart, must be >= {r + r_target:.2f} m)",
+                )
+            for j in range(k):
+                other = decoys[j]
+                gap = math.dist(d.position, other.position)
+                need = r + other.footprint_radius_m()
+                _check(
+                    gap >= need,
+                    f"decoys[{k}].position",
+                    d.position,
+                    f"overlaps decoys[{j}] at {other.position} "
+                    f"({gap:.2f} m apart, must be >= {need:.2f} m)",
+                )
+
+
+def _resolve_decoy(d: Decoy, target: Target) -> Decoy:
+    """Fill a decoy's unset sizes and colours from its kind and the target."""
+    if d.kind == "asv":
+        return dataclasses.replace(
+            d,
+            hull_color=d.hull_color if d.hull_color is not None else target.hull_color,
+            length_m=d.length_m if d.length_m is not None else target.length_m,
+            width_m=d.width_m if d.width_m is not None else target.width_m,
+            deck_height_m=d.deck_height_m if d.deck_height_m is not None else target.deck_height_m,
+        )
+    default_color = BUOY_COLOR if d.kind == "buoy" else DEBRIS_COLOR
+    default_height = BUOY_HEIGHT_M if d.kind == "buoy" else DEBRIS_HEIGHT_M
+    return dataclasses.replace(
+        d,
+        color=d.color if d.color is not None else default_color,
+        deck_height_m=d.deck_height_m if d.deck_height_m is not None else default_height,
+    )
+
+
+# --------------------------------------------------------------------------- loading
+
+
+def scenario_from_dict(data: Mapping[str, Any]) -> Scenario:
+    """A validated :class:`Scenario` from a nested mapping (a parsed TOML file).
+
+    Raises :class:`ScenarioError` naming the key path and value of the first problem.
+    """
+    if not isinstance(data, Mapping):
+        raise ScenarioError(f"scenario = {data!r}: must be a table")
+    if "name" not in data:
+        raise ScenarioError("name: missing (every scenario needs a name)")
+    return _from_mapping(Scenario, data, path="", error=ScenarioError)
+
+
+def _builtin_dir():
+    return resources.files("saliency_landing") / "data" / "scenarios"
+
+
+def builtin_scenarios() -> dict[str, str]:
+    """The built-in scenarios: name -> one-line description."""
+    out: dict[str, str] = {}
+    for entry in sorted(_builtin_dir().iterdir(), key=lambda e: e.name):
+        if entry.name.endswith(".toml"):
+            with resources.as_file(entry) as path:
+                data = _read_toml(path, error=ScenarioError)
+            out[entry.name[: -len(".toml")]] = str(data.get("description", "")).strip()
+    return out
+
+
+def load_scenario(name_or_path: str | Path) -> Scenario:
+    """Load a built-in scenario by name (``"quick"``) or a scenario TOML file by path.
+
+    A file's errors are prefixed with its path: ``my.toml: target.speed_mps = -1.0: ...``.
+    """
+    if not isinstance(name_or_path, str | Path):
+        raise ScenarioError(f"scenario = {name_or_path!r}: must be a name or a path")
+    text = str(name_or_path)
+    if isinstance(name_or_path, str) and "/" not in text and not text.endswith(".toml"):
+        entry = _builtin_dir() / f"{text}.toml"
+        if entry.is_file():
+            with resources.as_file(entry) as path:
+                return scenario_from_dict(_read_toml(path, error=ScenarioError))
+        if not Path(text).is_file():
+            names = ", ".join(builtin_scenarios())
+            raise ScenarioError(
+                f"scenario = {text!r}: neither a built-in scenario ({names}) nor a file"
+            )
+    path = Path(name_or_path)
+    data = _read_toml(path, error=ScenarioError)
+    try:
+        return scenario_from_dict(data)
+    except ScenarioError as exc:
+        raise ScenarioError(f"{path}: {exc}") from None
+
+
+# --------------------------------------------------------------------------- campaigns
+
+
+def _clearance_ok(position: np.ndarray, radius: float, others: list[tuple[XY, float]]) -> bool:
+    return all(math.dist(position, p) >= radius + r + 1.0 for p, r in others)
+
+
+def _random_decoy(
+    rng: np.random.Generator,
+    scenario: Scenario,
+    centre: np.ndarray,
+    spread_m: float,
+    taken: list[tuple[XY, float]],
+) -> Decoy:
+    """A decoy of a random kind at a random free spot within ``spread_m`` of ``centre``."""
+    target = scenario.target
+    kind = str(rng.choice(["asv", "buoy", "debris"], p=[0.4, 0.4, 0.2]))
+    heading = float(rng.uniform(0.0, 360.0))
+    if kind == "asv":
+        # A sister ASV: same hull, no helipad (the paper's distractor).
+        d = Decoy(kind="asv", heading_deg=round(heading, 3))
+        palette = None
+    elif kind == "buoy":
+        palette = [(255, 120, 0), (250, 210, 30), (220, 40, 30), (40, 160, 60)]
+        d = Decoy(kind="buoy", radius_m=round(float(rng.uniform(0.3, 0.8)), 3))
+    else:
+        palette = [(120, 100, 80), (200, 200, 190), (90, 90, 90), (150, 120, 60)]
+        d = Decoy(
+            kind="debris",
+            radius_m=round(float(rng.uniform(0.3, 1.0)), 3),
+            heading_deg=round(heading, 3),
+        )
+    if palette is not None:
+        d = dataclasses.replace(d, color=palette[int(rng.integers(len(palette)))])
+    d = _resolve_decoy(d, target)
+    radius = d.footprint_radius_m()
+    for _ in range(1000):
+        rho = spread_m * math.sqrt(float(rng.uniform()))
+        phi = float(rng.uniform(0.0, 2 * math.pi))
+        p = centre + rho * np.array([math.cos(phi), math.sin(phi)])
+        if _clearance_ok(p, radius, taken):
+            return dataclasses.replace(d, position=(round(float(p[0]), 3), round(float(p[1]), 3)))
+    raise ScenarioError(  # pragma: no cover - only for absurdly crowded settings
+        f"randomize.decoys = {scenario.randomize.decoys!r}: no free spot for another decoy"
+    )
+
+
+def draw_variation(scenario: Scenario, rng: np.random.Generator) -> tuple[Scenario, dict]:
+    """One campaign mission's scenario, drawn from ``scenario.randomize``.
+
+    * ``target_drift_m`` / ``target_drift_heading_deg``: the route becomes one straight
+      leg from home, that long, in that ENU direction (same speed and departure time).
+    * ``wind_mean_mps``: the mean wind's speed, in a uniformly drawn direction.
+    * ``sea_state``: an integer in the inclusive range.
+    * ``decoys``: a count in the inclusive range; the scenario's own decoys are kept in
+      order (those overlapping the drawn route's end are redrawn) and the rest are of
+      random kinds at random free spots within ``|drift| / 2 + 40 m`` of the route's middle.
+
+    Draws happen in this fixed order, so a seed gives one variation. Returns the new
+    scenario and a JSON-friendly record of what was drawn (empty when nothing is random).
+    """
+    r = scenario.randomize
+    drawn: dict[str, Any] = {}
+    target = scenario.target
+    changes: dict[str, Any] = {}
+    if r.target_drift_m is not None:
+        dist = float(rng.uniform(*r.target_drift_m))
+        lo, hi = r.target_drift_heading_deg or (0.0, 360.0)
+        heading = float(rng.uniform(lo, hi))
+        h = math.radians(heading)
+        end = (round(dist * math.cos(h), 3), round(dist * math.sin(h), 3))
+        route = ((0.0, 0.0), end) if dist > 0 else ((0.0, 0.0),)
+        target = dataclasses.replace(target, route=route)
+        changes["target"] = target
+        drawn["target_drift_m"] = round(dist, 3)
+        drawn["target_drift_heading_deg"] = round(heading % 360.0, 3)
+        drawn["target_route"] = [list(p) for p in route]
+    if r.wind_mean_mps is not None:
+        speed = float(rng.uniform(*r.wind_mean_mps))
+        phi = float(rng.uniform(0.0, 2 * math.pi))
+        mean = (round(speed * math.cos(phi), 3), round(speed * math.sin(phi), 3))
+        changes["wind"] = dataclasses.replace(scenario.wind, mean_mps=mean)
+        drawn["wind_mean_mps"] = list(mean)
+    if r.sea_state is not None:
+        state = int(rng.integers(r.sea_state[0], r.sea_state[1] + 1))
+        changes["surface"] = dataclasses.replace(scenario.surface, sea_state=state)
+        drawn["sea_state"] = state
+    if r.decoys is not None or r.target_drift_m is not None:
+        count = (
+            int(rng.integers(r.decoys[0], r.decoys[1] + 1))
+            if r.decoys is not None
+            else len(scenario.decoys)
+        )
+        start, end = np.array(target.route[0]), np.array(target.route[-1])
+        r_target = _circumradius(target.length_m, target.width_m)
+        taken: list[tuple[XY, float]] = [(tuple(start), r_target), (tuple(end), r_target)]
+        kept: list[Decoy | None] = []
+        for d in scenario.decoys[:count]:
+            if _clearance_ok(np.array(d.position), d.footprint_radius_m(), taken):
+                kept.append(d)
+                taken.append((d.position, d.footprint_radius_m()))
+            else:
+                kept.append(None)
+        centre = (start + end) / 2
+        spread = float(np.linalg.norm(end - start)) / 2 + 40.0
+        decoys: list[Decoy] = []
+        for d in kept + [None] * (count - len(kept)):
+            if d is None:
+                d = _random_decoy(rng, scenario, centre, spread, taken)
+                taken.append((d.position, d.footprint_radius_m()))
+            decoys.append(d)
+        changes["decoys"] = tuple(decoys)
+        if r.decoys is not None or decoys != list(scenario.decoys):
+            drawn["decoys"] = [to_dict(d) for d in decoys]
+    if not changes:
+        return scenario, drawn
+    return dataclasses.replace(scenario, **changes), drawn

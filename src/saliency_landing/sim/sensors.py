@@ -1,0 +1,245 @@
+"""Navigation sensors: what the autopilots report, built from the truth plus their errors.
+
+The controller and the station only ever see :class:`~..mission.messages.VehicleState`
+and :class:`~..mission.messages.AsvState` built here, never the truth.
+
+* **GPS / navigation estimate** (per horizontal axis): white noise plus a first-order
+  Gauss-Markov bias ``b <- b phi + sigma sqrt(1 - phi^2) n``, ``phi = exp(-dt / tau)``
+  (exact, so the statistics do not depend on the step), started from its stationary
+  distribution, plus the scripted glitches of :class:`~.faults.FaultInjector`.
+* **Barometric altitude** (the vertical estimate): white noise plus a Gauss-Markov drift.
+* **Range finder** (``altitude_agl_m``): distance to the surface below (deck or water) with
+  noise growing with range; beyond ``range_max_m`` the autopilot falls back to the baro
+  altitude above the datum.
+* **Compass** heading and velocity with white noise.
+Latitude/longitude come from the ENU estimate through :class:`~..geo.LocalFrame`.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..config import check_nonnegative, check_positive
+from ..geo import LocalFrame
+from ..mission.messages import AsvState, VehicleState
+from .dynamics import wrap_angle
+
+
+@dataclass(frozen=True)
+class SensorParams:
+    """Error model of one vehicle's navigation sensors (typical GNSS + baro + lidar + compass)."""
+
+    gps_noise_std_m: float = 0.1  #: m, white noise of the fused horizontal estimate, per axis
+    gps_bias_std_m: float = 0.7  #: m, stationary std of the wandering bias, per axis
+    gps_bias_tau_s: float = 300.0  #: s, correlation time of the bias
+    baro_noise_std_m: float = 0.05  #: m, white noise of the vertical estimate
+    baro_bias_std_m: float = 0.3  #: m, stationary std of the baro drift
+    baro_bias_tau_s: float = 300.0  #: s
+    velocity_noise_std_mps: float = 0.05  #: m/s, per axis
+    heading_noise_std_rad: float = math.radians(1.0)  #: rad, compass
+    attitude_noise_std_rad: float = math.radians(0.2)  #: rad, IMU roll and pitch
+    range_max_m: float = 40.0  #: m, range finder limit
+    range_noise_std_m: float = 0.02  #: m, range finder noise at zero range
+    range_noise_fraction: float = 0.005  #: extra range noise per metre of range
+
+    def __post_init__(self):
+        for name in (
+            "gps_noise_std_m",
+            "gps_bias_std_m",
+            "baro_noise_std_m",
+            "baro_bias_std_m",
+            "velocity_noise_std_mps",
+            "heading_noise_std_rad",
+            "attitude_noise_std_rad",
+            "range_noise_std_m",
+            "range_noise_fraction",
+        ):
+            check_nonnegative(name, getattr(self, name))
+        for name in ("gps_bias_tau_s", "baro_bias_tau_s", "range_max_m"):
+            check_positive(name, getattr(self, name))
+
+
+class _Navigation:
+    """Shared GPS error process of one vehicle (bias state and one Generator)."""
+
+    def __init__(self, params: SensorParams, rng: np.random.Generator, glitch=None):
+        self.params = params
+        self._rng = rng
+        self._glitch = glitch
+        b = rng.standard_normal(3)
+        self._bias = [
+            float(b[0]) * params.gps_bias_std_m,
+            float(b[1]) * params.gps_bias_std_m,
+            float(b[2]) * params.baro_bias_std_m,
+        ]
+
+    def advance(self, dt: float) -> None:
+        """Advance the bias processes by ``dt`` seconds."""
+        if not (math.isfinite(dt) and dt >= 0):
+            raise ValueError(f"dt must be a finite number >= 0, got {dt!r}")
+        prm = self.params
+        n = self._rng.standard_normal(3)
+        for k, (sigma, tau) in enumerate(
+            (
+                (prm.gps_bias_std_m, prm.gps_bias_tau_s),
+                (prm.gps_bias_std_m, prm.gps_bias_tau_s),
+                (prm.baro_bias_std_m, prm.baro_bias_tau_s),
+            )
+        ):
+            phi = math.exp(-dt / tau)
+            self._bias[k] = self._bias[k] * phi + sigma * math.sqrt(1.0 - phi * phi) * float(n[k])
+
+    @property
+    def bias_enu(self) -> np.ndarray:
+        """The current bias (3,) m, glitches excluded."""
+        return np.array(self._bias)
+
+    def sample_error(self, t: float) -> tuple[float, float, float]:
+        """One sample of the position-estimate error (east, north, up) m: bias + noise + glitch."""
+        prm = self.params
+        n = self._rng.standard_normal(3)
+        ex = self._bias[0] + prm.gps_noise_std_m * float(n[0])
+        ey = self._bias[1] + prm.gps_noise_std_m * float(n[1])
+        ez = self._bias[2] + prm.baro_noise_std_m * float(n[2])
+        if self._glitch is not None:
+            gx, gy = self._glitch(t)
+            ex += gx
+            ey += gy
+        return ex, ey, ez
+
+
+class UavSensors:
+    """The UAV autopilot's estimates: GPS/baro position, velocity, compass, range finder.
+
+    ``glitch`` maps time to a horizontal GPS jump (m), e.g. ``FaultInjector.gps_glitch_offset``.
+    Call :meth:`advance` once per step, then :meth:`measure`; :attr:`nav_error_enu` is the
+    error of the last measurement, which the autopilot's position loop acts on.
+    """
+
+    def __init__(
+        self,
+        frame: LocalFrame,
+        rng: np.random.Generator,
+        params: SensorParams | None = None,
+        *,
+        glitch=None,
+    ):
+        self.frame = frame
+        self.params = params if params is not None else SensorParams()
+        self._nav = _Navigation(self.params, rng, glitch)
+        self._rng = rng
+        self.nav_error_enu = (0.0, 0.0, 0.0)
+
+    def advance(self, dt: float) -> None:
+        """Let the sensor biases wander for ``dt`` seconds."""
+        self._nav.advance(dt)
+
+    @property
+    def bias_enu(self) -> np.ndarray:
+        return self._nav.bias_enu
+
+    def measure(
+        self,
+        t: float,
+        position_enu,
+        velocity_enu,
+        yaw_rad: float,
+        height_above_surface_m: float,
+        *,
+        armed: bool,
+        landed: bool,
+        battery_fraction: float,
+    ) -> VehicleState:
+        """The :class:`VehicleState` the autopilot reports at ``t`` for the true state given.
+
+        ``position_enu`` (3,) m and ``velocity_enu`` (3,) m/s are true; ``height_above_surface_m``
+        is the true distance from the UAV's underside to the surface below it.
+        """
+        prm = self.params
+        ex, ey, ez = self._nav.sample_error(t)
+        self.nav_error_enu = (ex, ey, ez)
+        n = self._rng.standard_normal(5)
+        x = float(position_enu[0]) + ex
+        y = float(position_enu[1]) + ey
+        z = float(position_enu[2]) + ez
+        vel = np.array(
+            [
+                float(velocity_enu[0]) + prm.velocity_noise_std_mps * float(n[0]),
+                float(velocity_enu[1]) + prm.velocity_noise_std_mps * float(n[1]),
+                float(velocity_enu[2]) + prm.velocity_noise_std_mps * float(n[2]),
+            ]
+        )
+        yaw = wrap_angle(float(yaw_rad) + prm.heading_noise_std_rad * float(n[3]))
+        d = float(height_above_surface_m)
+        if d <= prm.range_max_m:
+            sigma = prm.range_noise_std_m + prm.range_noise_fraction * max(d, 0.0)
+            agl = max(0.0, d + sigma * float(n[4]))
+        else:  # out of range: baro altitude above the datum
+            agl = z
+        lat, lon = self.frame.enu_to_latlon(x, y)
+        return VehicleState(
+            time_s=float(t),
+            position_enu_m=np.array([x, y, z]),
+            velocity_enu_mps=vel,
+            yaw_rad=yaw,
+            lat_deg=float(lat),
+            lon_deg=float(lon),
+            altitude_agl_m=agl,
+            armed=bool(armed),
+            landed=bool(landed),
+            battery_fraction=float(battery_fraction),
+        )
+
+
+class AsvSensors:
+    """The ASV's own GPS (at the helipad centre) and compass, for its :class:`AsvState`."""
+
+    def __init__(
+        self, frame: LocalFrame, rng: np.random.Generator, params: SensorParams | None = None
+    ):
+        self.frame = frame
+        self.params = params if params is not None else SensorParams()
+        self._nav = _Navigation(self.params, rng)
+        self._rng = rng
+
+    def advance(self, dt: float) -> None:
+        """Let the GPS bias wander for ``dt`` seconds."""
+        self._nav.advance(dt)
+
+    @property
+    def bias_enu(self) -> np.ndarray:
+        return self._nav.bias_enu
+
+    def measure(
+        self,
+        t: float,
+        helipad_xy,
+        heading_rad: float,
+        velocity_enu,
+        roll_rad: float = 0.0,
+        pitch_rad: float = 0.0,
+    ) -> AsvState:
+        """The :class:`AsvState` at ``t`` from the true helipad position (2,) m, heading (rad),
+        velocity (2,) m/s and deck roll/pitch (rad, deck x bow, y port, R = Rz Ry Rx)."""
+        prm = self.params
+        ex, ey, _ = self._nav.sample_error(t)
+        n = self._rng.standard_normal(5)
+        lat, lon = self.frame.enu_to_latlon(float(helipad_xy[0]) + ex, float(helipad_xy[1]) + ey)
+        vel = np.array(
+            [
+                float(velocity_enu[0]) + prm.velocity_noise_std_mps * float(n[0]),
+                float(velocity_enu[1]) + prm.velocity_noise_std_mps * float(n[1]),
+            ]
+        )
+        return AsvState(
+            time_s=float(t),
+            lat_deg=float(lat),
+            lon_deg=float(lon),
+            heading_rad=wrap_angle(float(heading_rad) + prm.heading_noise_std_rad * float(n[2])),
+            velocity_enu_mps=vel,
+            roll_rad=float(roll_rad) + prm.attitude_noise_std_rad * float(n[3]),
+            pitch_rad=float(pitch_rad) + prm.attitude_noise_std_rad * float(n[4]),
+        )

@@ -1,0 +1,373 @@
+"""The simulated world: the target ASV on its route, its deck motion, the decoys, the surface.
+
+Frames and conventions (DESIGN.md): local ENU metres with the origin at the helipad's
+position at takeoff, z up from the sea datum (or the ground); headings ENU,
+counter-clockwise from east. A platform's deck frame has x to the bow, y to port and
+z up; :func:`rotation_rpy` turns it (or a UAV's body frame, x forward, y left, z up)
+into ENU with ``R = Rz(yaw) @ Ry(pitch) @ Rx(roll)``. With that convention a positive
+roll lifts the port side and a positive pitch lowers the bow.
+
+The world is pure kinematics. Its appearance (textures, sprites) is synthesised by
+:mod:`saliency_landing.sim.render` from :attr:`World.appearance_seed`, drawn here at
+construction, so the same scenario and seed always give the same pixels while a
+dynamics-only simulation never pays for textures.
+
+Sea states follow the WMO code (0 calm-glassy ... 5 rough). For each one
+:data:`SEA_STATES` holds a representative wind speed, significant wave height and peak
+period, the deck motion of a small (3 m) ASV, the Cox-Munk mean-square wave slope that
+spreads the sun's glint, and Monahan's whitecap cover W = 3.84e-6 U^3.41.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..geo import LocalFrame
+from .scenario import Decoy, Scenario, hull_outline, hull_shape
+
+__all__ = [
+    "SEA_STATES",
+    "Pose2D",
+    "SeaState",
+    "SurfaceHit",
+    "World",
+    "hull_outline",
+    "rotation_rpy",
+    "sea_state_params",
+]
+
+
+@dataclass(frozen=True)
+class SeaState:
+    """Representative physical figures of one WMO sea state."""
+
+    state: int
+    wind_mps: float  #: wind speed 10 m above the sea
+    significant_height_m: float  #: Hs = 4 x the heave standard deviation of the waves
+    peak_period_s: float
+    roll_std_rad: float  #: deck roll of a 3 m ASV
+    pitch_std_rad: float
+
+    @property
+    def slope_variance(self) -> float:
+        """Cox & Munk (1954) mean-square surface slope for a clean sea: 0.003 + 5.12e-3 U."""
+        return 0.003 + 5.12e-3 * self.wind_mps
+
+    @property
+    def whitecap_fraction(self) -> float:
+        """Monahan & O'Muircheartaigh (1980) whitecap cover, 3.84e-6 U^3.41 (0 below 3 m/s)."""
+        return 0.0 if self.wind_mps < 3.0 else 3.84e-6 * self.wind_mps**3.41
+
+    @property
+    def heave_std_m(self) -> float:
+        """A small craft follows the waves: heave std = Hs / 4."""
+        return self.significant_height_m / 4.0
+
+    @property
+    def peak_wavelength_m(self) -> float:
+        """Deep-water wavelength of the peak period, g T^2 / (2 pi)."""
+        return 9.81 * self.peak_period_s**2 / (2 * math.pi)
+
+
+_DEG = math.pi / 180
+#: WMO sea states 0..5 (immutable).
+SEA_STATES: tuple[SeaState, ...] = (
+    SeaState(0, 0.5, 0.0, 1.0, 0.0, 0.0),
+    SeaState(1, 2.5, 0.05, 1.5, 0.5 * _DEG, 0.3 * _DEG),
+    SeaState(2, 4.5, 0.3, 3.0, 2.0 * _DEG, 1.2 * _DEG),
+    SeaState(3, 7.0, 0.9, 5.0, 4.0 * _DEG, 2.5 * _DEG),
+    SeaState(4, 9.5, 1.9, 6.5, 7.0 * _DEG, 4.5 * _DEG),
+    SeaState(5, 12.5, 3.2, 8.0, 10.0 * _DEG, 6.5 * _DEG),
+)
+
+
+def sea_state_params(state: int) -> SeaState:
+    """The :class:`SeaState` of WMO code ``state`` (0..5)."""
+    if not (isinstance(state, int | np.integer) and 0 <= state <= 5):
+        raise ValueError(f"state must be an integer in 0..5, got {state!r}")
+    return SEA_STATES[int(state)]
+
+
+def rotation_rpy(roll_rad: float, pitch_rad: float, yaw_rad: float) -> np.ndarray:
+    """Body/deck (x forward, y left, z up) -> ENU rotation ``Rz(yaw) @ Ry(pitch) @ Rx(roll)``."""
+    cr, sr = math.cos(roll_rad), math.sin(roll_rad)
+    cp, sp = math.cos(pitch_rad), math.sin(pitch_rad)
+    cy, sy = math.cos(yaw_rad), math.sin(yaw_rad)
+    return np.array(
+        [
+            [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
+            [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
+            [-sp, cp * sr, cp * cr],
+        ]
+    )
+
+
+@dataclass(frozen=True)
+class Pose2D:
+    """A horizontal pose: ENU position (m) and heading (rad, counter-clockwise from east)."""
+
+    x: float
+    y: float
+    heading_rad: float
+
+
+@dataclass(frozen=True)
+class SurfaceHit:
+    """What lies under a horizontal position.
+
+    ``kind`` is ``"target"``, ``"decoy"``, ``"water"`` or ``"ground"``; ``height_m`` is the
+    top of that surface above the datum (deck top including heave and tilt); on the
+    target, ``helipad_offset_m`` is the horizontal distance to the helipad's centre.
+    ``decoy_index`` says which decoy (index into ``scenario.decoys``).
+    """
+
+    kind: str
+    height_m: float
+    helipad_offset_m: float | None = None
+    decoy_index: int | None = None
+
+
+def _check_time(t: float) -> float:
+    if not (isinstance(t, int | float | np.floating) and math.isfinite(t)):
+        raise ValueError(f"t must be a finite number of seconds, got {t!r}")
+    return float(t)
+
+
+class _DeckMotion:
+    """Roll, pitch and heave as sums of three sinusoids with random phases (deterministic in t).
+
+    Roll rings near the hull's natural period (2.5 s); pitch and heave follow the waves'
+    peak period. The amplitudes give the sea state's standard deviations.
+    """
+
+    def __init__(self, rng: np.random.Generator, sea: SeaState | None):
+        jitter = rng.uniform(0.8, 1.25, size=(3, 3))
+        self._phase = rng.uniform(0.0, 2 * math.pi, size=(3, 3))
+        base = np.array([1 / 2.5, 1 / 1.0, 1 / 1.0])
+        if sea is not None:
+            base[1:] = 1 / sea.peak_period_s
+            std = np.array([sea.roll_std_rad, sea.pitch_std_rad, sea.heave_std_m])
+        else:
+            std = np.zeros(3)
+        self._omega = 2 * math.pi * base[:, None] * jitter  # (3 dofs, 3 components)
+        self._amp = (std * math.sqrt(2 / 3))[:, None] * np.ones((1, 3))
+        self._still = not np.any(std)
+
+    def __call__(self, t: float) -> tuple[float, float, float]:
+        if self._still:
+            return 0.0, 0.0, 0.0
+        v = np.sum(self._amp * np.sin(self._omega * t + self._phase), axis=1)
+        return float(v[0]), float(v[1]), float(v[2])
+
+
+class World:
+    """The target's route and deck motion, the decoys and the surface of one scenario.
+
+    ``rng`` is used only here, at construction: deck-motion phases and the appearance
+    seed. Everything else is a deterministic function of time.
+    """
+
+    def __init__(self, scenario: Scenario, rng: np.random.Generator):
+        if not isinstance(scenario, Scenario):
+            raise ValueError(f"scenario must be a Scenario, got {type(scenario).__name__}")
+        if not isinstance(rng, np.random.Generator):
+            raise ValueError(f"rng must be a numpy.random.Generator, got {type(rng).__name__}")
+        self.scenario = scenario
+        self.frame = LocalFrame(scenario.home.lat, scenario.home.lon)
+        surface = scenario.surface
+        self.is_sea = surface.kind == "sea"
+        self.sea = sea_state_params(surface.sea_state) if self.is_sea else None
+        self.hull_shape = hull_shape(surface.kind)
+        el, az = math.radians(surface.sun_elevation_deg), math.radians(surface.sun_azimuth_deg)
+        #: Unit ENU vector towards the sun (azimuth is a compass bearing).
+        self.sun_direction_enu = np.array(
+            [math.cos(el) * math.sin(az), math.cos(el) * math.cos(az), math.sin(el)]
+        )
+        wind = np.asarray(scenario.wind.mean_mps, dtype=np.float64)
+        #: Direction the waves travel (downwind), ENU rad; east in calm air.
+        self.wave_direction_rad = float(math.atan2(wind[1], wind[0])) if np.any(wind) else 0.0
+
+        target = scenario.target
+        self._route = np.asarray(target.route, dtype=np.float64)
+        seg = np.diff(self._route, axis=0)
+        lengths = np.hypot(seg[:, 0], seg[:, 1]) if len(seg) else np.zeros(0)
+        keep = lengths > 1e-9  # zero-length legs carry no heading
+        self._leg_start = self._route[:-1][keep]
+        self._leg_dir = (seg[keep] / lengths[keep, None]) if np.any(keep) else np.zeros((0, 2))
+        self._leg_len = lengths[keep]
+        self._leg_s0 = np.concatenate([[0.0], np.cumsum(self._leg_len)])[:-1]
+        self._leg_heading = np.arctan2(self._leg_dir[:, 1], self._leg_dir[:, 0])
+        #: Length of the target's route, metres.
+        self.route_length_m = float(self._leg_len.sum())
+        if target.heading_deg is not None:
+            self._heading0 = math.radians(target.heading_deg)
+        elif len(self._leg_heading):
+            self._heading0 = float(self._leg_heading[0])
+        else:
+            self._heading0 = 0.0
+        moving = target.speed_mps > 0 and self.route_length_m > 0
+        #: Time the target reaches its last waypoint (its departure time if it never moves).
+        self.target_arrival_s = target.depart_after_s + (
+            self.route_length_m / target.speed_mps if moving else 0.0
+        )
+        self._moving = moving
+
+        sea = self.sea if self.is_sea else None
+        self._target_motion = _DeckMotion(rng, sea)
+        self._decoy_motion = [_DeckMotion(rng, sea) for _ in scenario.decoys]
+        #: Seed of the scene's textures and sprites (see :mod:`saliency_landing.sim.render`).
+        self.appearance_seed = int(rng.integers(0, 2**63 - 1))
+        self._target_outline = hull_outline(target.length_m, target.width_m, self.hull_shape)
+        self._decoy_outline = [
+            hull_outline(d.length_m, d.width_m, self.hull_shape) if d.kind == "asv" else None
+            for d in scenario.decoys
+        ]
+
+    # ------------------------------------------------------------------ target
+
+    def _arc_length(self, t: float) -> float:
+        target = self.scenario.target
+        if not self._moving or t <= target.depart_after_s:
+            return 0.0
+        return min(self.route_length_m, target.speed_mps * (t - target.depart_after_s))
+
+    def _heading_at(self, s: float) -> float:
+        """Leg heading at arc length ``s``, blended over 1 m either side of each turn."""
+        h = self._leg_heading
+        if not self._moving:
+            return self._heading0
+        k = int(np.searchsorted(self._leg_s0, s, side="right") - 1)
+        k = min(max(k, 0), len(h) - 1)
+        heading = float(h[k])
+        for v in (k, k + 1):  # the turns at the start and end of leg k
+            if v <= 0 or v >= len(h):
+                continue
+            w = min(1.0, self._leg_len[v - 1] / 2, self._leg_len[v] / 2)
+            s_turn = self._leg_s0[v]
+            if abs(s - s_turn) < w:
+                a, b = float(h[v - 1]), float(h[v])
+                diff = (b - a + math.pi) % (2 * math.pi) - math.pi
+                heading = a + diff * (s - s_turn + w) / (2 * w)
+        return heading
+
+    def target_pose(self, t: float) -> Pose2D:
+        """The target's pose at time ``t`` (s): at home until ``depart_after_s``, then along
+        the route at ``speed_mps``, holding at the last waypoint."""
+        t = _check_time(t)
+        s = self._arc_length(t)
+        if not self._moving:
+            x, y = self._route[0]
+            return Pose2D(float(x), float(y), self._heading0)
+        k = int(np.searchsorted(self._leg_s0, s, side="right") - 1)
+        k = min(max(k, 0), len(self._leg_len) - 1)
+        p = self._leg_start[k] + self._leg_dir[k] * (s - self._leg_s0[k])
+        return Pose2D(float(p[0]), float(p[1]), self._heading_at(s))
+
+    def target_velocity(self, t: float) -> np.ndarray:
+        """The target's ENU ground velocity ``(2,)`` m/s at time ``t``."""
+        t = _check_time(t)
+        target = self.scenario.target
+        if not self._moving or t <= target.depart_after_s or t >= self.target_arrival_s:
+            return np.zeros(2)
+        s = self._arc_length(t)
+        k = int(np.searchsorted(self._leg_s0, s, side="right") - 1)
+        k = min(max(k, 0), len(self._leg_len) - 1)
+        return target.speed_mps * self._leg_dir[k].copy()
+
+    def deck_motion(self, t: float) -> tuple[float, float, float]:
+        """The target deck's roll and pitch (rad) and heave (m) at ``t``; zero on grass and
+        in sea state 0, growing with the sea state."""
+        return self._target_motion(_check_time(t))
+
+    def helipad_pose(self, t: float) -> tuple[np.ndarray, np.ndarray]:
+        """The helipad's centre ``(3,)`` ENU m (deck height + heave) and the deck -> ENU
+        rotation ``(3, 3)`` (roll, pitch, heading) at ``t``. The deck camera sits there."""
+        pose = self.target_pose(t)
+        roll, pitch, heave = self.deck_motion(t)
+        centre = np.array([pose.x, pose.y, self.scenario.target.deck_height_m + heave])
+        return centre, rotation_rpy(roll, pitch, pose.heading_rad)
+
+    # ------------------------------------------------------------------ decoys
+
+    def decoy_poses(self, t: float) -> list[Pose2D]:
+        """Horizontal poses of the decoys (moored or drifting in place: constant in time)."""
+        _check_time(t)
+        return [
+            Pose2D(float(d.position[0]), float(d.position[1]), math.radians(d.heading_deg))
+            for d in self.scenario.decoys
+        ]
+
+    def decoy_pose3d(self, index: int, t: float) -> tuple[np.ndarray, np.ndarray]:
+        """Decoy ``index``'s top centre ``(3,)`` ENU m and its rotation ``(3, 3)`` at ``t``.
+
+        ASVs and buoys roll, pitch and heave like the target; debris lies flat.
+        """
+        d = self._decoy(index)
+        roll, pitch, heave = self._decoy_motion[index](_check_time(t))
+        if d.kind == "debris":
+            roll = pitch = 0.0
+        centre = np.array([d.position[0], d.position[1], (d.deck_height_m or 0.0) + heave])
+        return centre, rotation_rpy(roll, pitch, math.radians(d.heading_deg))
+
+    def _decoy(self, index: int) -> Decoy:
+        n = len(self.scenario.decoys)
+        if not (isinstance(index, int | np.integer) and 0 <= index < n):
+            raise ValueError(f"index must be a decoy index in 0..{n - 1}, got {index!r}")
+        return self.scenario.decoys[int(index)]
+
+    def target_outline(self) -> np.ndarray:
+        """The target's hull planform ``(N, 2)`` in its deck frame (see :func:`hull_outline`)."""
+        return self._target_outline.copy()
+
+    def decoy_outline(self, index: int) -> np.ndarray | None:
+        """An ASV decoy's planform ``(N, 2)`` in its deck frame; ``None`` for buoys and debris."""
+        self._decoy(index)
+        out = self._decoy_outline[int(index)]
+        return None if out is None else out.copy()
+
+    # ------------------------------------------------------------------ surface
+
+    def surface_under(self, t: float, x: float, y: float) -> SurfaceHit:
+        """What is under the ENU point ``(x, y)`` at ``t``: the target's deck, a decoy, or
+        the water / ground at the datum (z = 0)."""
+        t = _check_time(t)
+        if not (math.isfinite(x) and math.isfinite(y)):
+            raise ValueError(f"(x, y) must be finite, got {(x, y)!r}")
+        point = np.array([x, y], dtype=np.float64)
+        centre, R = self.helipad_pose(t)
+        if _inside(self._target_outline, point, centre, R):
+            return SurfaceHit(
+                "target",
+                _plane_height(centre, R, point),
+                float(np.hypot(*(point - centre[:2]))),
+            )
+        for k, d in enumerate(self.scenario.decoys):
+            c, Rd = self.decoy_pose3d(k, t)
+            if d.kind == "asv":
+                hit = _inside(self._decoy_outline[k], point, c, Rd)
+            else:
+                hit = float(np.hypot(*(point - c[:2]))) <= d.radius_m
+            if hit:
+                return SurfaceHit("decoy", _plane_height(c, Rd, point), None, k)
+        return SurfaceHit("water" if self.is_sea else "ground", 0.0)
+
+
+def _inside(outline: np.ndarray, point: np.ndarray, centre: np.ndarray, R: np.ndarray) -> bool:
+    """Whether ``point`` (ENU x, y) lies over the convex planform ``outline`` (deck frame)."""
+    heading = math.atan2(R[1, 0], R[0, 0])
+    c, s = math.cos(heading), math.sin(heading)
+    d = point - centre[:2]
+    local = np.array([c * d[0] + s * d[1], -s * d[0] + c * d[1]])
+    edges = np.roll(outline, -1, axis=0) - outline
+    rel = local[None, :] - outline
+    cross = edges[:, 0] * rel[:, 1] - edges[:, 1] * rel[:, 0]
+    return bool(np.all(cross >= -1e-12))
+
+
+def _plane_height(centre: np.ndarray, R: np.ndarray, point: np.ndarray) -> float:
+    """Height of the tilted plane through ``centre`` with normal ``R[:, 2]`` above ``point``."""
+    n = R[:, 2]
+    return float(centre[2] - (n[0] * (point[0] - centre[0]) + n[1] * (point[1] - centre[1])) / n[2])
