@@ -385,8 +385,10 @@ def mission_plan(scenario: Scenario) -> MissionPlan:
 def _detector_hit(detection, truth) -> bool:
     if detection is None or truth is None or truth.helipad_center_px is None:
         return False
-    d = math.hypot(detection.center_px[0] - truth.helipad_center_px[0],
-                   detection.center_px[1] - truth.helipad_center_px[1])
+    d = math.hypot(
+        detection.center_px[0] - truth.helipad_center_px[0],
+        detection.center_px[1] - truth.helipad_center_px[1],
+    )
     return d <= 0.5 * max(truth.helipad_radius_px, 2.0)
 
 
@@ -424,7 +426,9 @@ def run_mission(
     sim = Simulation(scenario, down_camera=down_camera, up_camera=up_camera)
     out = sim.reset(seed)
     ctrl_rng = np.random.default_rng(np.random.SeedSequence([int(seed), 0x5EA7C4]))
-    ctrl = MissionController(mission_plan(scenario), params, camera=down_camera, rng=ctrl_rng, search=search)
+    ctrl = MissionController(
+        mission_plan(scenario), params, camera=down_camera, rng=ctrl_rng, search=search
+    )
     station = HelipadStation(
         up_camera,
         marker_size_m=scenario.uav.marker_size_m,
@@ -464,8 +468,12 @@ def run_mission(
             for tr in c.transitions:
                 events.append({"kind": "transition", **tr.to_json()})
                 if tr.target == Phase.LOCAL_SEARCH or tr.target == Phase.PREP_DESCENT:
-                    search_snaps.append((f"t = {t:.0f} s, site {ctrl.sites_visited}",
-                                         {k: v.copy() for k, v in ctrl.search.maps.items()}))
+                    search_snaps.append(
+                        (
+                            f"t = {t:.0f} s, site {ctrl.sites_visited}",
+                            {k: v.copy() for k, v in ctrl.search.maps.items()},
+                        )
+                    )
             for ev in c.events:
                 events.append({"kind": "event", **ev})
             dbg = c.perception
@@ -476,11 +484,19 @@ def run_mission(
                 label = _snapshot_label(ctrl, dbg)
                 if label and label not in seen_labels:
                     seen_labels.add(label)
-                    percep.append({"label": label, "time_s": t, "frame": frame.copy(),
-                                   "saliency": dbg.maps.saliency.copy(), "scale": dbg.maps.scale,
-                                   "track": dbg.track, "detection": dbg.detection,
-                                   "objects": list(dbg.objects[:5]),
-                                   "altitude_m": float(out.uav.state.position_enu_m[2])})
+                    percep.append(
+                        {
+                            "label": label,
+                            "time_s": t,
+                            "frame": frame.copy(),
+                            "saliency": dbg.maps.saliency.copy(),
+                            "scale": dbg.maps.scale,
+                            "track": dbg.track,
+                            "detection": dbg.detection,
+                            "objects": list(dbg.objects[:5]),
+                            "altitude_m": float(out.uav.state.position_enu_m[2]),
+                        }
+                    )
             tp = out.truth.target_pose
             traj["t"].append(t)
             traj["uav"].append(np.asarray(out.truth.uav_position_enu, dtype=np.float64).copy())
@@ -492,13 +508,19 @@ def run_mission(
         now = time.perf_counter()
         phase_wall_s[last_phase.value] = phase_wall_s.get(last_phase.value, 0.0) + now - last_wall
         last_wall = now
-        phase_mission_s[ctrl.phase.value] = phase_mission_s.get(ctrl.phase.value, 0.0) + STATION_DT_S
+        phase_mission_s[ctrl.phase.value] = (
+            phase_mission_s.get(ctrl.phase.value, 0.0) + STATION_DT_S
+        )
         last_phase = ctrl.phase
         if outcome is not None:
             break
         render_down = command.camera_on and (tick + 1) % CONTROL_EVERY == 0
-        out = sim.step(command, STATION_DT_S, render_down=render_down,
-                       render_up=station.camera_active(t + STATION_DT_S))
+        out = sim.step(
+            command,
+            STATION_DT_S,
+            render_down=render_down,
+            render_up=station.camera_active(t + STATION_DT_S),
+        )
         tick += 1
         if bar is not None and tick % 30 == 0:
             bar.update(1)
@@ -515,7 +537,9 @@ def run_mission(
         "search": ctrl.search_strategy,
         "outcome": outcome[0],
         "landed_on": outcome[1],
-        "landing_error_m": None if td is None or td.helipad_error_m is None else round(float(td.helipad_error_m), 4),
+        "landing_error_m": None
+        if td is None or td.helipad_error_m is None
+        else round(float(td.helipad_error_m), 4),
         "sites_visited": ctrl.sites_visited,
         "inspections": ctrl.inspections,
         "time_to_find_s": None if ctrl.time_found_s is None else round(ctrl.time_found_s, 2),
@@ -530,9 +554,12 @@ def run_mission(
         "phase_wall_s": {k: round(v, 3) for k, v in phase_wall_s.items()},
     }
     if td is not None:
-        summary["touchdown"] = {"time_s": round(float(td.time_s), 2),
-                                "position_enu_m": [round(float(v), 3) for v in td.position_enu],
-                                "surface": td.surface, "impact_speed_mps": round(float(td.impact_speed_mps), 3)}
+        summary["touchdown"] = {
+            "time_s": round(float(td.time_s), 2),
+            "position_enu_m": [round(float(v), 3) for v in td.position_enu],
+            "surface": td.surface,
+            "impact_speed_mps": round(float(td.impact_speed_mps), 3),
+        }
     trajectory = {
         "t": np.asarray(traj["t"]),
         "uav": np.asarray(traj["uav"]).reshape(-1, 3),
@@ -563,8 +590,11 @@ def _snapshot_label(ctrl, dbg) -> str | None:
         if dbg.track is not None and not dbg.track.lost:
             return "takeoff: CamShift guides learning"
     if phase == Phase.LOCAL_SEARCH and dbg.objects:
-        return f"local search: objects of interest (site {ctrl.sites_visited})" if ctrl.sites_visited <= 1 else \
-            "local search: objects of interest"
+        return (
+            f"local search: objects of interest (site {ctrl.sites_visited})"
+            if ctrl.sites_visited <= 1
+            else "local search: objects of interest"
+        )
     if phase == Phase.CLOSE_IN and sub == "phase1" and dbg.track is not None:
         return "close-in phase 1: CamShift"
     if phase == Phase.CLOSE_IN and dbg.detection is not None:

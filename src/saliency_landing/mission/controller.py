@@ -1,0 +1,794 @@
+"""The UAV's mission: an explicit state machine over the paper's behaviours (Sec. III-VI).
+
+``MissionController.step(time_s, state, frame, messages)`` is pure logic: it takes the
+autopilot's estimated :class:`VehicleState`, an optional down-camera frame and the
+messages the link delivered, and returns an :class:`AutopilotCommand`, messages to
+send, the phase transitions (each with a reason) and what perception saw. It imports
+nothing from the simulator, pymavlink or a clock, so the same controller flies the
+simulator and a real autopilot.
+
+Phases::
+
+    TAKEOFF_LEARN -> TRANSIT -> TASK -> RETURN -> LOCAL_SEARCH <-> GLOBAL_SEARCH
+                                                   |    ^
+                                                   v    | rejected (eq. 15)
+                                                 CLOSE_IN -> PREP_DESCENT -> ASSISTED_LANDING -> LANDED
+    any search phase -> ABORT (time or battery budget, or search exhausted)
+"""
+
+from __future__ import annotations
+
+import enum
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from ..camera import PinholeCamera
+from ..config import Params
+from ..geo import LocalFrame, grid_from_params
+from ..perception.appearance import AppearanceMemory
+from ..perception.helipad import RING_OUTER, HelipadDetection, HelipadDetector, InspectionDecision
+from ..perception.objects import SalientObject, find_objects
+from ..perception.saliency import SaliencyMaps, SaliencyModel
+from ..perception.tracking import SaliencyTracker, TrackResult
+from ..search.patterns import make_search
+from .candidates import Candidate, CandidateBook
+from .messages import (
+    AssistRequest,
+    AutopilotCommand,
+    CommandKind,
+    Message,
+    PositionReport,
+    RelativePoseReport,
+    VehicleState,
+)
+
+
+class Phase(enum.Enum):
+    """The controller's states."""
+
+    TAKEOFF_LEARN = "takeoff_learn"
+    TRANSIT = "transit"
+    TASK = "task"
+    RETURN = "return"
+    GLOBAL_SEARCH = "global_search"
+    LOCAL_SEARCH = "local_search"
+    CLOSE_IN = "close_in"
+    PREP_DESCENT = "prep_descent"
+    ASSISTED_LANDING = "assisted_landing"
+    LANDED = "landed"
+    ABORT = "abort"
+
+
+TERMINAL_PHASES = frozenset({Phase.LANDED, Phase.ABORT})
+
+
+@dataclass(frozen=True)
+class Transition:
+    """One state change, with its reason."""
+
+    time_s: float
+    source: Phase
+    target: Phase
+    reason: str
+    data: dict[str, Any] = field(default_factory=dict)
+
+    def to_json(self) -> dict[str, Any]:
+        return {
+            "time_s": round(self.time_s, 3),
+            "from": self.source.value,
+            "to": self.target.value,
+            "reason": self.reason,
+            **self.data,
+        }
+
+
+@dataclass(frozen=True)
+class MissionPlan:
+    """What the mission planner tells the UAV before takeoff (never the helipad's future)."""
+
+    home_lat_deg: float
+    home_lon_deg: float
+    remote_site_enu_m: tuple[float, float]
+    task_s: float
+    budget_s: float
+    cruise_speed_mps: float = 5.0
+
+    def __post_init__(self):
+        for name in ("task_s", "budget_s", "cruise_speed_mps"):
+            v = getattr(self, name)
+            if not (math.isfinite(v) and v >= 0):
+                raise ValueError(f"{name} must be a finite number >= 0, got {v!r}")
+        if self.cruise_speed_mps <= 0:
+            raise ValueError(f"cruise_speed_mps must be > 0, got {self.cruise_speed_mps!r}")
+
+
+@dataclass
+class PerceptionDebug:
+    """What perception computed on this step's frame (for figures and the detector's statistics)."""
+
+    maps: SaliencyMaps | None = None
+    track: TrackResult | None = None
+    detection: HelipadDetection | None = None
+    detector_ran: bool = False
+    objects: list[SalientObject] = field(default_factory=list)
+    learned: bool = False
+
+
+@dataclass
+class ControllerOutput:
+    """One control step's results."""
+
+    command: AutopilotCommand
+    messages: list[Message]
+    transitions: list[Transition]
+    events: list[dict[str, Any]]
+    perception: PerceptionDebug
+
+
+class _RelativeFilter:
+    """Kalman filter on the UAV's position relative to the helipad (ENU), per axis.
+
+    The relative velocity is an input (the UAV's own velocity estimate minus the ASV's
+    reported velocity); the station's reports are measurements, propagated over their
+    link latency. The model is linear, so the EKF of Sec. VI reduces to this filter.
+    """
+
+    def __init__(self, process_std_mps: float = 0.1, meas_std_m: float = 0.03):
+        self.q = process_std_mps**2
+        self.r = meas_std_m**2
+        self.p = np.zeros(3)
+        self.var = np.full(3, np.inf)
+
+    @property
+    def initialised(self) -> bool:
+        return bool(np.all(np.isfinite(self.var)))
+
+    def predict(self, dt: float, rel_velocity: np.ndarray) -> None:
+        if self.initialised:
+            self.p = self.p + rel_velocity * dt
+            self.var = self.var + self.q * dt
+
+    def update(self, measurement: np.ndarray) -> None:
+        if not self.initialised:
+            self.p = measurement.astype(np.float64).copy()
+            self.var = np.full(3, self.r)
+            return
+        gain = self.var / (self.var + self.r)
+        self.p = self.p + gain * (measurement - self.p)
+        self.var = (1 - gain) * self.var
+
+
+class MissionController:
+    """The UAV side of the paper's system (see the module docstring for the phases)."""
+
+    #: the control period the paper's system runs at (10 Hz)
+    control_dt_s = 0.1
+
+    def __init__(
+        self,
+        plan: MissionPlan,
+        params: Params | None = None,
+        *,
+        camera: PinholeCamera,
+        rng: np.random.Generator,
+        search: str | None = None,
+    ):
+        """``search`` names the global search strategy; ``None`` takes ``params.search.strategy``."""
+        self.plan = plan
+        self.params = params or Params()
+        p = self.params
+        self.camera = camera
+        self.frame = LocalFrame(plan.home_lat_deg, plan.home_lon_deg)
+        self.grid = grid_from_params(p.search, camera=camera, altitude_m=p.mission.a_h)
+        self.search_strategy = search or p.search.strategy
+        self.search = make_search(
+            self.search_strategy, self.grid, p.search, rng=rng, frame=self.frame
+        )
+        self.saliency = SaliencyModel(p.saliency)
+        self.memory = AppearanceMemory(p.appearance, map_names=self.saliency.map_names)
+        self.tracker = SaliencyTracker(p.tracking)
+        self.detector = HelipadDetector(camera, p.helipad)
+        self.decision = InspectionDecision(p.helipad)
+        self.filter = _RelativeFilter()
+
+        self.phase = Phase.TAKEOFF_LEARN
+        self.phase_start_s = 0.0
+        self.sub = ""  # sub-step inside a phase
+        self.last_time_s: float | None = None
+        self.pad_z0: float | None = None
+        self.hold_xy: np.ndarray | None = None
+        self.yaw_rad: float = 0.0
+        self.last_known_enu = np.zeros(2)
+        self.last_report_s: float | None = None
+
+        self.sites_visited = 0
+        self.inspections = 0
+        self.frames_processed = 0
+        self.time_found_s: float | None = None
+        self.abort_reason: str | None = None
+        self.vantage_points: list[dict[str, Any]] = []
+        self.inspection_log: list[dict[str, Any]] = []
+
+        mp = p.mission
+        self.book = CandidateBook(
+            reject_radius_m=mp.reject_radius_m, reject_memory_s=mp.reject_memory_s
+        )
+        self._current: Candidate | None = None
+        self._vantage_enu: np.ndarray | None = None
+        self._site_frames = 0
+        self._target_xy: np.ndarray | None = None
+        self._last_pose_s: float | None = None
+        self._asv_velocity = np.zeros(3)
+        self._last_assist_s = -math.inf
+        self._lost_since_s: float | None = None
+        self._acquire_frames = 0
+        self._track_area0 = 1
+        self._phase1_start_s = 0.0
+        self._pending_pose: RelativePoseReport | None = None
+        self._transitions: list[Transition] = []
+        self._events: list[dict[str, Any]] = []
+        self._messages: list[Message] = []
+
+    # ------------------------------------------------------------------ public
+
+    @property
+    def finished(self) -> bool:
+        """True once the controller has landed (motors cut) or aborted."""
+        return self.phase in TERMINAL_PHASES
+
+    def step(
+        self,
+        time_s: float,
+        state: VehicleState,
+        frame: np.ndarray | None,
+        messages: list | tuple = (),
+    ) -> ControllerOutput:
+        """One control tick: returns the autopilot command and what to send over the link."""
+        if not math.isfinite(time_s):
+            raise ValueError(f"time_s must be finite, got {time_s!r}")
+        dt = self.control_dt_s if self.last_time_s is None else max(1e-3, time_s - self.last_time_s)
+        self.last_time_s = time_s
+        self._transitions, self._events, self._messages = [], [], []
+        debug = PerceptionDebug()
+        pos = np.asarray(state.position_enu_m, dtype=np.float64)
+        if self.pad_z0 is None:  # the UAV starts on the helipad
+            self.pad_z0 = float(pos[2])
+            self.hold_xy = pos[:2].copy()
+            self.yaw_rad = float(state.yaw_rad)
+        self._handle_messages(time_s, messages)
+        self.search.step(min(dt, 0.5 * self.params.search.tau_s), uav_enu_m=pos[:2])
+        if frame is not None:
+            self.frames_processed += 1
+        self._check_budget(time_s, state)
+        handler = getattr(self, f"_do_{self.phase.value}")
+        command = handler(time_s, state, frame, debug)
+        return ControllerOutput(command, self._messages, self._transitions, self._events, debug)
+
+    def summary(self) -> dict[str, Any]:
+        """Counters for the mission summary."""
+        return {
+            "sites_visited": self.sites_visited,
+            "inspections": self.inspections,
+            "time_to_find_s": self.time_found_s,
+            "frames_processed": self.frames_processed,
+            "phase": self.phase.value,
+            "abort_reason": self.abort_reason,
+        }
+
+    # ------------------------------------------------------------------ helpers
+
+    def _go(self, time_s: float, target: Phase, reason: str, **data: Any) -> None:
+        self._transitions.append(Transition(time_s, self.phase, target, reason, data))
+        self.phase = target
+        self.phase_start_s = time_s
+        self.sub = ""
+
+    def _event(self, time_s: float, kind: str, **data: Any) -> None:
+        self._events.append({"time_s": round(time_s, 3), "event": kind, **data})
+
+    def _altitude(self, state: VehicleState) -> float:
+        """Height of the camera above the helipad's deck plane (baro/GPS z minus the deck at takeoff)."""
+        assert self.pad_z0 is not None
+        return max(0.05, float(state.position_enu_m[2]) - self.pad_z0)
+
+    def _z_for(self, altitude_m: float) -> float:
+        assert self.pad_z0 is not None
+        return self.pad_z0 + altitude_m
+
+    def _goto(self, xy, altitude_m: float, speed_mps: float | None = None, camera: bool = False):
+        target = np.array([xy[0], xy[1], self._z_for(altitude_m)], dtype=np.float64)
+        return AutopilotCommand(
+            CommandKind.POSITION,
+            position_enu_m=target,
+            yaw_rad=self.yaw_rad,
+            max_speed_mps=speed_mps or self.plan.cruise_speed_mps,
+            camera_on=camera,
+        )
+
+    def _velocity(
+        self,
+        state: VehicleState,
+        target_xy,
+        vz: float,
+        *,
+        gain: float = 0.6,
+        vmax: float = 2.0,
+        feed_forward=None,
+        camera: bool = True,
+    ):
+        """Velocity setpoint: P on the horizontal error (clipped) plus feed-forward, and a vertical speed."""
+        err = np.asarray(target_xy, dtype=np.float64) - np.asarray(
+            state.position_enu_m[:2], dtype=np.float64
+        )
+        v = gain * err
+        n = float(np.hypot(*v))
+        if n > vmax:
+            v *= vmax / n
+        if feed_forward is not None:
+            v = v + np.asarray(feed_forward, dtype=np.float64)[:2]
+        return AutopilotCommand(
+            CommandKind.VELOCITY,
+            velocity_enu_mps=np.array([v[0], v[1], vz]),
+            yaw_rad=self.yaw_rad,
+            camera_on=camera,
+        )
+
+    def _ground_point(self, state: VehicleState, pixel, height_m: float) -> np.ndarray:
+        return self.camera.pixel_to_ground(
+            np.asarray(pixel, dtype=np.float64)[None, :],
+            altitude_m=max(0.5, height_m),
+            position_enu=np.asarray(state.position_enu_m[:2], dtype=np.float64),
+            yaw_rad=float(state.yaw_rad),
+        )[0]
+
+    def _pad_box(self, det: HelipadDetection) -> tuple[int, int, int, int]:
+        """The helipad square's box around a detected ring (ring outer radius = RING_OUTER * side)."""
+        half = det.radius_px / (2 * RING_OUTER)
+        cx, cy = det.center_px
+        side = max(2, round(2 * half))
+        return (round(cx - half), round(cy - half), side, side)
+
+    def _saliency(
+        self, frame: np.ndarray, altitude_m: float, debug: PerceptionDebug
+    ) -> SaliencyMaps:
+        entry = self.memory.recall(altitude_m)
+        weights = None if entry is None else entry.weights
+        maps = self.saliency.compute(frame, weights=weights)
+        debug.maps = maps
+        return maps
+
+    def _handle_messages(self, time_s: float, messages) -> None:
+        for msg in messages:
+            if isinstance(msg, PositionReport):
+                x, y = self.frame.latlon_to_enu(msg.lat_deg, msg.lon_deg)
+                self.last_known_enu = np.array([float(x), float(y)])
+                self.last_report_s = msg.sent_time_s
+                self.search.report(self.last_known_enu)
+            elif isinstance(msg, RelativePoseReport):
+                if self._last_pose_s is None or msg.sent_time_s > self._last_pose_s:
+                    self._pending_pose = msg
+                    self._last_pose_s = msg.sent_time_s
+                    self._asv_velocity = np.asarray(msg.asv_velocity_enu_mps, dtype=np.float64)
+
+    def _check_budget(self, time_s: float, state: VehicleState) -> None:
+        if self.phase not in (
+            Phase.RETURN,
+            Phase.GLOBAL_SEARCH,
+            Phase.LOCAL_SEARCH,
+            Phase.CLOSE_IN,
+        ):
+            return
+        home_dist = float(np.hypot(*state.position_enu_m[:2]))
+        needed = self.params.mission.battery_reserve_s + home_dist / self.plan.cruise_speed_mps
+        remaining = self.plan.budget_s - time_s
+        if remaining < needed:
+            self.abort_reason = f"time budget: {remaining:.0f} s left, {needed:.0f} s needed to get home with the reserve"
+        elif state.battery_fraction < needed / max(self.plan.budget_s, 1.0):
+            self.abort_reason = f"battery at {100 * state.battery_fraction:.0f}%"
+        elif (
+            self.sites_visited >= self.params.mission.max_sites
+            and self.phase == Phase.GLOBAL_SEARCH
+        ):
+            self.abort_reason = f"search exhausted after {self.sites_visited} vantage points"
+        if self.abort_reason:
+            self._go(time_s, Phase.ABORT, self.abort_reason)
+
+    # ------------------------------------------------------------------ phases
+
+    def _do_takeoff_learn(self, t, state, frame, debug):
+        mp = self.params.mission
+        a = self._altitude(state)
+        if frame is not None and a >= mp.learn_min_altitude_m:
+            maps = self.saliency.compute(frame, weights=self.memory.current_weights)
+            debug.maps = maps
+            box = None
+            if a <= mp.a_m:
+                debug.detector_ran = True
+                det = self.detector.detect(frame, a)
+                debug.detection = det
+                if det is not None:
+                    box = self._pad_box(det)
+                    self.tracker.init(box)
+                    self.sub = "detector"
+            if box is None and self.sub in ("detector", "camshift"):
+                tr = self.tracker.update(maps)
+                debug.track = tr
+                if not tr.lost:
+                    box = tr.box_px
+                    self.sub = "camshift"
+            if box is not None:
+                debug.learned = self.memory.observe(maps, box, a)
+        if a >= mp.a_h - 0.3:
+            self._go(
+                t,
+                Phase.TRANSIT,
+                f"reached a_h = {mp.a_h:g} m; {len(self.memory)} appearance entries learned",
+                learned=len(self.memory),
+            )
+            return self._goto(self.plan.remote_site_enu_m, mp.a_h)
+        return self._velocity(
+            state, self.hold_xy, vz=mp.descent_speed_mps, gain=0.5, vmax=1.0, camera=True
+        )
+
+    def _do_transit(self, t, state, frame, debug):
+        mp = self.params.mission
+        site = np.asarray(self.plan.remote_site_enu_m, dtype=np.float64)
+        if np.hypot(*(site - state.position_enu_m[:2])) < 2.0:
+            self._go(t, Phase.TASK, "reached the remote site")
+        return self._goto(site, mp.a_h)
+
+    def _do_task(self, t, state, frame, debug):
+        mp = self.params.mission
+        if t - self.phase_start_s >= self.plan.task_s:
+            self._go(
+                t,
+                Phase.RETURN,
+                f"task done after {self.plan.task_s:g} s; returning to the last known "
+                f"helipad position ({self.last_known_enu[0]:.0f}, {self.last_known_enu[1]:.0f}) m",
+            )
+        return self._goto(self.plan.remote_site_enu_m, mp.a_h)
+
+    def _do_return(self, t, state, frame, debug):
+        mp = self.params.mission
+        dest = self.last_known_enu
+        dist = float(np.hypot(*(dest - state.position_enu_m[:2])))
+        look = mp.en_route_detection and dist < 3 * self.grid.cell_m
+        if frame is not None and look:
+            self._look_for_objects(t, state, frame, debug, source="en-route")
+        if dist < 2.5:
+            self._arrive_at_site(t, dest, "reached the last known helipad position")
+        return self._goto(dest, mp.a_h, camera=look)
+
+    def _arrive_at_site(self, t, enu, reason: str) -> None:
+        self.sites_visited += 1
+        self.search.visit(enu)
+        self._vantage_enu = np.asarray(enu, dtype=np.float64).copy()
+        self._site_frames = 0
+        cell = self.grid.enu_to_cell(float(enu[0]), float(enu[1]))
+        self.vantage_points.append(
+            {
+                "time_s": round(t, 3),
+                "site": self.sites_visited,
+                "enu_m": [round(float(enu[0]), 2), round(float(enu[1]), 2)],
+                "cell": list(cell) if cell else None,
+            }
+        )
+        self._go(t, Phase.LOCAL_SEARCH, reason, site=self.sites_visited)
+
+    def _do_global_search(self, t, state, frame, debug):
+        mp = self.params.mission
+        if self._vantage_enu is None:
+            vp = self.search.next_vantage_point()
+            self._vantage_enu = np.asarray(vp.enu_m, dtype=np.float64)
+            utility = float(vp.utility)
+            self._event(
+                t,
+                "vantage_point",
+                cell=list(vp.cell),
+                enu_m=[round(float(v), 2) for v in vp.enu_m],
+                utility=round(utility, 5) if math.isfinite(utility) else None,
+            )
+        dest = self._vantage_enu
+        if frame is not None and mp.en_route_detection:
+            self._look_for_objects(t, state, frame, debug, source="en-route")
+        if (
+            np.hypot(*(dest - state.position_enu_m[:2])) < 2.5
+            and np.hypot(*state.velocity_enu_mps[:2]) < 1.5
+        ):
+            self._arrive_at_site(t, dest, f"reached vantage point {self.sites_visited + 1}")
+        return self._goto(dest, mp.a_h, camera=mp.en_route_detection)
+
+    def _look_for_objects(self, t, state, frame, debug, *, source: str) -> None:
+        """Rank the objects in view (eq. 9-11) and add them, geo-located, to the candidate book."""
+        mp = self.params.mission
+        a = self._altitude(state)
+        maps = self._saliency(frame, a, debug)
+        entry = self.memory.recall(a)
+        objects = find_objects(
+            maps,
+            recalled_box_px=None if entry is None else entry.box_px,
+            params=self.params.objects,
+        )
+        debug.objects = objects
+        height = float(state.position_enu_m[2])
+        uav = np.asarray(state.position_enu_m[:2], dtype=np.float64)
+        for obj in objects[: mp.max_objects_per_site]:
+            if obj.value < mp.min_object_value:
+                continue
+            enu = self._ground_point(state, obj.centroid_px, height)
+            track = self.book.observe(t, enu, obj.value, uav, source)
+            if track is not None and track.observations == self.book.min_observations:
+                self._event(
+                    t,
+                    "object",
+                    source=source,
+                    enu_m=[round(float(v), 2) for v in track.enu_m],
+                    value=round(float(track.value), 4),
+                )
+        self.book.expire(t)
+
+    def _do_local_search(self, t, state, frame, debug):
+        mp = self.params.mission
+        hold = self._vantage_enu
+        settled = t - self.phase_start_s >= 1.0
+        if frame is not None and settled:
+            self._look_for_objects(t, state, frame, debug, source="site")
+            self._site_frames += 1
+        if self._site_frames >= 3:
+            self._vantage_enu = None
+            queued = self.book.queue(t)
+            if queued:
+                self._start_inspection(t, queued[0])
+            else:
+                self._go(t, Phase.GLOBAL_SEARCH, "no object of interest at this vantage point")
+        return self._goto(hold, mp.a_h, camera=True)
+
+    def _start_inspection(self, t, candidate: Candidate) -> None:
+        self.book.take(candidate)
+        self._current = candidate
+        self._target_xy = None
+        self._acquire_frames = 0
+        self._go(
+            t,
+            Phase.CLOSE_IN,
+            f"inspecting the object at ({candidate.enu_m[0]:.1f}, {candidate.enu_m[1]:.1f}) m"
+            f" with value {candidate.value:.3f}",
+            value=round(float(candidate.value), 4),
+        )
+        self.sub = "goto"
+
+    def _finish_inspection(self, t, accepted: bool, reason: str, **data) -> None:
+        c = self._current
+        assert c is not None
+        self.inspection_log.append(
+            {
+                "time_s": round(t, 3),
+                "enu_m": [round(float(v), 2) for v in c.enu_m],
+                "accepted": accepted,
+                "reason": reason,
+                **data,
+            }
+        )
+        if accepted:
+            self.time_found_s = t
+            self._go(t, Phase.PREP_DESCENT, reason, **data)
+            self._send_assist(t, force=True)
+            return
+        self.book.reject(t, c.enu_m)
+        self.sub = "climb"
+        self._event(
+            t, "rejected", reason=reason, enu_m=[round(float(v), 2) for v in c.enu_m], **data
+        )
+
+    def _do_close_in(self, t, state, frame, debug):
+        mp = self.params.mission
+        c = self._current
+        assert c is not None
+        a = self._altitude(state)
+        pos = np.asarray(state.position_enu_m, dtype=np.float64)
+        if self.sub == "goto":
+            if np.hypot(*(c.enu_m - pos[:2])) < 2.0:
+                self.sub = "acquire"
+            return self._goto(c.enu_m, mp.a_h, camera=False)
+        if self.sub == "climb":
+            if a >= mp.a_h - 0.5:
+                self._next_after_rejection(t)
+            return self._velocity(
+                state,
+                self._target_xy if self._target_xy is not None else pos[:2],
+                vz=mp.descent_speed_mps * 2,
+                camera=False,
+            )
+        if frame is None:  # hold position and altitude until a frame arrives
+            return self._velocity(
+                state, self._target_xy if self._target_xy is not None else c.enu_m, vz=0.0
+            )
+        if self.sub == "acquire":
+            maps = self._saliency(frame, a, debug)
+            entry = self.memory.recall(a)
+            objects = find_objects(
+                maps,
+                recalled_box_px=None if entry is None else entry.box_px,
+                params=self.params.objects,
+            )
+            debug.objects = objects
+            expected = c.enu_m if self._target_xy is None else self._target_xy
+            best = None
+            for obj in objects:
+                ground = self._ground_point(state, obj.centroid_px, float(pos[2]))
+                d = float(np.hypot(*(ground - expected)))
+                if d < mp.acquire_radius_m and (best is None or d < best[0]):
+                    best = (d, obj, ground)
+            if best is not None:
+                self.tracker.init(best[1].box_px)
+                self._track_area0 = max(1, best[1].box_px[2] * best[1].box_px[3])
+                if self._target_xy is None:
+                    self.inspections += 1
+                    self._phase1_start_s = t
+                self._target_xy = best[2]
+                self.sub = "phase1"
+                self._acquire_frames = 0
+                self._event(t, "acquired", box_px=[int(v) for v in best[1].box_px])
+            else:
+                self._acquire_frames += 1
+                if self._acquire_frames >= 5:
+                    self.book.reject(t, c.enu_m)
+                    self._event(t, "lost_object", enu_m=[round(float(v), 2) for v in c.enu_m])
+                    self.sub = "climb"
+            return self._velocity(state, expected, vz=0.0)
+        if self.sub == "phase1":
+            maps = self._saliency(frame, a, debug)
+            tr = self.tracker.update(maps)
+            debug.track = tr
+            if not tr.lost:
+                ground = self._ground_point(state, tr.center_px, a)
+                grown = tr.box_px[2] * tr.box_px[3] > 9 * self._track_area0 * (mp.a_h / a) ** 2
+                jumped = float(np.hypot(*(ground - self._target_xy))) > 0.25 * a + 1.0
+                if (
+                    grown or jumped
+                ):  # camera-fixed clutter or a neighbour took the window: look again
+                    self.sub = "acquire"
+                    self._event(t, "track_rejected", reason="grew" if grown else "jumped")
+                else:
+                    self._target_xy = ground
+            if t - self._phase1_start_s > mp.phase_timeout_s:
+                self._finish_inspection(
+                    t, False, f"phase 1 did not reach a_m within {mp.phase_timeout_s:g} s"
+                )
+                return self._velocity(state, self._target_xy, vz=0.0)
+            if a <= mp.a_m:
+                self.decision.reset()
+                self.sub = "phase2"
+                self._event(t, "phase2", altitude_m=round(a, 2))
+            err = float(np.hypot(*(self._target_xy - pos[:2])))
+            vz = -2 * mp.descent_speed_mps if err < 0.25 * a else 0.0
+            return self._velocity(state, self._target_xy, vz=vz, vmax=3.0)
+        # phase 2: the moment detector guides the descent to a_l (Sec. V-C)
+        debug.detector_ran = True
+        det = self.detector.detect(frame, a)
+        debug.detection = det
+        self.decision.add(det)
+        if det is not None:
+            self._target_xy = self._ground_point(state, det.center_px, a)
+        if a <= mp.a_l:
+            verdict = self.decision.decide()
+            data = {
+                "score": round(float(verdict.score), 4),
+                "hits": verdict.hits,
+                "frames": verdict.frames,
+            }
+            if verdict.accepted:
+                self._finish_inspection(
+                    t, True, f"helipad confirmed at a_l: {verdict.reason}", **data
+                )
+            else:
+                self._finish_inspection(t, False, f"not the helipad: {verdict.reason}", **data)
+            return self._velocity(state, self._target_xy, vz=0.0)
+        return self._velocity(state, self._target_xy, vz=-mp.descent_speed_mps, vmax=2.0)
+
+    def _next_after_rejection(self, t) -> None:
+        self._current = None
+        self._target_xy = None
+        queued = self.book.queue(t)
+        if queued:
+            self._start_inspection(t, queued[0])
+        else:
+            self._go(t, Phase.GLOBAL_SEARCH, "every object of interest here was rejected")
+
+    def _send_assist(self, t: float, force: bool = False) -> None:
+        if force or t - self._last_assist_s >= 1.0:
+            self._messages.append(AssistRequest(sent_time_s=t, active=True))
+            self._last_assist_s = t
+
+    def _fresh_pose(self) -> RelativePoseReport | None:
+        msg, self._pending_pose = self._pending_pose, None
+        return msg
+
+    def _do_prep_descent(self, t, state, frame, debug):
+        mp = self.params.mission
+        self._send_assist(t)
+        a = self._altitude(state)
+        if frame is not None and a > mp.prep_altitude_m + 0.5:
+            debug.detector_ran = True
+            det = self.detector.detect(frame, a)
+            debug.detection = det
+            if det is not None:
+                self._target_xy = self._ground_point(state, det.center_px, a)
+        pose = self._fresh_pose()
+        if pose is not None:
+            self.filter.update(np.asarray(pose.relative_enu_m, dtype=np.float64))
+        if a <= mp.prep_altitude_m + 0.15:
+            self._go(
+                t,
+                Phase.ASSISTED_LANDING,
+                f"{mp.prep_altitude_m:g} m above the helipad; following the "
+                "station's relative pose",
+            )
+            self._lost_since_s = None
+        vz = -0.5 * mp.descent_speed_mps if a > mp.prep_altitude_m else 0.0
+        return self._velocity(
+            state, self._target_xy, vz=vz, vmax=1.0, feed_forward=self._asv_velocity
+        )
+
+    def _do_assisted_landing(self, t, state, frame, debug):
+        mp = self.params.mission
+        self._send_assist(t)
+        vel = np.asarray(state.velocity_enu_mps, dtype=np.float64)
+        self.filter.predict(self.control_dt_s, vel - self._asv_velocity)
+        pose = self._fresh_pose()
+        if pose is not None:
+            latency = max(0.0, t - pose.sent_time_s)
+            meas = (
+                np.asarray(pose.relative_enu_m, dtype=np.float64)
+                + (vel - self._asv_velocity) * latency
+            )
+            self.filter.update(meas)
+            self._lost_since_s = None
+        elif self._lost_since_s is None:
+            self._lost_since_s = t
+        pos = np.asarray(state.position_enu_m, dtype=np.float64)
+        rel = self.filter.p
+        lost_for = 0.0 if self._lost_since_s is None else t - self._lost_since_s
+        if not self.filter.initialised or lost_for > 1.0:
+            # marker lost: climb to bring the UAV back into the deck camera's view (Sec. VI)
+            vz = 0.5 if self._altitude(state) < mp.prep_altitude_m + 3.0 else 0.0
+            target = self._target_xy if self._target_xy is not None else pos[:2]
+            if lost_for > 20.0:
+                self._go(
+                    t, Phase.PREP_DESCENT, "marker lost for 20 s; re-acquiring the helipad visually"
+                )
+            return self._velocity(
+                state, target, vz=vz, vmax=0.8, feed_forward=self._asv_velocity, camera=True
+            )
+        horiz = float(np.hypot(rel[0], rel[1]))
+        self._target_xy = pos[:2] - rel[:2]
+        if pose is not None and rel[2] <= mp.touchdown_altitude_m and horiz <= 0.06:
+            self._go(
+                t,
+                Phase.LANDED,
+                f"marker seen {rel[2]:.2f} m above the deck camera, {horiz:.3f} m off "
+                "centre: motors cut",
+                height_m=round(float(rel[2]), 3),
+                offset_m=round(horiz, 3),
+            )
+            return AutopilotCommand(CommandKind.DISARM, camera_on=False)
+        vz = -mp.landing_descent_mps if horiz < 0.1 + 0.05 * rel[2] else 0.0
+        return self._velocity(
+            state,
+            self._target_xy,
+            vz=vz,
+            gain=1.0,
+            vmax=0.8,
+            feed_forward=self._asv_velocity,
+            camera=False,
+        )
+
+    def _do_landed(self, t, state, frame, debug):
+        return AutopilotCommand(CommandKind.DISARM, camera_on=False)
+
+    def _do_abort(self, t, state, frame, debug):
+        # return to home and hold there: never a landing it is not sure of
+        return self._goto((0.0, 0.0), self.params.mission.a_h)

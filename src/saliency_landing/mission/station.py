@@ -1,0 +1,108 @@
+"""The ASV side (Sec. VI): the helipad station tracks the UAV's marker and reports the relative pose.
+
+Pure logic: called with (time, the ASV's navigation state, an optional upward-camera
+frame, received messages) and returns messages to send. It runs at 30 Hz; its camera
+is only processed while the UAV asks for assistance (an :class:`AssistRequest` in the
+last ``assist_timeout_s``), which is when the marker can be in view.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..camera import FisheyeCamera
+from ..perception.marker import MarkerPose, MarkerPoseEstimator
+from .messages import AssistRequest, AsvState, Message, PositionReport, RelativePoseReport
+
+#: Deck (x bow, y port, z up) -> upward camera (x port, y stern, z zenith); see camera.zenith_rotation.
+_CAM_FROM_DECK = np.array([[0.0, 1.0, 0.0], [-1.0, 0.0, 0.0], [0.0, 0.0, 1.0]])
+
+
+def world_from_deck(roll_rad: float, pitch_rad: float, heading_rad: float) -> np.ndarray:
+    """Deck-to-world (ENU) rotation, Z-Y-X order: R = Rz(heading) Ry(pitch) Rx(roll)."""
+    cr, sr = math.cos(roll_rad), math.sin(roll_rad)
+    cp, sp = math.cos(pitch_rad), math.sin(pitch_rad)
+    ch, sh = math.cos(heading_rad), math.sin(heading_rad)
+    rz = np.array([[ch, -sh, 0.0], [sh, ch, 0.0], [0.0, 0.0, 1.0]])
+    ry = np.array([[cp, 0.0, sp], [0.0, 1.0, 0.0], [-sp, 0.0, cp]])
+    rx = np.array([[1.0, 0.0, 0.0], [0.0, cr, -sr], [0.0, sr, cr]])
+    return rz @ ry @ rx
+
+
+def camera_to_enu(position_cam_m: np.ndarray, asv: AsvState) -> np.ndarray:
+    """A vector seen by the deck camera (OpenCV camera frame), rotated into ENU with the deck attitude."""
+    r = world_from_deck(asv.roll_rad, asv.pitch_rad, asv.heading_rad) @ _CAM_FROM_DECK.T
+    return r @ np.asarray(position_cam_m, dtype=np.float64)
+
+
+@dataclass
+class StationOutput:
+    """What one station step produced."""
+
+    messages: list[Message] = field(default_factory=list)
+    pose: MarkerPose | None = None  #: the marker pose found in this step's frame, if any
+
+
+class HelipadStation:
+    """The helipad's station on the ASV: position reports and marker-based relative pose."""
+
+    def __init__(
+        self,
+        camera: FisheyeCamera,
+        *,
+        marker_size_m: float,
+        marker_id: int = 0,
+        dictionary: str = "DICT_4X4_50",
+        report_period_s: float = 1.0,
+        assist_timeout_s: float = 5.0,
+        estimator: MarkerPoseEstimator | None = None,
+    ):
+        if not (math.isfinite(report_period_s) and report_period_s > 0):
+            raise ValueError(f"report_period_s must be > 0, got {report_period_s!r}")
+        self.marker_id = int(marker_id)
+        self.estimator = estimator or MarkerPoseEstimator(camera, marker_size_m, dictionary)
+        self.report_period_s = float(report_period_s)
+        self.assist_timeout_s = float(assist_timeout_s)
+        self._last_report_s = -math.inf
+        self._assist_until_s = -math.inf
+        self.frames_processed = 0
+        self.poses_sent = 0
+
+    def camera_active(self, time_s: float) -> bool:
+        """Whether the station wants upward-camera frames at ``time_s``."""
+        return time_s <= self._assist_until_s
+
+    def step(
+        self, time_s: float, asv: AsvState, frame: np.ndarray | None, messages: list
+    ) -> StationOutput:
+        out = StationOutput()
+        for msg in messages:
+            if isinstance(msg, AssistRequest):
+                self._assist_until_s = time_s + self.assist_timeout_s if msg.active else -math.inf
+        if time_s - self._last_report_s >= self.report_period_s:
+            out.messages.append(
+                PositionReport(sent_time_s=time_s, lat_deg=asv.lat_deg, lon_deg=asv.lon_deg)
+            )
+            self._last_report_s = time_s
+        if frame is not None and self.camera_active(time_s):
+            self.frames_processed += 1
+            pose = self.estimator.estimate(frame)
+            if pose is not None and pose.marker_id == self.marker_id:
+                out.pose = pose
+                vel = np.zeros(3)
+                v = np.asarray(asv.velocity_enu_mps, dtype=np.float64).ravel()
+                vel[: v.size] = v[:3]
+                out.messages.append(
+                    RelativePoseReport(
+                        sent_time_s=time_s,
+                        relative_enu_m=camera_to_enu(pose.position_m, asv),
+                        marker_id=pose.marker_id,
+                        reprojection_error_px=float(pose.reprojection_error_px),
+                        asv_velocity_enu_mps=vel,
+                    )
+                )
+                self.poses_sent += 1
+        return out
