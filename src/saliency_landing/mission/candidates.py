@@ -4,9 +4,10 @@ Saliency ranks what is in one frame (eq. 9-11), but some of what stands out at 3
 tied to the camera rather than the world: sun glint sits where the sun's reflection
 angle puts it in the image, and sparkles and whitecaps come and go between frames. A
 close-in inspection costs about a minute, so an object is only queued for one when its
-surface position agrees (within ``merge_radius_m``) over ``min_observations`` frames
-taken from UAV positions at least ``min_baseline_m`` apart: a world-fixed object passes,
-a camera-fixed artefact moves with the UAV and does not.
+surface position agrees over ``min_observations`` frames taken from UAV positions at
+least ``min_baseline_m`` apart, the spread of its surface positions staying below
+``max_spread_ratio`` times that baseline: a world-fixed object passes, a camera-fixed
+artefact moves with the UAV (spread ~ baseline) and does not.
 """
 
 from __future__ import annotations
@@ -28,12 +29,19 @@ class ObjectTrack:
     observations: int = 1
     uav_min: np.ndarray = field(default_factory=lambda: np.full(2, np.inf))
     uav_max: np.ndarray = field(default_factory=lambda: np.full(2, -np.inf))
+    seen_min: np.ndarray = field(default_factory=lambda: np.full(2, np.inf))
+    seen_max: np.ndarray = field(default_factory=lambda: np.full(2, -np.inf))
     source: str = "site"
 
     @property
     def baseline_m(self) -> float:
         """Diagonal of the box spanned by the UAV positions it was seen from."""
         return float(np.hypot(*(self.uav_max - self.uav_min)))
+
+    @property
+    def spread_m(self) -> float:
+        """Diagonal of the box spanned by its observed surface positions."""
+        return float(np.hypot(*(self.seen_max - self.seen_min)))
 
 
 @dataclass
@@ -56,6 +64,7 @@ class CandidateBook:
         merge_radius_m: float = 3.0,
         min_observations: int = 3,
         min_baseline_m: float = 4.0,
+        max_spread_ratio: float = 0.5,
         track_timeout_s: float = 15.0,
         reject_radius_m: float = 6.0,
         reject_memory_s: float = 600.0,
@@ -74,6 +83,7 @@ class CandidateBook:
         self.merge_radius_m = merge_radius_m
         self.min_observations = int(min_observations)
         self.min_baseline_m = min_baseline_m
+        self.max_spread_ratio = max_spread_ratio
         self.track_timeout_s = track_timeout_s
         self.reject_radius_m = reject_radius_m
         self.reject_memory_s = reject_memory_s
@@ -119,6 +129,8 @@ class CandidateBook:
             best.last_s = time_s
         best.uav_min = np.minimum(best.uav_min, uav)
         best.uav_max = np.maximum(best.uav_max, uav)
+        best.seen_min = np.minimum(best.seen_min, p)
+        best.seen_max = np.maximum(best.seen_max, p)
         return best
 
     def expire(self, time_s: float) -> None:
@@ -130,8 +142,11 @@ class CandidateBook:
         ]
 
     def confirmed(self, track: ObjectTrack) -> bool:
+        baseline = track.baseline_m
         return (
-            track.observations >= self.min_observations and track.baseline_m >= self.min_baseline_m
+            track.observations >= self.min_observations
+            and baseline >= self.min_baseline_m
+            and track.spread_m <= self.max_spread_ratio * baseline
         )
 
     def queue(self, time_s: float) -> list[Candidate]:

@@ -225,7 +225,7 @@ class MissionController:
         self._last_assist_s = -math.inf
         self._lost_since_s: float | None = None
         self._acquire_frames = 0
-        self._track_area0 = 1
+        self._track_size0 = (1.0, 1.0)
         self._phase1_start_s = 0.0
         self._pending_pose: RelativePoseReport | None = None
         self._transitions: list[Transition] = []
@@ -615,43 +615,50 @@ class MissionController:
                 params=self.params.objects,
             )
             debug.objects = objects
-            expected = c.enu_m if self._target_xy is None else self._target_xy
+            anchor = c.enu_m if self._target_xy is None else self._target_xy
             best = None
             for obj in objects:
-                ground = self._ground_point(state, obj.centroid_px, float(pos[2]))
-                d = float(np.hypot(*(ground - expected)))
-                if d < mp.acquire_radius_m and (best is None or d < best[0]):
-                    best = (d, obj, ground)
+                ground = self._ground_point(state, obj.centroid_px, a)
+                if float(np.hypot(*(ground - anchor))) < mp.acquire_radius_m and (
+                    best is None or obj.value > best[0].value
+                ):
+                    best = (obj, ground)
             if best is not None:
-                self.tracker.init(best[1].box_px)
-                self._track_area0 = max(1, best[1].box_px[2] * best[1].box_px[3])
+                obj, ground = best
+                self.tracker.init(obj.box_px)
+                self._track_size0 = (
+                    obj.box_px[2] * a,
+                    obj.box_px[3] * a,
+                )  # pixels x metres: scales as 1/a
                 if self._target_xy is None:
                     self.inspections += 1
                     self._phase1_start_s = t
-                self._target_xy = best[2]
+                self._target_xy = ground
                 self.sub = "phase1"
                 self._acquire_frames = 0
-                self._event(t, "acquired", box_px=[int(v) for v in best[1].box_px])
+                self._event(t, "acquired", box_px=[int(v) for v in obj.box_px])
             else:
                 self._acquire_frames += 1
                 if self._acquire_frames >= 5:
                     self.book.reject(t, c.enu_m)
                     self._event(t, "lost_object", enu_m=[round(float(v), 2) for v in c.enu_m])
                     self.sub = "climb"
-            return self._velocity(state, expected, vz=0.0)
+            return self._velocity(state, anchor, vz=0.0)
         if self.sub == "phase1":
             maps = self._saliency(frame, a, debug)
-            tr = self.tracker.update(maps)
+            # the object's expected size at this altitude bounds CamShift's window (clutter beside it)
+            limit = (2.0 * self._track_size0[0] / a + 8.0, 2.0 * self._track_size0[1] / a + 8.0)
+            tr = self.tracker.update(maps, max_size_px=limit)
             debug.track = tr
-            if not tr.lost:
+            if tr.lost:
+                self.sub = "acquire"
+                self._event(t, "track_lost", reason=tr.reason)
+            else:
                 ground = self._ground_point(state, tr.center_px, a)
-                grown = tr.box_px[2] * tr.box_px[3] > 9 * self._track_area0 * (mp.a_h / a) ** 2
-                jumped = float(np.hypot(*(ground - self._target_xy))) > 0.25 * a + 1.0
-                if (
-                    grown or jumped
-                ):  # camera-fixed clutter or a neighbour took the window: look again
+                # an ASV moves at most a few m/s: a track that jumps further has left it
+                if float(np.hypot(*(ground - self._target_xy))) > 0.1 * a + 1.0:
                     self.sub = "acquire"
-                    self._event(t, "track_rejected", reason="grew" if grown else "jumped")
+                    self._event(t, "track_rejected", reason="jumped")
                 else:
                     self._target_xy = ground
             if t - self._phase1_start_s > mp.phase_timeout_s:

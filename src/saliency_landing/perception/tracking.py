@@ -65,8 +65,16 @@ class SaliencyTracker:
         self._center = (box[0] + box[2] / 2, box[1] + box[3] / 2)
         self.lost = False
 
-    def update(self, maps: SaliencyMaps) -> TrackResult:
-        """One CamShift step on ``maps.saliency``; never raises on map content."""
+    def update(
+        self, maps: SaliencyMaps, *, max_size_px: tuple[float, float] | None = None
+    ) -> TrackResult:
+        """One CamShift step on ``maps.saliency``; never raises on map content.
+
+        ``max_size_px`` ``(w, h)`` bounds the window: where CamShift's window would grow
+        past it (clutter next to the target feeding its second moments), the step is
+        redone as a plain mean shift of the previous window, clipped to that size, so the
+        window follows the mode without swallowing its neighbourhood.
+        """
         if not isinstance(maps, SaliencyMaps):
             raise ValueError(f"maps must be SaliencyMaps, got {type(maps).__name__}")
         if self._box is None or self.lost:
@@ -94,6 +102,14 @@ class SaliencyTracker:
         (rcx, rcy), (rw, rh), _ = rot
         if w <= 0 or h <= 0 or rw <= 0 or rh <= 0:
             return self._lost("no mass in the window")
+        if max_size_px is not None and (w * scale > max_size_px[0] or h * scale > max_size_px[1]):
+            wu, wv, ww, wh = window
+            ww = max(1, min(ww, round(max_size_px[0] / scale)))
+            wh = max(1, min(wh, round(max_size_px[1] / scale)))
+            cx, cy = wu + window[2] / 2, wv + window[3] / 2
+            start = (max(0, round(cx - ww / 2)), max(0, round(cy - wh / 2)), ww, wh)
+            _, (u, v, w, h) = cv2.meanShift(prob, start, criteria)
+            rcx, rcy = u + w / 2, v + h / 2
         inside = prob[v : v + h, u : u + w]
         if inside.size == 0 or float(inside.sum()) < p.min_mass:
             return self._lost("no mass in the window")
