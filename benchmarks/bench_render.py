@@ -6,7 +6,8 @@ view, 25 deg up does not), at 5 m/s 15 m up (motion blur), over a calm open sea,
 and for the upward camera with the UAV 3, 2 and 1 m above the deck. The machine may be
 shared: to make figures comparable across runs it times a reference workload (one 640x480
 single-channel bilinear ``cv2.warpAffine``) right before each frame and prints the median
-of the per-frame ratios too.
+of the per-frame ratios too. Mission time advances 1/30 s a frame (as in a simulation: the
+deck moves, the waves drift, and nothing cached per time stamp is reused).
 
     python benchmarks/bench_render.py [--frames 200]
 """
@@ -14,6 +15,7 @@ of the per-frame ratios too.
 from __future__ import annotations
 
 import argparse
+import itertools
 import time
 
 import cv2
@@ -96,14 +98,15 @@ def main() -> None:
     print(f"median over {frames} runs; reference = one 640x480 1-channel cv2.warpAffine")
     print(f"{'frame':<34}{'median ms':>10}{'ref ms':>8}{'x ref':>8}")
     for name, pos, yaw, vel, r in rows:
+        frame_index = itertools.count()
         if yaw is None:
 
-            def fn(r=r, pos=pos):
-                return r.render(10.0, pos, [0.03, -0.05, 0.4], rng)
+            def fn(r=r, pos=pos, k=frame_index):
+                return r.render(10.0 + next(k) / 30, pos, [0.03, -0.05, 0.4], rng)
         else:
 
-            def fn(r=r, pos=pos, yaw=yaw, vel=vel):
-                return r.render(10.0, pos, yaw, vel, rng)
+            def fn(r=r, pos=pos, yaw=yaw, vel=vel, k=frame_index):
+                return r.render(10.0 + next(k) / 30, pos, yaw, vel, rng)
 
         ms, ref, ratio = timed(fn, frames)
         print(f"{name:<34}{ms:>10.3f}{ref:>8.3f}{ratio:>8.2f}")

@@ -430,15 +430,24 @@ class MissionParams:
     descent_speed_mps: float = 1.0
     landing_descent_mps: float = 0.3
     max_sites: int = 120  #: vantage points before the search is declared exhausted
-    battery_reserve_s: float = 60.0  #: abort when less than this (plus the flight home) remains of the budget
+    battery_reserve_s: float = (
+        60.0  #: abort when less than this (plus the flight home) remains of the budget
+    )
     learn_min_altitude_m: float = 1.5  #: start learning the appearance this high above the pad
     min_object_value: float = 0.35  #: objects of eq. (9) below this value are not inspected
-    acquire_radius_m: float = 4.0  #: an object re-found within this distance of a candidate is the candidate
+    min_box_similarity: float = (
+        0.2  #: objects whose box is less like the recalled one (eq. 10) are ignored
+    )
+    acquire_radius_m: float = (
+        4.0  #: an object re-found within this distance of a candidate is the candidate
+    )
     phase_timeout_s: float = 60.0  #: give up a close-in phase that makes no progress for this long
     max_objects_per_site: int = 3  #: inspect at most this many objects per vantage point
     reject_radius_m: float = 6.0  #: a rejected object is not inspected again within this radius
     reject_memory_s: float = 600.0  #: ... for this long (the helipad itself may move there later)
-    en_route_detection: bool = True  #: look for objects while flying at a_h, not only at vantage points
+    en_route_detection: bool = (
+        True  #: look for objects while flying at a_h, not only at vantage points
+    )
 
     def __post_init__(self):
         for name in ("a_h", "a_m", "a_l", "prep_altitude_m", "touchdown_altitude_m"):
@@ -462,9 +471,15 @@ class MissionParams:
         check_nonnegative("battery_reserve_s", self.battery_reserve_s)
         check_positive("learn_min_altitude_m", self.learn_min_altitude_m)
         check_unit("min_object_value", self.min_object_value)
+        check_unit("min_box_similarity", self.min_box_similarity)
         check_positive("acquire_radius_m", self.acquire_radius_m)
         check_positive("phase_timeout_s", self.phase_timeout_s)
-        check(self.max_objects_per_site >= 1, "max_objects_per_site", self.max_objects_per_site, "must be >= 1")
+        check(
+            self.max_objects_per_site >= 1,
+            "max_objects_per_site",
+            self.max_objects_per_site,
+            "must be >= 1",
+        )
         check_nonnegative("reject_radius_m", self.reject_radius_m)
         check_nonnegative("reject_memory_s", self.reject_memory_s)
 

@@ -173,3 +173,34 @@ def test_sun_direction_and_bad_time(make_world):
 def test_same_seed_same_world(make_world):
     a, b, c = make_world(seed=1), make_world(seed=1), make_world(seed=2)
     assert a.appearance_seed == b.appearance_seed != c.appearance_seed
+
+
+def test_answers_cached_per_time_are_never_stale(make_world):
+    # target_pose and the deck motion keep their last answer; interleaved times must give
+    # what a fresh world gives at each time.
+    kw = dict(seed=5, surface={"sea_state": 3}, target={"speed_mps": 1.0, "depart_after_s": 0})
+    w = make_world(**kw)
+    for t in (3.0, 7.5, 3.0, 3.0, 12.25, 7.5):
+        fresh = make_world(**kw)
+        assert w.target_pose(t) == fresh.target_pose(t)
+        assert w.deck_motion(t) == fresh.deck_motion(t)
+        c, R = w.helipad_pose(t)
+        c0, R0 = fresh.helipad_pose(t)
+        np.testing.assert_array_equal(c, c0)
+        np.testing.assert_array_equal(R, R0)
+        c[:] = 99.0  # the caller owns the arrays it gets
+        np.testing.assert_array_equal(w.helipad_pose(t)[0], c0)
+
+
+def test_surface_under_holds_at_the_hull_s_outermost_points(make_world):
+    # The bounding-circle rejection must not drop the bow's corners (the farthest points of
+    # the planform from the centre), and just beyond them is water.
+    w = make_world(target={"route": [[0, 0]], "heading_deg": 30.0, "length_m": 3.0})
+    t = 0.0
+    pose = w.target_pose(t)
+    c, s = math.cos(pose.heading_rad), math.sin(pose.heading_rad)
+    for bx, by in w.target_outline():
+        for scale, kind in ((1.0 - 1e-9, "target"), (1.0 + 1e-6, "water")):
+            x = pose.x + scale * (c * bx - s * by)
+            y = pose.y + scale * (s * bx + c * by)
+            assert w.surface_under(t, x, y).kind == kind

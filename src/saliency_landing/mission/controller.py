@@ -414,7 +414,9 @@ class MissionController:
                     self.tracker.init(box)
                     self.sub = "detector"
             if box is None and self.sub in ("detector", "camshift"):
-                tr = self.tracker.update(maps)
+                # the helipad's size at this altitude bounds the window (f L / a, plus margin for its ASV)
+                pad_px = self.camera.size_px(self.params.helipad.size_m, a)
+                tr = self.tracker.update(maps, max_size_px=(2.5 * pad_px + 8.0, 2.5 * pad_px + 8.0))
                 debug.track = tr
                 if not tr.lost:
                     box = tr.box_px
@@ -515,7 +517,7 @@ class MissionController:
         debug.objects = objects
         height = float(state.position_enu_m[2])
         uav = np.asarray(state.position_enu_m[:2], dtype=np.float64)
-        for obj in objects[: mp.max_objects_per_site]:
+        for obj in self._plausible(objects, entry)[: mp.max_objects_per_site]:
             if obj.value < mp.min_object_value:
                 continue
             enu = self._ground_point(state, obj.centroid_px, height)
@@ -529,6 +531,13 @@ class MissionController:
                     value=round(float(track.value), 4),
                 )
         self.book.expire(t)
+
+    def _plausible(self, objects: list[SalientObject], entry) -> list[SalientObject]:
+        """Objects whose box is like the helipad's recalled box (Phi of eq. 10 above a floor)."""
+        if entry is None:
+            return objects
+        floor = self.params.mission.min_box_similarity
+        return [o for o in objects if o.box_similarity >= floor]
 
     def _do_local_search(self, t, state, frame, debug):
         mp = self.params.mission
@@ -617,7 +626,7 @@ class MissionController:
             debug.objects = objects
             anchor = c.enu_m if self._target_xy is None else self._target_xy
             best = None
-            for obj in objects:
+            for obj in self._plausible(objects, entry):
                 ground = self._ground_point(state, obj.centroid_px, a)
                 if float(np.hypot(*(ground - anchor))) < mp.acquire_radius_m and (
                     best is None or obj.value > best[0].value
@@ -655,10 +664,18 @@ class MissionController:
                 self._event(t, "track_lost", reason=tr.reason)
             else:
                 ground = self._ground_point(state, tr.center_px, a)
-                # an ASV moves at most a few m/s: a track that jumps further has left it
-                if float(np.hypot(*(ground - self._target_xy))) > 0.1 * a + 1.0:
+                # an ASV moves at most a few m/s: a track that jumps or wanders further has left it
+                step_m = float(np.hypot(*(ground - self._target_xy)))
+                drift_m = float(np.hypot(*(ground - c.enu_m)))
+                if step_m > 0.3 + 0.05 * a or drift_m > mp.acquire_radius_m + 1.0 * (
+                    t - self._phase1_start_s
+                ):
                     self.sub = "acquire"
-                    self._event(t, "track_rejected", reason="jumped")
+                    self._event(
+                        t,
+                        "track_rejected",
+                        reason="jumped" if step_m > 0.3 + 0.05 * a else "wandered",
+                    )
                 else:
                     self._target_xy = ground
             if t - self._phase1_start_s > mp.phase_timeout_s:

@@ -161,18 +161,22 @@ def _premultiply(bgr: np.ndarray, alpha: np.ndarray) -> np.ndarray:
 
 
 class _Scratch:
-    """Reusable work buffers (fresh large arrays cost page faults on every frame)."""
+    """Reusable work buffers (fresh large arrays cost page faults on every frame).
+
+    Each view is C-contiguous: strided views into one large 2-D buffer put every row a
+    multiple of 2 KiB apart, where the rows compete for the same cache sets.
+    """
 
     def __init__(self):
-        self._bufs: dict[tuple, np.ndarray] = {}
+        self._bufs: dict[str, np.ndarray] = {}
 
-    def get(self, name: str, shape: tuple[int, ...], full: tuple[int, ...]) -> np.ndarray:
-        """A ``shape`` view of the buffer ``name`` of size ``full`` (uint8)."""
-        key = (name, full)
-        buf = self._bufs.get(key)
-        if buf is None:
-            buf = self._bufs[key] = np.empty(full, np.uint8)
-        return buf[tuple(slice(0, n) for n in shape)]
+    def get(self, name: str, shape: tuple[int, ...]) -> np.ndarray:
+        """A contiguous uint8 array of ``shape`` in the buffer ``name`` (grown as needed)."""
+        n = math.prod(shape)
+        buf = self._bufs.get(name)
+        if buf is None or buf.size < n:
+            buf = self._bufs[name] = np.empty(n, np.uint8)
+        return buf[:n].reshape(shape)
 
 
 def _blend_premultiplied(
@@ -180,16 +184,13 @@ def _blend_premultiplied(
 ) -> None:
     """``dst = dst * (1 - a) + gain * src`` in place, for a premultiplied BGRA ``src``."""
     h, w = dst.shape[:2]
-    H, W = 1 << 11, 1 << 11  # scratch capacity (larger than any frame)
-    alpha = cv2.extractChannel(src_bgra, 3, dst=scratch.get("alpha", (h, w), (H, W)))
+    alpha = cv2.extractChannel(src_bgra, 3, dst=scratch.get("alpha", (h, w)))
     if cv2.countNonZero(alpha) == 0:
         return
     inv = cv2.bitwise_not(alpha, dst=alpha)
-    inv3 = cv2.merge([inv, inv, inv], dst=scratch.get("inv3", (h, w, 3), (H, W, 3)))
+    inv3 = cv2.merge([inv, inv, inv], dst=scratch.get("inv3", (h, w, 3)))
     cv2.multiply(dst, inv3, dst=dst, scale=1 / 255)
-    colour = cv2.cvtColor(
-        src_bgra, cv2.COLOR_BGRA2BGR, dst=scratch.get("colour3", (h, w, 3), (H, W, 3))
-    )
+    colour = cv2.cvtColor(src_bgra, cv2.COLOR_BGRA2BGR, dst=scratch.get("colour3", (h, w, 3)))
     if abs(gain - 1.0) > 0.002:
         cv2.convertScaleAbs(colour, dst=colour, alpha=gain)
     cv2.add(dst, colour, dst=dst)
@@ -197,7 +198,8 @@ def _blend_premultiplied(
 
 def _clip_box(poly: np.ndarray, width: int, height: int) -> tuple[int, int, int, int] | None:
     """Integer bounding box of the part of convex polygon ``poly`` (N, 2) inside the image."""
-    lo, hi = poly.min(axis=0), poly.max(axis=0)
+    xs, ys = poly[:, 0].tolist(), poly[:, 1].tolist()  # a few points: plain floats are faster
+    lo, hi = (min(xs), min(ys)), (max(xs), max(ys))
     if lo[0] >= -0.5 and lo[1] >= -0.5 and hi[0] <= width - 0.5 and hi[1] <= height - 0.5:
         x0, y0 = math.floor(lo[0] + 0.5), math.floor(lo[1] + 0.5)
         x1, y1 = math.ceil(hi[0] + 0.5), math.ceil(hi[1] + 0.5)
@@ -222,26 +224,44 @@ def _clip_box(poly: np.ndarray, width: int, height: int) -> tuple[int, int, int,
     return (int(x0), int(y0), int(x1 - x0), int(y1 - y0))
 
 
-def _inset_directions(pts: np.ndarray) -> np.ndarray:
+def _next(a: np.ndarray) -> np.ndarray:
+    """``np.roll(a, -1, axis=0)`` without its overhead (small polygons, every frame)."""
+    return np.concatenate((a[1:], a[:1]))
+
+
+_PERP = np.array([-1.0, 1.0])  # (x, y)[::-1] * _PERP = (-y, x): a quarter turn
+
+
+def _inset_directions(pts: np.ndarray, edges: tuple | None = None) -> np.ndarray:
     """Per vertex of the convex polygon ``pts`` (N, 2, in order, distinct vertices): the
-    displacement that moves every edge a unit distance inwards."""
-    e = np.roll(pts, -1, axis=0) - pts
-    length = np.maximum(np.hypot(e[:, 0], e[:, 1]), 1e-12)
-    twice_area = float(
-        np.sum(pts[:, 0] * np.roll(pts[:, 1], -1) - np.roll(pts[:, 0], -1) * pts[:, 1])
-    )
-    n = np.stack([-e[:, 1], e[:, 0]], axis=1) / length[:, None] * math.copysign(1.0, twice_area)
-    prev = np.roll(n, 1, axis=0)  # the inward normals of the edges meeting at each vertex
+    displacement that moves every edge a unit distance inwards. ``edges``: the polygon's
+    ``(next vertices, edge vectors, edge lengths)`` if the caller has them."""
+    if edges is None:
+        nxt = _next(pts)
+        e = nxt - pts
+        length = np.hypot(e[:, 0], e[:, 1])
+    else:
+        nxt, e, length = edges
+    length = np.maximum(length, 1e-12)
+    twice_area = float(np.sum(pts[:, 0] * nxt[:, 1] - nxt[:, 0] * pts[:, 1]))
+    n = e[:, ::-1] * _PERP / length[:, None] * math.copysign(1.0, twice_area)
+    prev = np.concatenate((n[-1:], n[:-1]))  # the inward normals of the edges at each vertex
     return (prev + n) / (1.0 + np.sum(prev * n, axis=1))[:, None]
 
 
-def _inset_convex(pts: np.ndarray, d: float) -> np.ndarray:
-    """The convex polygon ``pts`` (N, 2), in order, with every edge moved ``d`` inwards."""
-    e = np.roll(pts, -1, axis=0) - pts
-    pts = pts[np.hypot(e[:, 0], e[:, 1]) > 1e-9]  # drop repeated vertices
+def _inset_convex(pts: np.ndarray, d: float, edges: tuple | None = None) -> np.ndarray:
+    """The convex polygon ``pts`` (N, 2), in order, with every edge moved ``d`` inwards
+    (``edges`` as for :func:`_inset_directions`)."""
+    if edges is None:
+        nxt = _next(pts)
+        e = nxt - pts
+        edges = (nxt, e, np.hypot(e[:, 0], e[:, 1]))
+    keep = edges[2] > 1e-9
+    if not keep.all():  # drop repeated vertices
+        pts, edges = pts[keep], None
     if len(pts) < 3:
         return pts
-    return pts + d * _inset_directions(pts)
+    return pts + d * _inset_directions(pts, edges)
 
 
 def _poly(pts: np.ndarray, bgr) -> tuple:
@@ -262,9 +282,11 @@ def _fill_convex(img: np.ndarray, pts: np.ndarray, colour, *, hull: bool = True)
     if hull:
         pts = cv2.convexHull(pts.astype(np.float32)).reshape(-1, 2).astype(np.float64)
         if len(pts) >= 3:
-            e = np.roll(pts, -1, axis=0) - pts
-            width = float(np.min(np.hypot(e[:, 0], e[:, 1])))
-            pts = _inset_convex(pts, min(_AA_SPILL_PX, 0.3 * width))
+            nxt = _next(pts)
+            e = nxt - pts
+            length = np.hypot(e[:, 0], e[:, 1])
+            width = float(length.min())
+            pts = _inset_convex(pts, min(_AA_SPILL_PX, 0.3 * width), (nxt, e, length))
     cv2.fillConvexPoly(img, np.round(pts * 16).astype(np.int32), colour, cv2.LINE_AA, 4)
 
 
@@ -285,6 +307,14 @@ def _add_noise(frame: np.ndarray, tiles, rng: np.random.Generator) -> None:
     start = int(rng.integers(0, pos.size - size + 1))
     cv2.add(frame, pos[start : start + size].reshape(frame.shape), dst=frame)
     cv2.subtract(frame, neg[start : start + size].reshape(frame.shape), dst=frame)
+
+
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """``np.cross`` of two 3-vectors (the same products and differences), without its
+    overhead."""
+    a0, a1, a2 = a.tolist()
+    b0, b1, b2 = b.tolist()
+    return np.array([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0])
 
 
 def _as_vector(value, n: int, name: str) -> np.ndarray:
@@ -741,6 +771,7 @@ class DownCameraRenderer:
         self.glint_gain = float(glint_gain)
         self.appearance = scene_appearance(world)
         self._pad_cache: dict = {}
+        self._sprite_levels: dict = {}
         self._scratch = _Scratch()
         self._glint_key, self._glint_last = None, None
         cam = self.camera
@@ -749,6 +780,33 @@ class DownCameraRenderer:
         )
         self._size = (int(cam.width), int(cam.height))
         self._half = ((cam.width + 1) // 2, (cam.height + 1) // 2)
+        self._focal = cam.focal_px
+        self._has_dist = bool(np.any(cam.dist))
+        self._intrinsics = tuple(float(v) for v in cam.K[[0, 1, 0, 1], [0, 1, 2, 2]])
+        s = world.scenario.target.helipad_size_m
+        self._helipad_square = (
+            np.array([[-1, 1], [1, 1], [1, -1], [-1, -1]], dtype=np.float64) * s / 2
+        ).T
+        # Early rejection of far bodies (before their pose is computed): the horizontal
+        # offset, per metre of depth, of the image's farthest corner.
+        K = cam.K
+        self._reach_per_m = math.hypot(
+            max(K[0, 2], cam.width - K[0, 2]) / K[0, 0],
+            max(K[1, 2], cam.height - K[1, 2]) / K[1, 1],
+        )
+        bound_gain = self._focal * math.hypot(1 / K[0, 0], 1 / K[1, 1])
+        # Heave is a sum of three sinusoids of std / 2.45 each (world._DeckMotion): 4 std
+        # bounds it. Decoys do not move horizontally (World.decoy_pose3d).
+        heave = 4.0 * world.sea.heave_std_m + 0.1 if world.sea is not None else 0.1
+        self._bodies = []  # (body, its fixed (x, y) or None, lowest top, bound in the image)
+        for body in self.appearance.bodies:
+            if body.kind == "target":
+                self._bodies.append((body, None, 0.0, 0.0))
+            else:
+                d = world.scenario.decoys[body.index]
+                z_min = min(0.0, d.deck_height_m or 0.0) - heave
+                xy = (float(d.position[0]), float(d.position[1]))
+                self._bodies.append((body, xy, z_min, body.bound_m * bound_gain + 1.0))
         # Rays of a coarse grid (about every 16th pixel), at the pixel centres that
         # cv2.resize aligns with the grid's samples when it upsamples to the full frame.
         gw, gh = (cam.width + 15) // 16, (cam.height + 15) // 16
@@ -787,23 +845,27 @@ class DownCameraRenderer:
     def _project(self, R_cam: np.ndarray, C: np.ndarray, pts: np.ndarray) -> np.ndarray:
         """Pixels (N, 2) of ENU points (N, 3), undistorted (distortion is applied last)."""
         p = (pts - C) @ R_cam.T
-        K = self.camera.K
+        fx, fy, cx, cy = self._intrinsics
         z = p[:, 2]
-        return np.stack([K[0, 0] * p[:, 0] / z + K[0, 2], K[1, 1] * p[:, 1] / z + K[1, 2]], 1)
+        out = np.empty((len(p), 2))
+        out[:, 0] = fx * p[:, 0] / z + cx
+        out[:, 1] = fy * p[:, 1] / z + cy
+        return out
 
     def _texture(self, mip: _Mip, px_m: float, ground: np.ndarray, shift: np.ndarray, dsize, dst):
         k = mip.level(1.0 / px_m)
         tpm = mip.texels_per_m[k]
-        n = mip.levels[k].shape[0]
-        img = self._padded(mip, k, dsize)
-        pad = (img.shape[0] - n) // 2
+        img, n, pad = self._padded(mip, k, dsize)
         # ENU -> texel: col = (x - sx) tpm - 0.5, row = -(y - sy) tpm - 0.5 (periodic).
         T = np.array([[tpm, 0.0, -shift[0] * tpm - 0.5], [0.0, -tpm, shift[1] * tpm - 0.5]])
         A = T @ ground
-        centre = A @ np.array([dsize[0] / 2, dsize[1] / 2, 1.0])
         # Move the view's centre into the central period of the padded tile: the whole view
-        # then reads inside the image (OpenCV's border handling is ~4x slower).
-        A[:, 2] += pad - np.floor(centre / n) * n
+        # then reads inside the image (OpenCV's border handling is ~4x slower). (A shift
+        # by whole periods: the tile is periodic.)
+        (a00, a01, a02), (a10, a11, a12) = A.tolist()
+        cw, ch = dsize[0] / 2, dsize[1] / 2
+        A[0, 2] += pad - math.floor((a00 * cw + a01 * ch + a02) / n) * n
+        A[1, 2] += pad - math.floor((a10 * cw + a11 * ch + a12) / n) * n
         return cv2.warpAffine(
             img,
             A,
@@ -813,18 +875,25 @@ class DownCameraRenderer:
             borderMode=cv2.BORDER_REPLICATE,  # never reached; twice as fast as BORDER_WRAP
         )
 
-    def _padded(self, mip: _Mip, k: int, dsize) -> np.ndarray:
-        """Mip level ``k`` of a periodic tile, wrapped out by half the view's diagonal."""
+    def _padded(self, mip: _Mip, k: int, dsize) -> tuple[np.ndarray, int, int]:
+        """Mip level ``k`` of a periodic tile, wrapped out by half the view's diagonal; the
+        tile's period and the padding, in texels."""
         key = (id(mip), k, dsize)
-        if key not in self._pad_cache:
+        hit = self._pad_cache.get(key)
+        if hit is None:
             pad = math.ceil(_MAX_TEXELS_PER_PX * math.hypot(*dsize) / 2) + 2
             img = mip.levels[k]
-            reps = 1 + 2 * math.ceil(pad / img.shape[0])
+            n = img.shape[0]
+            reps = 1 + 2 * math.ceil(pad / n)
             tiled = np.tile(img, (reps, reps) + (1,) * (img.ndim - 2))
-            start = (reps // 2) * img.shape[0] - pad
-            stop = start + img.shape[0] + 2 * pad
-            self._pad_cache[key] = np.ascontiguousarray(tiled[start:stop, start:stop])
-        return self._pad_cache[key]
+            start = (reps // 2) * n - pad
+            stop = start + n + 2 * pad
+            hit = self._pad_cache[key] = (
+                np.ascontiguousarray(tiled[start:stop, start:stop]),
+                n,
+                pad,
+            )
+        return hit
 
     def _glint(self, yaw_rad: float, exposure: float):
         """The mean glint at half resolution (uint8, DN / 2) and the region where it shows,
@@ -922,7 +991,7 @@ class DownCameraRenderer:
         buf = self._scratch
         ground = self._pixel_to_ground(C, yaw_rad, 0.0)
         detail = self._texture(
-            app.detail, px_m, ground, app.detail_velocity * t, (W, H), buf.get("d", (H, W), (H, W))
+            app.detail, px_m, ground, app.detail_velocity * t, (W, H), buf.get("d", (H, W))
         )
         # Half-resolution pixel j is full-resolution pixel 2j for cv2.pyrUp.
         half_to_full = np.array([[2.0, 0.0, 0.0], [0.0, 2.0, 0.0], [0.0, 0.0, 1.0]])
@@ -933,17 +1002,25 @@ class DownCameraRenderer:
             ground @ half_to_full,
             app.colour_velocity * t,
             self._half,
-            buf.get("h4", (hh, hw, 4), (hh, hw, 4)),
+            buf.get("h4", (hh, hw, 4)),
         )
         if exposure != 1.0:
             cv2.convertScaleAbs(colour, dst=colour, alpha=exposure)
         # The bodies in view, and their shadows on the surface (at half resolution: soft).
         helipad = world.helipad_pose(t)
         visible = []
-        for body in app.bodies:
-            pose = helipad if body.kind == "target" else world.decoy_pose3d(body.index, t)
+        for body, xy, z_min, bound in self._bodies:
+            if xy is None:
+                pose = helipad
+            elif (
+                math.hypot(xy[0] - C[0], xy[1] - C[1]) > (C[2] - z_min) * self._reach_per_m + bound
+            ):
+                continue  # far outside the view whatever its deck motion
+            else:
+                pose = world.decoy_pose3d(body.index, t)
             if self._in_view(body, pose[0], C, R_cam):
-                visible.append((body, pose))
+                prism = body.prism(*pose) if body.outline is not None else None
+                visible.append((body, pose, prism))
         glint = self._glint(yaw_rad, exposure)
         if glint is not None:  # glitter (at half resolution), then the shadows dim it too
             g, (x0, y0, x1, y1) = glint
@@ -954,27 +1031,25 @@ class DownCameraRenderer:
                 np.array([[1.0, 0, x0], [0, 1.0, y0], [0, 0, 1.0]]) @ ground @ half_to_full,
                 app.detail_velocity * t,
                 (w, h),
-                buf.get("hd", (h, w), (hh, hw)),
+                buf.get("hd", (h, w)),
             )
             sparkle = cv2.LUT(facets, app.sparkle_lut, dst=facets)
             cv2.multiply(g, sparkle, dst=sparkle, scale=2 / 64)
             roi = colour[y0:y1, x0:x1]
-            cv2.add(
-                roi, cv2.merge([sparkle] * 4, dst=buf.get("g4", (h, w, 4), (hh, hw, 4))), dst=roi
-            )
+            cv2.add(roi, cv2.merge([sparkle] * 4, dst=buf.get("g4", (h, w, 4))), dst=roi)
         self._shadows(colour, visible, C, R_cam)
         # (BGRA: OpenCV's 4-channel paths are faster than its 3-channel ones.)
-        colour = cv2.pyrUp(colour, dst=buf.get("u4", (H, W, 4), (H, W, 4)), dstsize=(W, H))
-        colour = cv2.cvtColor(colour, cv2.COLOR_BGRA2BGR, dst=buf.get("c3", (H, W, 3), (H, W, 3)))
-        detail3 = cv2.merge([detail, detail, detail], dst=buf.get("d3", (H, W, 3), (H, W, 3)))
+        colour = cv2.pyrUp(colour, dst=buf.get("u4", (H, W, 4)), dstsize=(W, H))
+        colour = cv2.cvtColor(colour, cv2.COLOR_BGRA2BGR, dst=buf.get("c3", (H, W, 3)))
+        detail3 = cv2.merge([detail, detail, detail], dst=buf.get("d3", (H, W, 3)))
         frame = np.empty((H, W, 3), np.uint8)
         cv2.multiply(colour, detail3, dst=frame, scale=1 / 128)
 
         # Bodies: hull side, then the top.
         target_box = None
         decoy_boxes: list = [None] * len(world.scenario.decoys)
-        for body, pose in visible:
-            box = self._draw_body(frame, body, *pose, C, R_cam, exposure)
+        for body, pose, prism in visible:
+            box = self._draw_body(frame, body, *pose, prism, C, R_cam, exposure)
             if body.kind == "target":
                 target_box = box
             else:
@@ -982,10 +1057,11 @@ class DownCameraRenderer:
 
         # Motion blur over the shutter time, along the image velocity of the ground.
         shutter = self.shutter_s * exposure
-        v_img = -(R_cam[:2, :2] @ vel[:2]) * f / C[2]
-        blur_px = float(np.hypot(*v_img)) * shutter
-        if blur_px >= 0.5:
-            frame = cv2.filter2D(frame, -1, _line_kernel(v_img * shutter))
+        if vel[0] or vel[1]:
+            v_img = -(R_cam[:2, :2] @ vel[:2]) * f / C[2]
+            blur_px = float(np.hypot(*v_img)) * shutter
+            if blur_px >= 0.5:
+                frame = cv2.filter2D(frame, -1, _line_kernel(v_img * shutter))
         if self._distortion_map is not None:
             frame = cv2.remap(frame, *self._distortion_map, cv2.INTER_LINEAR)
         if self.noise:
@@ -1013,41 +1089,45 @@ class DownCameraRenderer:
         hh, hw = colour.shape[:2]
         amount = round(255 * (0.3 if world.is_sea else 0.5))
         hulls = []
-        for body, (centre, R) in visible:
-            if body.outline is None:
+        along = None
+        for _, _, prism in visible:
+            if prism is None:
                 continue
-            top, base = body.prism(centre, R)
-            shadow = top - top[:, 2:3] * (sun / sun[2])[None, :]
+            if along is None:
+                along = (sun / sun[2])[None, :]
+            top, base = prism
+            shadow = top - top[:, 2:3] * along
             px = self._project(R_cam, C, np.concatenate([shadow, base])) / 2  # pyrUp: 2j -> j
             hulls.append(cv2.convexHull(px.astype(np.float32)).reshape(-1, 2))
         if not hulls:
             return
         pts = np.concatenate(hulls)
-        x0, y0 = (max(0, int(v) - 1) for v in np.floor(pts.min(axis=0)))
-        x1, y1 = (int(v) + 2 for v in np.ceil(pts.max(axis=0)))
-        x1, y1 = min(hw, x1), min(hh, y1)
+        xs, ys = pts[:, 0].tolist(), pts[:, 1].tolist()
+        x0, y0 = max(0, math.floor(min(xs)) - 1), max(0, math.floor(min(ys)) - 1)
+        x1, y1 = min(hw, math.ceil(max(xs)) + 2), min(hh, math.ceil(max(ys)) + 2)
         if x1 <= x0 or y1 <= y0:
             return
         h, w = y1 - y0, x1 - x0
-        mask = self._scratch.get("sh", (h, w), (hh, hw))
+        mask = self._scratch.get("sh", (h, w))
         mask[:] = 0
         for hull in hulls:
             q = np.round((hull - [x0, y0]) * 16).astype(np.int32)
             cv2.fillConvexPoly(mask, q, amount, lineType=cv2.LINE_AA, shift=4)
         keep = cv2.bitwise_not(mask, dst=mask)
-        keep4 = cv2.merge([keep] * 4, dst=self._scratch.get("sh4", (h, w, 4), (hh, hw, 4)))
+        keep4 = cv2.merge([keep] * 4, dst=self._scratch.get("sh4", (h, w, 4)))
         roi = colour[y0:y1, x0:x1]
         cv2.multiply(roi, keep4, dst=roi, scale=1 / 255)
 
-    def _draw_body(self, frame, body: _Body, centre, R, C, R_cam, exposure):
-        """Draw one object in view (hull side, then its top); return its clipped box or None."""
+    def _draw_body(self, frame, body: _Body, centre, R, prism, C, R_cam, exposure):
+        """Draw one object in view (hull side, then its top); return its clipped box or None.
+        ``prism``: :meth:`_Body.prism` at this pose (None for flat bodies)."""
         W, H = self._size
         sun = self.world.sun_direction_enu
         # Lambert lighting of the (tilted) top: sun plus a fifth of it as skylight.
         light = (0.2 + max(0.0, float(R[:, 2] @ sun))) / (0.2 + sun[2]) * exposure
         silhouette = None
-        if body.outline is not None and centre[2] > 0.01:  # a flat top has no side
-            silhouette = self._project(R_cam, C, np.concatenate(body.prism(centre, R)))
+        if prism is not None and centre[2] > 0.01:  # a flat top has no side
+            silhouette = self._project(R_cam, C, np.concatenate(prism))
             _fill_convex(frame, silhouette, tuple(v * exposure for v in body.side_bgr))
         if body.polys:
             # Polygons moved in (on the deck) by OpenCV's anti-aliasing spill, ~0.65 px.
@@ -1068,23 +1148,32 @@ class DownCameraRenderer:
     def _draw_sprite(self, frame, body: _Body, centre, R, C, R_cam, gain) -> None:
         """Warp a body's sprite by the homography of its plane into its image region."""
         W, H = self._size
-        ex, ey = body.extent_m
         depth = C[2] - centre[2]
-        img, tpm = body.sprite.pick(self.camera.focal_px / depth)
-        rows, cols = img.shape[:2]
-        T = np.array(
-            [[1 / tpm, 0.0, 0.5 / tpm - ex / 2], [0.0, -1 / tpm, ey / 2 - 0.5 / tpm], [0, 0, 1.0]]
-        )
+        k = body.sprite.level(self._focal / depth)
+        key = (id(body), k)
+        level = self._sprite_levels.get(key)
+        if level is None:  # texel -> sprite metres, and the sprite's corners in texels
+            img, tpm = body.sprite.levels[k], body.sprite.texels_per_m[k]
+            ex, ey = body.extent_m
+            rows, cols = img.shape[:2]
+            T = np.array(
+                [
+                    [1 / tpm, 0.0, 0.5 / tpm - ex / 2],
+                    [0.0, -1 / tpm, ey / 2 - 0.5 / tpm],
+                    [0, 0, 1.0],
+                ]
+            )
+            corners = np.array(
+                [[-0.5, -0.5], [cols - 0.5, -0.5], [cols - 0.5, rows - 0.5], [-0.5, rows - 0.5]]
+            ).reshape(-1, 1, 2)
+            level = self._sprite_levels[key] = (img, T, corners)
+        img, T, corners = level
         plane = np.column_stack([R[:, 0], R[:, 1], centre - C])
         Hm = self.camera.K @ R_cam @ plane @ T
-        corners = np.array(
-            [[-0.5, -0.5], [cols - 0.5, -0.5], [cols - 0.5, rows - 0.5], [-0.5, rows - 0.5]]
-        )
-        pc = cv2.perspectiveTransform(corners.reshape(-1, 1, 2), Hm).reshape(-1, 2)
-        x0 = max(0, math.floor(pc[:, 0].min()))
-        y0 = max(0, math.floor(pc[:, 1].min()))
-        x1 = min(W, math.ceil(pc[:, 0].max()) + 1)
-        y1 = min(H, math.ceil(pc[:, 1].max()) + 1)
+        pc = cv2.perspectiveTransform(corners, Hm).reshape(-1, 2)
+        xs, ys = pc[:, 0].tolist(), pc[:, 1].tolist()
+        x0, y0 = max(0, math.floor(min(xs))), max(0, math.floor(min(ys)))
+        x1, y1 = min(W, math.ceil(max(xs)) + 1), min(H, math.ceil(max(ys)) + 1)
         if x1 <= x0 or y1 <= y0:
             return
         shift = np.array([[1.0, 0, -x0], [0, 1.0, -y0], [0, 0, 1.0]])
@@ -1092,7 +1181,7 @@ class DownCameraRenderer:
             img,
             shift @ Hm,
             (x1 - x0, y1 - y0),
-            dst=self._scratch.get("w4", (y1 - y0, x1 - x0, 4), (H, W, 4)),
+            dst=self._scratch.get("w4", (y1 - y0, x1 - x0, 4)),
             flags=cv2.INTER_LINEAR,
             borderMode=cv2.BORDER_CONSTANT,
             borderValue=(0, 0, 0, 0),
@@ -1107,23 +1196,19 @@ class DownCameraRenderer:
         depth = C[2] - centre[2]
         if depth <= 0:
             return DownTruth(None, 0.0, False, False, target_box, tuple(decoy_boxes))
-        sq = np.array([[-1, 1], [1, 1], [1, -1], [-1, -1]], dtype=np.float64) * s / 2
-        pts = np.vstack([centre[None, :], centre + (R[:, :2] @ sq.T).T])
-        cam_pts = (pts - C) @ R_cam.T
-        px = self.camera.project(cam_pts)
+        pts = np.vstack([centre[None, :], centre + (R[:, :2] @ self._helipad_square).T])
+        if self._has_dist:
+            px = self.camera.project((pts - C) @ R_cam.T)
+        else:
+            px = self._project(R_cam, C, pts)
         corners = px[1:]
-        inside = (
-            (corners[:, 0] >= -0.5)
-            & (corners[:, 0] <= W - 0.5)
-            & (corners[:, 1] >= -0.5)
-            & (corners[:, 1] <= H - 0.5)
-        )
+        inside = all(-0.5 <= u <= W - 0.5 and -0.5 <= v <= H - 0.5 for u, v in corners.tolist())
         in_view = _clip_box(corners, W, H) is not None
         return DownTruth(
             helipad_center_px=(float(px[0, 0]), float(px[0, 1])),
-            helipad_radius_px=float(self.camera.focal_px * RING_OUTER * s / depth),
+            helipad_radius_px=float(self._focal * RING_OUTER * s / depth),
             helipad_in_view=bool(in_view),
-            helipad_fully_in_view=bool(inside.all()),
+            helipad_fully_in_view=inside,
             target_box_px=target_box,
             decoy_boxes_px=tuple(decoy_boxes),
             helipad_corners_px=corners,
@@ -1152,19 +1237,34 @@ def _line_kernel(extent_px: np.ndarray) -> np.ndarray:
 # ============================================================================ upward
 
 
-def _cie_clear_sky(cos_z: np.ndarray, gamma: np.ndarray, sun_zenith: float) -> np.ndarray:
-    """Relative luminance L / L_zenith of the CIE standard clear sky (ISO 15469, type 12)."""
-    a, b, c, d, e = -1.0, -0.32, 10.0, -3.0, 0.45
+def _cie_clear_sky(
+    cos_z: np.ndarray, gamma: np.ndarray, sun_zenith: float, *, norm: float | None = None
+) -> np.ndarray:
+    """Relative luminance L / L_zenith of the CIE standard clear sky (ISO 15469, type 12).
+    ``norm``: :func:`_cie_zenith` of ``sun_zenith``, if the caller keeps it."""
+    if norm is None:
+        norm = _cie_zenith(sun_zenith)
+    return (_cie_indicatrix(gamma) * _cie_gradation(cos_z)) / norm
 
-    def indicatrix(g):  # scattering indicatrix of the angle g from the sun
-        return 1 + c * (np.exp(d * g) - math.exp(d * math.pi / 2)) + e * np.cos(g) ** 2
 
-    def gradation(cz):  # luminance gradation with the cosine of the zenith angle
-        return 1 + a * np.exp(b / np.clip(cz, 1e-3, None))
+_CIE12 = (-1.0, -0.32, 10.0, -3.0, 0.45)  # a, b, c, d, e of the CIE clear sky, type 12
 
-    return (indicatrix(gamma) * gradation(cos_z)) / (
-        indicatrix(np.float64(sun_zenith)) * gradation(np.float64(1.0))
-    )
+
+def _cie_indicatrix(g):
+    """Scattering indicatrix of the angle ``g`` (rad) from the sun."""
+    _, _, c, d, e = _CIE12
+    return 1 + c * (np.exp(d * g) - math.exp(d * math.pi / 2)) + e * np.cos(g) ** 2
+
+
+def _cie_gradation(cz):
+    """Luminance gradation with the cosine of the zenith angle."""
+    a, b = _CIE12[:2]
+    return 1 + a * np.exp(b / np.clip(cz, 1e-3, None))
+
+
+def _cie_zenith(sun_zenith: float) -> float:
+    """The clear sky's zenith luminance term, the normaliser of :func:`_cie_clear_sky`."""
+    return _cie_indicatrix(np.float64(sun_zenith)) * _cie_gradation(np.float64(1.0))
 
 
 @dataclass(frozen=True)
@@ -1279,6 +1379,7 @@ class UpCameraRenderer:
         cam = self.camera
         W, H = int(cam.width), int(cam.height)
         self._size = (W, H)
+        self._focal = cam.focal_px
         xs, ys = np.meshgrid(np.arange(W, dtype=np.float64), np.arange(H, dtype=np.float64))
         norm = cam.undistort_points(np.stack([xs.ravel(), ys.ravel()], 1))
         self._norm = norm.reshape(H, W, 2).astype(np.float32)  # x/z, y/z of each pixel's ray
@@ -1296,6 +1397,28 @@ class UpCameraRenderer:
         self._scratch = _Scratch()
         sun = world.sun_direction_enu
         self._sun_zenith = math.acos(min(1.0, sun[2]))
+        self._sky_norm = _cie_zenith(self._sun_zenith)
+        self._sky_blue = np.array([1.0, 0.66, 0.42])[:, None] / 0.63
+        self._sky_below = np.array([[70.0], [60.0], [45.0]])
+        # The underside's outline (9 points a side of the sprite's square) as (u, v, 1).
+        e = self._extent / 2
+        edge = np.linspace(-e, e, 9)
+        border = np.concatenate(
+            [
+                np.stack([edge, np.full(9, e)], 1),
+                np.stack([np.full(9, e), edge], 1),
+                np.stack([edge, np.full(9, -e)], 1),
+                np.stack([np.full(9, -e), edge], 1),
+            ]
+        )
+        self._border_h = np.column_stack([border, np.ones(len(border))]).T
+        a = self.airframe
+        self._arm_pts = np.concatenate([a.arms.reshape(-1, 2), a.motors.reshape(-1, 2)])
+        self._arm_ones = np.ones(len(self._arm_pts))
+        self._arm_trig = [
+            (math.cos(math.pi / 6 + k * math.pi / 3), math.sin(math.pi / 6 + k * math.pi / 3))
+            for k in range(6)
+        ]
 
     def _sky(self, R_cw: np.ndarray, exposure: float):
         """Sky (coarse BGR uint8), the lens's veiling glare from the sun and from the sky
@@ -1306,15 +1429,15 @@ class UpCameraRenderer:
         cos_g = np.clip(sun @ rays_w, -1, 1)
         gamma = np.arccos(cos_g)
         cos_z = rays_w[2]
-        lum = _cie_clear_sky(np.clip(cos_z, 0.0, 1.0), gamma, self._sun_zenith)
+        lum = _cie_clear_sky(np.clip(cos_z, 0.0, 1.0), gamma, self._sun_zenith, norm=self._sky_norm)
         dn = self.zenith_dn * lum
         # Deep blue at the zenith, whiter towards the horizon and the sun (BGR, unit luma).
         whiten = np.clip(1.0 - cos_z, 0, 1) ** 2 * 0.6 + np.clip(lum / 6.0, 0, 1) * 0.4
-        blue = np.array([1.0, 0.66, 0.42])[:, None] / 0.63
-        tint = blue * (1 - whiten) + whiten
+        tint = self._sky_blue * (1 - whiten) + whiten
         sky = dn[None, :] * tint
         below = cos_z <= 0  # the sea and the horizon, under a tilted deck
-        sky[:, below] = np.array([[70.0], [60.0], [45.0]])
+        if below.any():
+            sky[:, below] = self._sky_below
         gw, gh = self._grid
         sky = np.clip(sky.T.reshape(gh, gw, 3) * exposure, 0, 255).astype(np.uint8, order="C")
         # Veiling glare, a lens's point-spread tail: from the sun's disc (a core, a wide
@@ -1408,20 +1531,10 @@ class UpCameraRenderer:
         E = self._extent
         # Sprite plane: P(u, v) = p0 + u ax + v ay, (u, v) metres, x right / y up on the print.
         M = np.column_stack([ax, ay, p0])  # (u, v, 1) -> camera ray (unnormalised)
-        e = E / 2
-        edge = np.linspace(-e, e, 9)
-        border = np.concatenate(
-            [
-                np.stack([edge, np.full(9, e)], 1),
-                np.stack([np.full(9, e), edge], 1),
-                np.stack([edge, np.full(9, -e)], 1),
-                np.stack([np.full(9, -e), edge], 1),
-            ]
-        )
-        pts_cam = (M @ np.column_stack([border, np.ones(len(border))]).T).T
+        pts_cam = (M @ self._border_h).T
         # Mip level from the marker's projected size.
         if corners_px is not None:
-            sides = np.linalg.norm(corners_px - np.roll(corners_px, 1, axis=0), axis=1)
+            sides = np.linalg.norm(corners_px - corners_px[[3, 0, 1, 2]], axis=1)
             px_per_m = float(sides.mean()) / self.marker_size_m
         else:
             px_per_m = self.camera.focal_px / max(p0[2], 1e-3)
@@ -1431,12 +1544,11 @@ class UpCameraRenderer:
             [[tpm, 0.0, tpm * E / 2 - 0.5], [0.0, -tpm, tpm * E / 2 - 0.5], [0.0, 0.0, 1.0]]
         )
         Hn = tex @ np.linalg.inv(M)
-        if np.all(pts_cam[:, 2] > 1e-3):
+        if pts_cam[:, 2].min() > 1e-3:
             bpx = self.camera.project(pts_cam)
-            x0 = max(0, math.floor(bpx[:, 0].min()) - 2)
-            y0 = max(0, math.floor(bpx[:, 1].min()) - 2)
-            x1 = min(W, math.ceil(bpx[:, 0].max()) + 3)
-            y1 = min(H, math.ceil(bpx[:, 1].max()) + 3)
+            xs, ys = bpx[:, 0].tolist(), bpx[:, 1].tolist()
+            x0, y0 = max(0, math.floor(min(xs)) - 2), max(0, math.floor(min(ys)) - 2)
+            x1, y1 = min(W, math.ceil(max(xs)) + 3), min(H, math.ceil(max(ys)) + 3)
             if x1 <= x0 or y1 <= y0:
                 return None
             maps = cv2.perspectiveTransform(self._norm[y0:y1, x0:x1], Hn)
@@ -1446,7 +1558,7 @@ class UpCameraRenderer:
             x0, y0, x1, y1 = 0, 0, W, H
             n = self._norm.reshape(-1, 2)
             rays = np.column_stack([n, np.ones(len(n))])
-            normal = np.cross(ax, ay)
+            normal = _cross(ax, ay)
             lam = (normal @ p0) / (rays @ normal)
             q = rays * lam[:, None]
             u = (q - p0) @ ax
@@ -1463,7 +1575,7 @@ class UpCameraRenderer:
         M = airframe[4]
         if sun_cam[2] <= 0:
             return False
-        normal = np.cross(M[:, 0], M[:, 1])
+        normal = _cross(M[:, 0], M[:, 1])
         lam = float(normal @ M[:, 2]) / float(normal @ sun_cam)
         if lam <= 0:  # the sun's ray does not meet the underside's plane
             return False
@@ -1472,10 +1584,9 @@ class UpCameraRenderer:
         a = self.airframe
         if max(abs(u), abs(v)) <= a.plate_m:
             return True
-        for k in range(6):
-            ang = math.pi / 6 + k * math.pi / 3
-            along = u * math.cos(ang) + v * math.sin(ang)
-            across = -u * math.sin(ang) + v * math.cos(ang)
+        for c, s in self._arm_trig:
+            along = u * c + v * s
+            across = -u * s + v * c
             if 0 <= along <= a.arm_length_m and abs(across) <= a.arm_width_m / 2:
                 return True
             if math.hypot(along - a.arm_length_m, across) <= a.motor_radius_m:
@@ -1489,7 +1600,7 @@ class UpCameraRenderer:
         h, w = y1 - y0, x1 - x0
         buf = self._scratch
         sprite = cv2.remap(
-            img, maps, None, cv2.INTER_LINEAR, dst=buf.get("sp", (h, w, 4), (H, W, 4)),
+            img, maps, None, cv2.INTER_LINEAR, dst=buf.get("sp", (h, w, 4)),
             borderMode=cv2.BORDER_CONSTANT, borderValue=(0, 0, 0, 0),
         )  # fmt: skip
         self._draw_arms(frame, airframe[4], exposure)
@@ -1504,36 +1615,41 @@ class UpCameraRenderer:
             ]
         )
         g = cv2.warpAffine(
-            glare, A, (w, h), dst=buf.get("gl", (h, w), (H, W)),
+            glare, A, (w, h), dst=buf.get("gl", (h, w)),
             flags=cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP, borderMode=cv2.BORDER_REPLICATE,
         )  # fmt: skip
-        alpha = cv2.extractChannel(sprite, 3, dst=buf.get("ga", (h, w), (H, W)))
+        alpha = cv2.extractChannel(sprite, 3, dst=buf.get("ga", (h, w)))
         cv2.multiply(g, alpha, dst=g, scale=1 / 255)
-        cv2.add(roi, cv2.merge([g, g, g], dst=buf.get("g3", (h, w, 3), (H, W, 3))), dst=roi)
+        cv2.add(roi, cv2.merge([g, g, g], dst=buf.get("g3", (h, w, 3))), dst=roi)
 
     def _draw_arms(self, frame, M, exposure) -> None:
         """The arms and motors, dark, as polygons projected through the fisheye."""
         a = self.airframe
-        pts = np.concatenate([a.arms.reshape(-1, 2), a.motors.reshape(-1, 2)])
         # Moved in by OpenCV's anti-aliasing spill at the plate's scale (~0.65 px).
-        scale = self.camera.focal_px / max(float(np.linalg.norm(M[:, 2])), 1e-3)
-        pts = pts + min(_AA_SPILL_PX / scale, 0.3 * a.arm_width_m) * a.inset
-        cam = (M @ np.column_stack([pts, np.ones(len(pts))]).T).T
+        scale = self._focal / max(float(np.linalg.norm(M[:, 2])), 1e-3)
+        pts = self._arm_pts + min(_AA_SPILL_PX / scale, 0.3 * a.arm_width_m) * a.inset
+        cam = (M @ np.column_stack([pts, self._arm_ones]).T).T
         ok = cam[:, 2] > 1e-3
-        px = np.zeros((len(pts), 2))
-        if ok.any():
-            px[ok] = self.camera.project(cam[ok])
+        all_ok = bool(ok.all())
+        if all_ok:
+            px = self.camera.project(cam)
+        else:
+            px = np.zeros((len(pts), 2))
+            if ok.any():
+                px[ok] = self.camera.project(cam[ok])
+        q = np.round(px * 16).astype(np.int32)  # as _fill_convex(..., hull=False) rounds
+        ok = ok.tolist()
         colour = (22.0 * self.underside_gain * exposure,) * 3
         n_arm = a.arms.shape[1]
         for k in range(6):
-            sl = slice(k * n_arm, (k + 1) * n_arm)
-            if ok[sl].all():
-                _fill_convex(frame, px[sl], colour, hull=False)
+            lo, hi = k * n_arm, (k + 1) * n_arm
+            if all_ok or all(ok[lo:hi]):
+                cv2.fillConvexPoly(frame, q[lo:hi], colour, cv2.LINE_AA, 4)
         base, n_mot = 6 * n_arm, a.motors.shape[1]
         for k in range(6):
-            sl = slice(base + k * n_mot, base + (k + 1) * n_mot)
-            if ok[sl].all():
-                _fill_convex(frame, px[sl], colour, hull=False)
+            lo, hi = base + k * n_mot, base + (k + 1) * n_mot
+            if all_ok or all(ok[lo:hi]):
+                cv2.fillConvexPoly(frame, q[lo:hi], colour, cv2.LINE_AA, 4)
 
     def _draw_occluder(self, frame, corners_px, rng) -> None:
         """Something between the camera and the marker (a leg, spray on the lens)."""

@@ -155,12 +155,26 @@ class _DeckMotion:
         self._omega = 2 * math.pi * base[:, None] * jitter  # (3 dofs, 3 components)
         self._amp = (std * math.sqrt(2 / 3))[:, None] * np.ones((1, 3))
         self._still = not np.any(std)
+        # Scalar copies: three small sums are cheaper in plain floats than in numpy.
+        self._terms = [
+            [(float(a), float(w), float(p)) for a, w, p in zip(*rows, strict=True)]
+            for rows in zip(self._amp, self._omega, self._phase, strict=True)
+        ]
+        self._last: tuple[float, tuple[float, float, float]] | None = None
 
     def __call__(self, t: float) -> tuple[float, float, float]:
         if self._still:
             return 0.0, 0.0, 0.0
-        v = np.sum(self._amp * np.sin(self._omega * t + self._phase), axis=1)
-        return float(v[0]), float(v[1]), float(v[2])
+        last = self._last
+        if last is not None and last[0] == t:
+            return last[1]
+        sin = math.sin
+        v = tuple(
+            a0 * sin(w0 * t + p0) + a1 * sin(w1 * t + p1) + a2 * sin(w2 * t + p2)
+            for (a0, w0, p0), (a1, w1, p1), (a2, w2, p2) in self._terms
+        )
+        self._last = (t, v)
+        return v
 
 
 class World:
@@ -225,6 +239,13 @@ class World:
             hull_outline(d.length_m, d.width_m, self.hull_shape) if d.kind == "asv" else None
             for d in scenario.decoys
         ]
+        # Bounding circles of the planforms (with a margin), for early rejections.
+        self._target_reach = _reach(self._target_outline)
+        self._decoy_reach = [
+            _reach(o) if o is not None else float(d.radius_m) + 1e-9
+            for o, d in zip(self._decoy_outline, scenario.decoys, strict=True)
+        ]
+        self._pose_last: tuple[float, Pose2D] | None = None  # target_pose's last answer
 
     # ------------------------------------------------------------------ target
 
@@ -257,14 +278,20 @@ class World:
         """The target's pose at time ``t`` (s): at home until ``depart_after_s``, then along
         the route at ``speed_mps``, holding at the last waypoint."""
         t = _check_time(t)
+        last = self._pose_last  # the renderers, dynamics and runner ask for the same t
+        if last is not None and last[0] == t:
+            return last[1]
         s = self._arc_length(t)
         if not self._moving:
             x, y = self._route[0]
-            return Pose2D(float(x), float(y), self._heading0)
-        k = int(np.searchsorted(self._leg_s0, s, side="right") - 1)
-        k = min(max(k, 0), len(self._leg_len) - 1)
-        p = self._leg_start[k] + self._leg_dir[k] * (s - self._leg_s0[k])
-        return Pose2D(float(p[0]), float(p[1]), self._heading_at(s))
+            pose = Pose2D(float(x), float(y), self._heading0)
+        else:
+            k = int(np.searchsorted(self._leg_s0, s, side="right") - 1)
+            k = min(max(k, 0), len(self._leg_len) - 1)
+            p = self._leg_start[k] + self._leg_dir[k] * (s - self._leg_s0[k])
+            pose = Pose2D(float(p[0]), float(p[1]), self._heading_at(s))
+        self._pose_last = (t, pose)
+        return pose
 
     def target_velocity(self, t: float) -> np.ndarray:
         """The target's ENU ground velocity ``(2,)`` m/s at time ``t``."""
@@ -336,38 +363,52 @@ class World:
         t = _check_time(t)
         if not (math.isfinite(x) and math.isfinite(y)):
             raise ValueError(f"(x, y) must be finite, got {(x, y)!r}")
-        point = np.array([x, y], dtype=np.float64)
-        centre, R = self.helipad_pose(t)
-        if _inside(self._target_outline, point, centre, R):
-            return SurfaceHit(
-                "target",
-                _plane_height(centre, R, point),
-                float(np.hypot(*(point - centre[:2]))),
-            )
+        x, y = float(x), float(y)
+        pose = self.target_pose(t)
+        # Bounding circles first: far from every platform (most calls) costs a few hypots.
+        if math.hypot(x - pose.x, y - pose.y) <= self._target_reach:
+            centre, R = self.helipad_pose(t)
+            if _inside(self._target_outline, x, y, centre, R):
+                return SurfaceHit(
+                    "target",
+                    _plane_height(centre, R, x, y),
+                    float(np.hypot(x - centre[0], y - centre[1])),
+                )
         for k, d in enumerate(self.scenario.decoys):
+            # Decoys stay in place horizontally (decoy_pose3d): their circle is fixed.
+            if math.hypot(x - d.position[0], y - d.position[1]) > self._decoy_reach[k]:
+                continue
             c, Rd = self.decoy_pose3d(k, t)
             if d.kind == "asv":
-                hit = _inside(self._decoy_outline[k], point, c, Rd)
+                hit = _inside(self._decoy_outline[k], x, y, c, Rd)
             else:
-                hit = float(np.hypot(*(point - c[:2]))) <= d.radius_m
+                hit = float(np.hypot(x - c[0], y - c[1])) <= d.radius_m
             if hit:
-                return SurfaceHit("decoy", _plane_height(c, Rd, point), None, k)
+                return SurfaceHit("decoy", _plane_height(c, Rd, x, y), None, k)
         return SurfaceHit("water" if self.is_sea else "ground", 0.0)
 
 
-def _inside(outline: np.ndarray, point: np.ndarray, centre: np.ndarray, R: np.ndarray) -> bool:
-    """Whether ``point`` (ENU x, y) lies over the convex planform ``outline`` (deck frame)."""
+def _reach(outline: np.ndarray) -> float:
+    """Radius of a circle about the platform's centre that holds its planform."""
+    return float(np.max(np.hypot(outline[:, 0], outline[:, 1]))) + 1e-9
+
+
+def _inside(outline: np.ndarray, x: float, y: float, centre: np.ndarray, R: np.ndarray) -> bool:
+    """Whether the ENU point ``(x, y)`` lies over the convex planform ``outline`` (deck frame)."""
     heading = math.atan2(R[1, 0], R[0, 0])
     c, s = math.cos(heading), math.sin(heading)
-    d = point - centre[:2]
-    local = np.array([c * d[0] + s * d[1], -s * d[0] + c * d[1]])
-    edges = np.roll(outline, -1, axis=0) - outline
-    rel = local[None, :] - outline
-    cross = edges[:, 0] * rel[:, 1] - edges[:, 1] * rel[:, 0]
-    return bool(np.all(cross >= -1e-12))
+    dx, dy = x - float(centre[0]), y - float(centre[1])
+    lx, ly = c * dx + s * dy, -s * dx + c * dy
+    pts = outline.tolist()
+    x0, y0 = pts[-1]
+    for x1, y1 in pts:  # each edge (x0, y0) -> (x1, y1): the point must be on its left
+        if (x1 - x0) * (ly - y0) - (y1 - y0) * (lx - x0) < -1e-12:
+            return False
+        x0, y0 = x1, y1
+    return True
 
 
-def _plane_height(centre: np.ndarray, R: np.ndarray, point: np.ndarray) -> float:
-    """Height of the tilted plane through ``centre`` with normal ``R[:, 2]`` above ``point``."""
+def _plane_height(centre: np.ndarray, R: np.ndarray, x: float, y: float) -> float:
+    """Height of the tilted plane through ``centre`` with normal ``R[:, 2]`` above ``(x, y)``."""
     n = R[:, 2]
-    return float(centre[2] - (n[0] * (point[0] - centre[0]) + n[1] * (point[1] - centre[1])) / n[2])
+    return float(centre[2] - (n[0] * (x - centre[0]) + n[1] * (y - centre[1])) / n[2])
