@@ -418,46 +418,47 @@ class SearchParams:
 
 @dataclass(frozen=True)
 class MissionParams:
-    """The UAV's behaviour (Sec. V-C and VI)."""
+    """The UAV's behaviour (Sec. V-C and VI).
 
-    a_h: float = 30.0  #: search altitude, metres
-    a_m: float = 15.0  #: end of close-in phase 1, metres
-    a_l: float = 4.0  #: decision altitude, metres
-    e_m: float = 1.0  #: expected relative pose error used for a_l = f (w + e) / h
+    Beyond the paper: ``confirm_baseline_m`` and ``confirm_spread_ratio`` (an object is
+    queued for inspection only when seen from UAV positions this far apart, its surface
+    positions spreading less than the ratio times that baseline), ``border_margin_px``
+    (objects touching the image border are not observed), ``min_box_similarity`` (Phi of
+    eq. 10 to the recalled box), ``acquire_radius_m`` (an object re-found this close to a
+    candidate is the candidate), ``phase_timeout_s`` (a close-in phase that makes no
+    progress for this long is given up), ``reject_radius_m`` / ``reject_memory_s`` (a
+    rejected object is not inspected again this close, for this long) and
+    ``en_route_detection`` (look for objects while flying at a_h, not only at vantage points).
+    """
+
+    a_h: float = 30.0  #: search altitude, m
+    a_m: float = 15.0  #: end of close-in phase 1, m
+    a_l: float = 4.0  #: decision altitude, m
+    e_m: float = 1.0  #: expected relative pose error in a_l = f (w + e) / h, m
     prep_altitude_m: float = 2.0  #: preparatory move: this high above the helipad
-    touchdown_altitude_m: float = 0.4  #: cut motors when the marker is seen at or below this height
+    touchdown_altitude_m: float = 0.4  #: cut the motors when the marker is seen this low
     cruise_speed_mps: float = 5.0
     descent_speed_mps: float = 1.0
     landing_descent_mps: float = 0.3
-    max_sites: int = 120  #: vantage points before the search is declared exhausted
-    battery_reserve_s: float = (
-        60.0  #: abort when less than this (plus the flight home) remains of the budget
-    )
-    learn_min_altitude_m: float = 1.5  #: start learning the appearance this high above the pad
-    min_object_value: float = 0.35  #: objects of eq. (9) below this value are not inspected
-    min_box_similarity: float = (
-        0.2  #: objects whose box is less like the recalled one (eq. 10) are ignored
-    )
-    acquire_radius_m: float = (
-        4.0  #: an object re-found within this distance of a candidate is the candidate
-    )
-    phase_timeout_s: float = 60.0  #: give up a close-in phase that makes no progress for this long
-    max_objects_per_site: int = 3  #: inspect at most this many objects per vantage point
-    reject_radius_m: float = 6.0  #: a rejected object is not inspected again within this radius
-    reject_memory_s: float = 600.0  #: ... for this long (the helipad itself may move there later)
-    en_route_detection: bool = (
-        True  #: look for objects while flying at a_h, not only at vantage points
-    )
+    max_sites: int = 120  #: vantage points before the search is exhausted
+    battery_reserve_s: float = 60.0  #: abort when less than this plus the flight home remains
+    learn_min_altitude_m: float = 1.5  #: start learning this high above the pad
+    min_object_value: float = 0.35  #: objects of eq. (9) below this value are ignored
+    min_box_similarity: float = 0.2
+    confirm_baseline_m: float = 10.0
+    confirm_spread_ratio: float = 0.3
+    border_margin_px: int = 8
+    acquire_radius_m: float = 4.0
+    phase_timeout_s: float = 60.0
+    max_objects_per_site: int = 3  #: observe at most this many objects a frame
+    reject_radius_m: float = 6.0
+    reject_memory_s: float = 600.0
+    en_route_detection: bool = True
 
     def __post_init__(self):
         for name in ("a_h", "a_m", "a_l", "prep_altitude_m", "touchdown_altitude_m"):
             check_positive(name, getattr(self, name))
-        check(
-            self.a_h > self.a_m > self.a_l,
-            "a_h, a_m, a_l",
-            (self.a_h, self.a_m, self.a_l),
-            "must decrease",
-        )
+        check(self.a_h > self.a_m > self.a_l, "a_h, a_m, a_l", (self.a_h, self.a_m, self.a_l), "must decrease")
         check(
             self.a_l > self.prep_altitude_m > self.touchdown_altitude_m,
             "prep_altitude_m",
@@ -472,14 +473,12 @@ class MissionParams:
         check_positive("learn_min_altitude_m", self.learn_min_altitude_m)
         check_unit("min_object_value", self.min_object_value)
         check_unit("min_box_similarity", self.min_box_similarity)
+        check_nonnegative("confirm_baseline_m", self.confirm_baseline_m)
+        check_unit("confirm_spread_ratio", self.confirm_spread_ratio)
+        check(self.border_margin_px >= 0, "border_margin_px", self.border_margin_px, "must be >= 0")
         check_positive("acquire_radius_m", self.acquire_radius_m)
         check_positive("phase_timeout_s", self.phase_timeout_s)
-        check(
-            self.max_objects_per_site >= 1,
-            "max_objects_per_site",
-            self.max_objects_per_site,
-            "must be >= 1",
-        )
+        check(self.max_objects_per_site >= 1, "max_objects_per_site", self.max_objects_per_site, "must be >= 1")
         check_nonnegative("reject_radius_m", self.reject_radius_m)
         check_nonnegative("reject_memory_s", self.reject_memory_s)
 

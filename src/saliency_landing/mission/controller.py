@@ -214,8 +214,12 @@ class MissionController:
 
         mp = p.mission
         self.book = CandidateBook(
-            reject_radius_m=mp.reject_radius_m, reject_memory_s=mp.reject_memory_s
+            min_baseline_m=mp.confirm_baseline_m,
+            max_spread_ratio=mp.confirm_spread_ratio,
+            reject_radius_m=mp.reject_radius_m,
+            reject_memory_s=mp.reject_memory_s,
         )
+        self._last_objects: list[tuple[np.ndarray, SalientObject]] = []
         self._current: Candidate | None = None
         self._vantage_enu: np.ndarray | None = None
         self._site_frames = 0
@@ -517,10 +521,11 @@ class MissionController:
         debug.objects = objects
         height = float(state.position_enu_m[2])
         uav = np.asarray(state.position_enu_m[:2], dtype=np.float64)
-        for obj in self._plausible(objects, entry)[: mp.max_objects_per_site]:
+        plausible = self._plausible(objects, entry)
+        self._last_objects = [(self._ground_point(state, o.centroid_px, height), o) for o in plausible]
+        for enu, obj in self._last_objects[: mp.max_objects_per_site]:
             if obj.value < mp.min_object_value:
                 continue
-            enu = self._ground_point(state, obj.centroid_px, height)
             track = self.book.observe(t, enu, obj.value, uav, source)
             if track is not None and track.observations == self.book.min_observations:
                 self._event(
@@ -533,11 +538,38 @@ class MissionController:
         self.book.expire(t)
 
     def _plausible(self, objects: list[SalientObject], entry) -> list[SalientObject]:
-        """Objects whose box is like the helipad's recalled box (Phi of eq. 10 above a floor)."""
-        if entry is None:
-            return objects
-        floor = self.params.mission.min_box_similarity
-        return [o for o in objects if o.box_similarity >= floor]
+        """Objects whose box is like the helipad's recalled box (Phi of eq. 10 above a floor)
+        and clear of the image border (partial views and the pyramids' border response)."""
+        mp = self.params.mission
+        m = mp.border_margin_px
+        w, h = self.camera.width, self.camera.height
+        out = []
+        for o in objects:
+            x, y, bw, bh = o.box_px
+            if x < m or y < m or x + bw > w - m or y + bh > h - m:
+                continue
+            if entry is not None and o.box_similarity < mp.min_box_similarity:
+                continue
+            out.append(o)
+        return out
+
+    def _still_there(self, t: float, state: VehicleState, c: Candidate) -> bool:
+        """Look before flying: a candidate now well inside the view must show up in the last frame.
+
+        Returns False (and forgets the candidate) when no plausible object of the last
+        frame lies within ``acquire_radius_m`` of it; candidates out of view are kept.
+        """
+        mp = self.params.mission
+        px = self.camera.ground_to_pixel(c.enu_m[None, :], altitude_m=float(state.position_enu_m[2]),
+                                         position_enu=state.position_enu_m[:2], yaw_rad=float(state.yaw_rad))[0]
+        margin = 4 * mp.border_margin_px
+        if not (margin <= px[0] < self.camera.width - margin and margin <= px[1] < self.camera.height - margin):
+            return True
+        if any(float(np.hypot(*(enu - c.enu_m))) < mp.acquire_radius_m for enu, _ in self._last_objects):
+            return True
+        self.book.reject(t, c.enu_m)
+        self._event(t, "gone", enu_m=[round(float(v), 2) for v in c.enu_m])
+        return False
 
     def _do_local_search(self, t, state, frame, debug):
         mp = self.params.mission
@@ -548,7 +580,7 @@ class MissionController:
             self._site_frames += 1
         if self._site_frames >= 3:
             self._vantage_enu = None
-            queued = self.book.queue(t)
+            queued = [c for c in self.book.queue(t) if self._still_there(t, state, c)]
             if queued:
                 self._start_inspection(t, queued[0])
             else:

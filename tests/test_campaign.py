@@ -1,0 +1,677 @@
+"""Campaigns, executors, resume, compare and tune, with a synthetic mission.
+
+The synthetic mission is a deterministic function of (scenario, seed, params, search) that
+sometimes raises; the stand-in ``fake_draw`` plays ``sim.scenario.draw_variation``. Both
+live at module level so spawned workers (process pool, Dask) can import them.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import math
+import os
+import signal
+import subprocess
+import sys
+import textwrap
+import time
+import tomllib
+import types
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from saliency_landing import campaign as cp
+from saliency_landing.config import Params, load_params, params_from_dict
+from saliency_landing.errors import ConfigError
+
+TESTS = Path(__file__).resolve().parent
+
+
+@pytest.fixture(autouse=True)
+def _no_home_writes(tmp_path, monkeypatch):
+    # Figures import matplotlib, which keeps its cache under HOME unless told otherwise.
+    monkeypatch.setenv("MPLCONFIGDIR", str(tmp_path / "mpl"))
+    monkeypatch.setenv("MPLBACKEND", "Agg")
+
+
+@dataclasses.dataclass(frozen=True)
+class FakeScenario:
+    name: str = "fake-asv"
+    duration_s: float = 1000.0
+    drift_m: float = 0.0
+    wind_mps: tuple[float, float] = (0.0, 0.0)
+    sea_state: int = 0
+    decoys: int = 1
+    mission_sleep_s: float = 0.0
+
+
+def fake_draw(scenario, rng):
+    drift = float(rng.uniform(30.0, 120.0))
+    heading = float(rng.uniform(0.0, 360.0))
+    speed, angle = float(rng.uniform(0.0, 6.0)), float(rng.uniform(0.0, 2 * math.pi))
+    wind = (speed * math.cos(angle), speed * math.sin(angle))
+    sea = int(rng.integers(0, 4))
+    decoys = int(rng.integers(1, 4))
+    varied = dataclasses.replace(
+        scenario, drift_m=drift, wind_mps=wind, sea_state=sea, decoys=decoys
+    )
+    return varied, {
+        "target_drift_m": drift,
+        "target_drift_heading_deg": heading,
+        "wind_mean_mps": list(wind),
+        "sea_state": sea,
+        "decoys": decoys,
+    }
+
+
+_PACE = {"utility": 6.0, "expanding-square": 4.0, "lawnmower": 3.0, "hover": 0.0}
+
+
+def fake_mission(scenario, *, seed, params, search):
+    """Deterministic in its inputs; about one mission in eight raises."""
+    if scenario.mission_sleep_s:
+        time.sleep(scenario.mission_sleep_s)
+    rng = np.random.default_rng(seed)
+    if rng.random() < 0.125:
+        raise RuntimeError(f"synthetic failure (seed {seed})")
+    # Tuning has something to find: success is likelier with sigma_v near 3.
+    p_success = 0.95 - 0.06 * abs(params.search.sigma_v - 3.0) - 0.05 * scenario.sea_state
+    pace = _PACE[search]
+    found = pace > 0 or scenario.drift_m < 45.0
+    ttf = scenario.drift_m / max(pace, 0.5) + 20.0 * rng.random() if found else None
+    u = rng.random()
+    if not found:
+        outcome, landed_on = "timeout", None
+    elif u < p_success:
+        outcome, landed_on = "landed", "target"
+    elif u < p_success + 0.03 * scenario.decoys:
+        outcome, landed_on = "landed", "decoy"
+    else:
+        outcome, landed_on = "aborted", None
+    frames = int(rng.integers(5, 40))
+    return {
+        "scenario": scenario.name,
+        "seed": seed,
+        "outcome": outcome,
+        "landed_on": landed_on,
+        "landing_error_m": float(rng.uniform(0.0, 0.6)) if landed_on else None,
+        "sites_visited": int(scenario.drift_m // 10) + (0 if found else 30),
+        "inspections": np.int64(scenario.decoys + 1),  # numpy types must come out as JSON
+        "time_to_find_s": ttf,
+        "mission_time_s": float(np.float32(scenario.duration_s * rng.random())),
+        "wall_time_s": float(rng.random()),  # machine-dependent: kept out of missions.jsonl
+        "phase_wall_s": {"search": float(rng.random())},  # likewise
+        "frames_processed": 10 * frames,
+        "detector": {"frames": frames, "hits": int(rng.integers(0, frames + 1))},
+    }
+
+
+class InterruptAfter:
+    """An in-process executor that raises KeyboardInterrupt after ``k`` missions (Ctrl-C)."""
+
+    def __init__(self, k):
+        self.k = k
+
+    def run(self, tasks):
+        for n, task in enumerate(tasks):
+            if n == self.k:
+                raise KeyboardInterrupt
+            line, timing = cp.execute(task)
+            yield task, line, timing
+
+    def close(self, abort):
+        pass
+
+
+def sorted_lines(folder: Path) -> list[str]:
+    return sorted((folder / "missions.jsonl").read_text().splitlines())
+
+
+def expected_line(scenario, seed, index, search="utility", params=None):
+    """What one missions.jsonl line must hold, computed without the campaign machinery."""
+    varied, variation = fake_draw(scenario, cp.variation_rng(seed))
+    summary = fake_mission(varied, seed=seed, params=params or Params(), search=search)
+    summary = {k: v for k, v in summary.items() if not k.endswith("wall_s") and k != "wall_time_s"}
+    summary["inspections"] = int(summary["inspections"])
+    return {**summary, "index": index, "seed": seed, "search": search, "variation": variation}
+
+
+RUN = {"mission": fake_mission, "draw": fake_draw, "figures": False, "progress": False}
+
+
+# --------------------------------------------------------------------------- seeds, lines
+
+
+def test_mission_seeds_are_the_spawned_children():
+    children = np.random.SeedSequence(5).spawn(3)
+    truth = [int(c.generate_state(1, np.uint32)[0]) for c in children]
+    assert cp.mission_seeds(5, 3) == truth == [803261128, 3767054407, 3210010690]
+    assert cp.mission_seeds(5, 2, start=1) == truth[1:]
+    ref = np.random.default_rng(np.random.SeedSequence(truth[0]).spawn(1)[0]).random(3)
+    np.testing.assert_array_equal(cp.variation_rng(truth[0]).random(3), ref)
+
+
+def test_lines_hold_the_summary_seed_and_variation_and_errors(tmp_path):
+    scenario = FakeScenario()
+    result = cp.run_campaign(scenario, 16, out=tmp_path, seed=3, workers=1, **RUN)
+    seeds = cp.mission_seeds(3, 16)
+    assert [ln["index"] for ln in result.lines] == list(range(16))
+    errors = 0
+    for ln, seed in zip(result.lines, seeds, strict=True):
+        assert ln["seed"] == seed
+        if ln["outcome"] == "error":
+            errors += 1
+            assert ln["error"] == f"RuntimeError: synthetic failure (seed {seed})"
+            assert "in fake_mission" in ln["traceback"]
+            assert ln["variation"] == fake_draw(scenario, cp.variation_rng(seed))[1]
+        else:
+            assert ln == expected_line(scenario, seed, ln["index"])
+    assert 0 < errors < 16  # the seed gives both kinds
+    on_disk = [json.loads(t) for t in (tmp_path / "missions.jsonl").read_text().splitlines()]
+    assert sorted(on_disk, key=lambda ln: ln["index"]) == list(result.lines)
+    stored = json.loads((tmp_path / "campaign.json").read_text())
+    assert stored == result.aggregate
+    assert stored["errors"] == errors
+    timings = [json.loads(t) for t in (tmp_path / "timings.jsonl").read_text().splitlines()]
+    assert stored["wall_time_s"] == pytest.approx(sum(t["wall_time_s"] for t in timings))
+    # the summary's own wall-clock keys are kept, in timings.jsonl
+    for row in timings:
+        ln = result.lines[row["index"]]
+        if ln["outcome"] != "error":
+            varied, _ = fake_draw(scenario, cp.variation_rng(ln["seed"]))
+            truth = fake_mission(varied, seed=ln["seed"], params=Params(), search="utility")
+            assert row["mission"] == {k: truth[k] for k in ("wall_time_s", "phase_wall_s")}
+            assert "phase_wall_s" not in ln and "wall_time_s" not in ln
+
+
+# --------------------------------------------------------------------------- aggregates
+
+
+def _line(index, outcome, landed_on=None, err=None, ttf=None, sites=None, det=(0, 0)):
+    return {
+        "index": index,
+        "outcome": outcome,
+        "landed_on": landed_on,
+        "landing_error_m": err,
+        "time_to_find_s": ttf,
+        "sites_visited": sites,
+        "detector": {"frames": det[0], "hits": det[1]},
+    }
+
+
+def test_aggregate_on_known_inputs():
+    lines = [
+        _line(0, "landed", "target", 0.2, 100.0, 4, (10, 9)),
+        _line(1, "landed", "target", 0.4, 200.0, 6, (10, 10)),
+        _line(2, "landed", "target", 1.0, 300.0, 8, (5, 4)),
+        _line(3, "landed", "decoy", 40.0, None, 20, (0, 0)),
+        _line(4, "landed", "water", 3.0, 1000.0, 12, (5, 0)),
+        _line(5, "aborted", None, None, None, 30),
+        _line(6, "timeout", None, None, None, 40),
+        {"index": 7, "outcome": "error", "error": "RuntimeError: x", "traceback": "..."},
+    ]
+    got = cp.aggregate(lines, wall_times={0: 1.5, 1: 2.5, 7: 1.0, 99: 100.0})
+    assert list(got) == [
+        "missions",
+        "success_rate",
+        "decoy_landings",
+        "water_landings",
+        "aborted",
+        "timeouts",
+        "errors",
+        "landing_error_m",
+        "sites_visited",
+        "time_to_find_s",
+        "detector_rate",
+        "wall_time_s",
+    ]
+    assert got["missions"] == 8
+    assert got["success_rate"] == 3 / 8
+    assert (got["decoy_landings"], got["water_landings"]) == (1, 1)
+    assert (got["aborted"], got["timeouts"], got["errors"]) == (1, 1, 1)
+    # target landings only: errors 0.2, 0.4, 1.0 -> median 0.4, p95 = 0.4 + 0.9 * 0.6
+    assert got["landing_error_m"]["median"] == pytest.approx(0.4)
+    assert got["landing_error_m"]["p95"] == pytest.approx(0.94)
+    assert got["landing_error_m"]["max"] == 1.0
+    # found missions: 100, 200, 300, 1000 -> median 250, p95 at rank 2.85: 300 + 0.85 * 700
+    assert got["time_to_find_s"]["median"] == pytest.approx(250.0)
+    assert got["time_to_find_s"]["p95"] == pytest.approx(895.0)
+    # missions that ran: 4, 6, 8, 20, 12, 30, 40 -> median 12, p95 at rank 5.7: 30 + 0.7 * 10
+    assert got["sites_visited"]["median"] == pytest.approx(12.0)
+    assert got["sites_visited"]["p95"] == pytest.approx(37.0)
+    assert got["detector_rate"] == pytest.approx(23 / 30)
+    assert got["wall_time_s"] == pytest.approx(5.0)
+
+
+def test_aggregate_of_nothing_found():
+    got = cp.aggregate([_line(0, "timeout"), _line(1, "aborted")])
+    assert got["success_rate"] == 0.0
+    assert got["time_to_find_s"] == {"median": None, "p95": None}
+    assert got["landing_error_m"] == {"median": None, "p95": None, "max": None}
+    assert got["detector_rate"] is None
+    assert cp.aggregate([])["success_rate"] is None
+
+
+# --------------------------------------------------------------------------- executors
+
+
+def test_pool_and_in_process_give_identical_lines(tmp_path):
+    scenario = FakeScenario()
+    one = cp.run_campaign(scenario, 10, out=tmp_path / "one", seed=11, workers=1, **RUN)
+    pool = cp.run_campaign(scenario, 10, out=tmp_path / "pool", seed=11, workers=2, **RUN)
+    serial = sorted_lines(tmp_path / "one")
+    assert serial == sorted_lines(tmp_path / "pool")
+    assert len(serial) == 10
+    assert pool.lines == one.lines
+    assert {**pool.aggregate, "wall_time_s": 0} == {**one.aggregate, "wall_time_s": 0}
+
+
+def test_dask_local_cluster_gives_identical_lines(tmp_path, monkeypatch):
+    pytest.importorskip("distributed")
+    import tempfile
+
+    scratch = tmp_path / "scratch"
+    scratch.mkdir()
+    monkeypatch.setenv("HOME", str(tmp_path))
+    monkeypatch.setenv("TMPDIR", str(scratch))
+    monkeypatch.setattr(tempfile, "tempdir", str(scratch))
+    scenario = FakeScenario()
+    cp.run_campaign(scenario, 6, out=tmp_path / "one", seed=21, workers=1, **RUN)
+    cp.run_campaign(
+        scenario, 6, out=tmp_path / "dask", seed=21, workers=2, scheduler="local", **RUN
+    )
+    assert sorted_lines(tmp_path / "one") == sorted_lines(tmp_path / "dask")
+    assert list(scratch.iterdir()) == []  # the cluster's scratch space is removed
+
+
+# --------------------------------------------------------------------------- resume
+
+
+def test_resume_after_a_partial_run_equals_one_run(tmp_path):
+    scenario = FakeScenario()
+    whole = cp.run_campaign(scenario, 12, out=tmp_path / "whole", seed=4, workers=1, **RUN)
+    cp.run_campaign(scenario, 5, out=tmp_path / "parts", seed=4, workers=1, **RUN)
+    calls = []
+
+    def counting_draw(s, rng):
+        calls.append(1)
+        return fake_draw(s, rng)
+
+    run = {**RUN, "draw": counting_draw}
+    resumed = cp.run_campaign(scenario, 12, out=tmp_path / "parts", seed=4, workers=1, **run)
+    assert len(calls) == 7  # only the unfinished missions are drawn and flown
+    assert sorted_lines(tmp_path / "parts") == sorted_lines(tmp_path / "whole")
+    assert {k: v for k, v in resumed.aggregate.items() if k != "wall_time_s"} == {
+        k: v for k, v in whole.aggregate.items() if k != "wall_time_s"
+    }
+
+
+def test_interrupt_leaves_whole_lines_and_resume_completes(tmp_path):
+    scenario = FakeScenario()
+    cp.run_campaign(scenario, 9, out=tmp_path / "whole", seed=8, workers=1, **RUN)
+    with pytest.raises(KeyboardInterrupt):
+        cp.run_campaign(
+            scenario, 9, out=tmp_path / "cut", seed=8, executor=InterruptAfter(4), **RUN
+        )
+    text = (tmp_path / "cut" / "missions.jsonl").read_text()
+    assert text.endswith("\n") and len(text.splitlines()) == 4
+    assert not (tmp_path / "cut" / "campaign.json").exists()
+    cp.run_campaign(scenario, 9, out=tmp_path / "cut", seed=8, workers=1, **RUN)
+    assert sorted_lines(tmp_path / "cut") == sorted_lines(tmp_path / "whole")
+
+
+def test_torn_last_line_is_dropped_and_rewritten(tmp_path):
+    scenario = FakeScenario()
+    cp.run_campaign(scenario, 6, out=tmp_path / "whole", seed=9, workers=1, **RUN)
+    cp.run_campaign(scenario, 6, out=tmp_path / "torn", seed=9, workers=1, **RUN)
+    path = tmp_path / "torn" / "missions.jsonl"
+    text = path.read_text()
+    last = text.splitlines()[-1]
+    path.write_text(text[: len(text) - len(last) - 1] + last[: len(last) // 2])  # killed mid-line
+    cp.run_campaign(scenario, 6, out=tmp_path / "torn", seed=9, workers=1, **RUN)
+    assert sorted_lines(tmp_path / "torn") == sorted_lines(tmp_path / "whole")
+
+
+def test_a_corrupt_middle_line_is_named(tmp_path):
+    cp.run_campaign(FakeScenario(), 3, out=tmp_path, seed=1, workers=1, **RUN)
+    path = tmp_path / "missions.jsonl"
+    lines = path.read_text().splitlines()
+    path.write_text("\n".join([lines[0], "{oops", lines[2]]) + "\n")
+    with pytest.raises(ConfigError) as info:
+        cp.run_campaign(FakeScenario(), 3, out=tmp_path, seed=1, workers=1, **RUN)
+    assert str(info.value) == f"{path} line 2: not valid JSON; fix or delete the line to resume"
+
+
+def test_sigint_to_a_pool_campaign_keeps_whole_lines(tmp_path):
+    """A real Ctrl-C (SIGINT) to a campaign running on 2 worker processes."""
+    # The sleep only paces the missions; their lines do not depend on it.
+    cp.run_campaign(FakeScenario(), 16, out=tmp_path / "whole", seed=5, workers=1, **RUN)
+    scenario = FakeScenario(mission_sleep_s=0.1)
+    cut = tmp_path / "cut"
+    script = textwrap.dedent(
+        f"""
+        import sys
+        from saliency_landing import campaign as cp
+        from test_campaign import FakeScenario, fake_draw, fake_mission
+        try:
+            cp.run_campaign(FakeScenario(mission_sleep_s=0.1), 16, out={str(cut)!r}, seed=5,
+                            workers=2, mission=fake_mission, draw=fake_draw, progress=False,
+                            figures=False)
+        except KeyboardInterrupt:
+            sys.exit(130)
+        """
+    )
+    env = {**os.environ, "PYTHONPATH": str(TESTS), "HOME": str(tmp_path)}
+    proc = subprocess.Popen([sys.executable, "-c", script], env=env, stderr=subprocess.PIPE)
+    path = cut / "missions.jsonl"
+    deadline = time.monotonic() + 60
+    while time.monotonic() < deadline and proc.poll() is None:
+        if path.exists() and len(path.read_text().splitlines()) >= 3:
+            break
+        time.sleep(0.02)
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=30)
+    assert proc.returncode == 130, err.decode()
+    text = path.read_text()
+    assert text.endswith("\n")
+    assert 3 <= len(text.splitlines()) < 16
+    for line in text.splitlines():
+        json.loads(line)
+    cp.run_campaign(scenario, 16, out=cut, seed=5, workers=1, **RUN)
+    assert sorted_lines(cut) == sorted_lines(tmp_path / "whole")
+
+
+def test_a_folder_holding_another_campaign_is_refused(tmp_path):
+    cp.run_campaign(FakeScenario(), 2, out=tmp_path, seed=1, workers=1, **RUN)
+    with pytest.raises(ConfigError) as info:
+        cp.run_campaign(FakeScenario(), 2, out=tmp_path, seed=2, workers=1, **RUN)
+    assert str(info.value) == (
+        f"out = {str(tmp_path)!r}: holds a campaign with seed = 1, not 2; "
+        "choose another folder or delete it"
+    )
+    with pytest.raises(ConfigError, match='holds a campaign with search = "utility", not'):
+        cp.run_campaign(FakeScenario(), 2, out=tmp_path, seed=1, search="hover", workers=1, **RUN)
+    other = params_from_dict({"search": {"sigma_v": 4.5}})
+    with pytest.raises(ConfigError, match=r"with params\.search\.sigma_v = 6\.0, not 4\.5;"):
+        cp.run_campaign(FakeScenario(), 2, out=tmp_path, seed=1, params=other, workers=1, **RUN)
+
+
+# --------------------------------------------------------------------------- bad options
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "message"),
+    [
+        ({"missions": 0}, "missions = 0: must be >= 1"),
+        ({"workers": 0}, "workers = 0: must be >= 1"),
+        (
+            {"search": "spiral"},
+            "search = 'spiral': must be one of 'utility', 'lawnmower', 'expanding-square', 'hover'",
+        ),
+        (
+            {"scheduler": "tcp://host"},
+            "scheduler = 'tcp://host': must be 'local' or tcp://HOST:PORT",
+        ),
+        (
+            {"scheduler": "http://h:8786"},
+            "scheduler = 'http://h:8786': must be 'local' or tcp://HOST:PORT",
+        ),
+        (
+            {"scheduler": "tcp://h:70000"},
+            "scheduler = 'tcp://h:70000': must be 'local' or tcp://HOST:PORT",
+        ),
+        ({"seed": -1}, "seed = -1: must be an integer >= 0"),
+    ],
+)
+def test_bad_options_name_the_value(tmp_path, kwargs, message):
+    args = {"missions": 2, "out": tmp_path, "seed": 0, "workers": 1, **RUN, **kwargs}
+    missions = args.pop("missions")
+    with pytest.raises(ConfigError) as info:
+        cp.run_campaign(FakeScenario(), missions, **args)
+    assert str(info.value) == message
+
+
+def test_scheduler_addresses_that_are_accepted():
+    for address in ("local", "tcp://10.0.0.7:8786", "tcp://node-1.cluster:1", "tcp://[::1]:8786"):
+        cp.check_options(scheduler=address)
+
+
+def test_mission_paths():
+    assert cp.resolve_mission("test_campaign:fake_mission") is fake_mission
+    with pytest.raises(ConfigError) as info:
+        cp.resolve_mission("fake_mission")
+    assert str(info.value) == "mission = 'fake_mission': must be MODULE:FUNCTION"
+    with pytest.raises(ConfigError) as info:
+        cp.resolve_mission("test_campaign:nope")
+    assert str(info.value) == "mission = 'test_campaign:nope': test_campaign has no nope"
+
+
+# --------------------------------------------------------------------------- compare
+
+
+def test_compare_flies_the_same_seeds_under_every_strategy(tmp_path):
+    scenario = FakeScenario()
+    result = cp.compare(scenario, 12, out=tmp_path, seed=2, workers=1, **RUN)
+    assert [r["strategy"] for r in result.rows] == list(cp.STRATEGIES)
+    heads = {
+        s: [(ln["index"], ln["seed"], json.dumps(ln["variation"])) for ln in c.lines]
+        for s, c in result.campaigns.items()
+    }
+    assert all(h == heads["utility"] for h in heads.values())
+    for row, strategy in zip(result.rows, cp.STRATEGIES, strict=True):
+        lines = result.campaigns[strategy].lines
+        truth = cp.aggregate(lines)
+        assert row["success_rate"] == truth["success_rate"]
+        assert row["time_to_find_s"] == truth["time_to_find_s"]
+        assert row["sites_visited"] == truth["sites_visited"]
+        assert row["found_rate"] == sum(ln.get("time_to_find_s") is not None for ln in lines) / 12
+    by = {r["strategy"]: r for r in result.rows}
+    # The synthetic paces: utility finds fastest, hover only finds the short drifts.
+    assert by["utility"]["time_to_find_s"]["median"] < by["lawnmower"]["time_to_find_s"]["median"]
+    assert by["hover"]["success_rate"] < by["utility"]["success_rate"]
+    stored = json.loads((tmp_path / "compare.json").read_text())
+    assert stored["strategies"] == [json.loads(json.dumps(r)) for r in result.rows]
+    md = (tmp_path / "compare.md").read_text()
+    assert md == result.markdown
+    utility_row = next(r for r in md.splitlines() if r.startswith("| utility |"))
+    assert f"| {100 * by['utility']['success_rate']:.1f} % |" in utility_row
+    assert result.figure == tmp_path / "figures" / "compare_time_to_find_cdf.png"
+    assert result.figure.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+# --------------------------------------------------------------------------- tune
+
+
+def test_suggested_weights_sum_to_one_and_base_round_trips():
+    optuna = pytest.importorskip("optuna")
+    values = {
+        **cp.params_as_trial(Params()),
+        "omega_v": 0.013,
+        "omega_p": 0.7,
+        "omega_l": 0.31,
+        "omega_a": 0.9,
+    }
+    p = cp.suggest_params(optuna.trial.FixedTrial(values), Params())
+    s = p.search
+    assert s.w_v + s.w_p + s.w_l + s.w_a == pytest.approx(1.0, abs=1e-12)
+    assert s.w_a / s.w_p == pytest.approx(0.9 / 0.7)
+    base = params_from_dict({"objects": {"threshold": "fraction", "threshold_fraction": 0.35}})
+    back = cp.suggest_params(optuna.trial.FixedTrial(cp.params_as_trial(base)), base)
+    assert back.objects == base.objects
+    for k in ("w_v", "w_p", "w_l", "w_a"):
+        assert getattr(back.search, k) == pytest.approx(getattr(base.search, k), abs=1e-12)
+
+
+def test_tune_resumes_to_the_same_study_and_holds_out_seeds(tmp_path):
+    pytest.importorskip("optuna")
+    scenario = FakeScenario()
+    run = {**RUN, "missions_per_trial": 4, "holdout_missions": 3, "seed": 6, "workers": 1}
+    run.pop("figures")
+    whole = cp.tune(scenario, 4, out=tmp_path / "whole", **run)
+    cp.tune(scenario, 2, out=tmp_path / "parts", **run)
+    resumed = cp.tune(scenario, 4, out=tmp_path / "parts", **run)
+    assert resumed.trials == whole.trials == 4
+    assert resumed.best_params == whole.best_params
+    assert resumed.heldout == {**whole.heldout, "wall_time_s": resumed.heldout["wall_time_s"]}
+    # the tuned TOML is what --params reads back
+    assert load_params(whole.params_path) == whole.best_params
+    assert tomllib.loads(whole.params_path.read_text())["search"]["sigma_v"] == (
+        whole.best_params.search.sigma_v
+    )
+    # held-out missions are campaign indices 4..6: seeds never flown while tuning
+    tuning_seeds = set(cp.mission_seeds(6, 4))
+    report = json.loads((tmp_path / "whole" / "tune.json").read_text())
+    held_dir = tmp_path / "whole" / report["folders"]["heldout"]
+    held = [json.loads(t) for t in (held_dir / "missions.jsonl").open()]
+    assert sorted(ln["index"] for ln in held) == [4, 5, 6]
+    assert {ln["seed"] for ln in held}.isdisjoint(tuning_seeds)
+    tuned_dir = tmp_path / "whole" / report["folders"]["tuning"]
+    assert {json.loads(t)["seed"] for t in (tuned_dir / "missions.jsonl").open()} == tuning_seeds
+    assert report["best_trial"] == whole.best_trial
+    assert report["heldout"] == whole.heldout
+    assert report["baseline_heldout"] == whole.baseline
+    assert report["tuning"]["missions"] == 4 and report["heldout"]["missions"] == 3
+
+
+def test_tune_refuses_a_folder_of_another_tuning_run(tmp_path):
+    pytest.importorskip("optuna")
+    run = {**RUN, "holdout_missions": 2, "seed": 1, "workers": 1}
+    run.pop("figures")
+    cp.tune(FakeScenario(), 1, out=tmp_path, missions_per_trial=2, **run)
+    with pytest.raises(ConfigError) as info:
+        cp.tune(FakeScenario(), 2, out=tmp_path, missions_per_trial=3, **run)
+    assert str(info.value) == (
+        f"out = {str(tmp_path)!r}: holds a tuning run with missions_per_trial = 2, not 3; "
+        "choose another folder or delete it"
+    )
+
+
+def test_tune_flies_again_a_trial_cut_short(tmp_path):
+    optuna = pytest.importorskip("optuna")
+    from optuna.storages import JournalStorage
+    from optuna.storages.journal import JournalFileBackend
+    from optuna.trial import TrialState
+
+    scenario = FakeScenario()
+    run = {**RUN, "missions_per_trial": 3, "holdout_missions": 2, "seed": 1, "workers": 1}
+    run.pop("figures")
+    cp.tune(scenario, 1, out=tmp_path, **run)
+    # a run killed mid-trial leaves that trial RUNNING in the journal
+    storage = JournalStorage(JournalFileBackend(str(tmp_path / "optuna.journal")))
+    study = optuna.load_study(study_name="tune", storage=storage)
+    cut = study.ask()
+    cut_params = cp.suggest_params(cut, Params())
+    result = cp.tune(scenario, 2, out=tmp_path, **run)
+    trials = optuna.load_study(study_name="tune", storage=storage).trials
+    assert trials[cut.number].state == TrialState.FAIL
+    redo = trials[cut.number + 1]
+    assert redo.state == TrialState.COMPLETE and redo.params == cut.params
+    assert cp.suggest_params(optuna.trial.FixedTrial(redo.params), Params()) == cut_params
+    assert result.trials == 2
+
+
+def test_tune_score_orders_success_before_time():
+    def summary(rate, median):
+        return {"success_rate": rate, "time_to_find_s": {"median": median, "p95": None}}
+
+    slow_better = cp.tune_score(summary(0.75, 999.0), missions=4, duration_s=1000.0)
+    fast_worse = cp.tune_score(summary(0.5, 1.0), missions=4, duration_s=1000.0)
+    assert slow_better > fast_worse
+    assert cp.tune_score(summary(0.5, 100.0), missions=4, duration_s=1000.0) == pytest.approx(
+        0.5 - 0.1 / 5
+    )
+    assert cp.tune_score(summary(0.5, None), missions=4, duration_s=1000.0) == pytest.approx(
+        0.5 - 1 / 5
+    )
+
+
+# --------------------------------------------------------------------------- command line
+
+
+@pytest.fixture
+def cli(monkeypatch):
+    """The subcommands on a parser, with the stand-in scenario module."""
+    fake = types.ModuleType("saliency_landing.sim.scenario")
+    fake.load_scenario = lambda name: FakeScenario(name=str(name))
+    fake.draw_variation = fake_draw
+    monkeypatch.setitem(sys.modules, "saliency_landing.sim.scenario", fake)
+    parser = argparse.ArgumentParser(prog="saliency-landing")
+    cp.register_commands(parser.add_subparsers(dest="command", required=True))
+
+    def run(*argv):
+        args = parser.parse_args(argv)
+        return args.func(args)
+
+    return run
+
+
+def test_cli_campaign_writes_the_folder(cli, tmp_path, capsys):
+    out = tmp_path / "c"
+    code = cli(
+        "campaign", "--scenario", "fake-asv", "--missions", "5", "--seed", "3", "--workers", "1",
+        "--mission", "test_campaign:fake_mission", "--out", str(out),
+    )  # fmt: skip
+    assert code == 0
+    direct = cp.run_campaign(FakeScenario(), 5, out=tmp_path / "d", seed=3, workers=1, **RUN)
+    assert [json.loads(t) for t in sorted_lines(out)] == sorted(
+        direct.lines, key=lambda ln: json.dumps(ln, sort_keys=True)
+    )
+    assert {p.name for p in (out / "figures").iterdir()} >= {
+        "landing_error_cdf.png",
+        "time_to_find_cdf.png",
+        "success_by_drift.png",
+    }
+    printed = capsys.readouterr().out
+    rate = direct.aggregate["success_rate"]
+    assert f"5 missions, success {100 * rate:.1f} %" in printed
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["campaign", "--missions", "0"], "missions = 0: must be >= 1"),
+        (["campaign", "--missions", "2", "--workers", "0"], "workers = 0: must be >= 1"),
+        (
+            ["campaign", "--missions", "2", "--search", "spiral"],
+            "search = 'spiral': must be one of 'utility', 'lawnmower', 'expanding-square', 'hover'",
+        ),
+        (
+            ["campaign", "--missions", "2", "--scheduler", "tcp//h:1"],
+            "scheduler = 'tcp//h:1': must be 'local' or tcp://HOST:PORT",
+        ),
+        (
+            ["compare", "--missions", "2", "--strategies", "utility,zigzag"],
+            "search = 'zigzag': must be one of 'utility', 'lawnmower', 'expanding-square', 'hover'",
+        ),
+        (["tune", "--trials", "0"], "trials = 0: must be >= 1"),
+        (
+            ["tune", "--trials", "2", "--missions-per-trial", "-3"],
+            "missions_per_trial = -3: must be >= 1",
+        ),
+        (
+            ["campaign", "--missions", "2", "--mission", "nowhere"],
+            "mission = 'nowhere': must be MODULE:FUNCTION",
+        ),
+    ],
+)
+def test_cli_bad_options_name_the_value(cli, argv, message):
+    with pytest.raises(ConfigError) as info:
+        cli(*argv, "--scenario", "fake-asv")
+    assert str(info.value) == message
+
+
+def test_cli_help_describes_each_command(capsys):
+    parser = argparse.ArgumentParser(prog="saliency-landing")
+    cp.register_commands(parser.add_subparsers(dest="command"))
+    for command, phrase in (
+        ("campaign", "resumes"),
+        ("compare", "same seeds"),
+        ("tune", "held-out"),
+    ):
+        with pytest.raises(SystemExit):
+            parser.parse_args([command, "--help"])
+        assert phrase in " ".join(capsys.readouterr().out.split())
