@@ -426,7 +426,8 @@ class MissionParams:
     (objects touching the image border are not observed), ``min_box_similarity`` (Phi of
     eq. 10 to the recalled box), ``acquire_radius_m`` (an object re-found this close to a
     candidate is the candidate), ``phase_timeout_s`` (a close-in phase that makes no
-    progress for this long is given up), ``reject_radius_m`` / ``reject_memory_s`` (a
+    progress for this long is given up), ``early_reject_frames`` (phase 2 gives up when the
+    moment detector found nothing in its first frames), ``reject_radius_m`` / ``reject_memory_s`` (a
     rejected object is not inspected again this close, for this long) and
     ``en_route_detection`` (look for objects while flying at a_h, not only at vantage points).
     """
@@ -447,9 +448,10 @@ class MissionParams:
     min_box_similarity: float = 0.2
     confirm_baseline_m: float = 10.0
     confirm_spread_ratio: float = 0.3
-    border_margin_px: int = 8
+    border_margin_px: int = 0
     acquire_radius_m: float = 4.0
     phase_timeout_s: float = 60.0
+    early_reject_frames: int = 25  #: reject when phase 2 has no detection after this many frames (0: off)
     max_objects_per_site: int = 3  #: observe at most this many objects a frame
     reject_radius_m: float = 6.0
     reject_memory_s: float = 600.0
@@ -478,6 +480,7 @@ class MissionParams:
         check(self.border_margin_px >= 0, "border_margin_px", self.border_margin_px, "must be >= 0")
         check_positive("acquire_radius_m", self.acquire_radius_m)
         check_positive("phase_timeout_s", self.phase_timeout_s)
+        check(self.early_reject_frames >= 0, "early_reject_frames", self.early_reject_frames, "must be >= 0")
         check(self.max_objects_per_site >= 1, "max_objects_per_site", self.max_objects_per_site, "must be >= 1")
         check_nonnegative("reject_radius_m", self.reject_radius_m)
         check_nonnegative("reject_memory_s", self.reject_memory_s)

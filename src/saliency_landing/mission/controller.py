@@ -729,6 +729,12 @@ class MissionController:
         self.decision.add(det)
         if det is not None:
             self._target_xy = self._ground_point(state, det.center_px, a)
+        if self.decision.hits == 0 and self.decision.frames >= mp.early_reject_frames > 0:
+            # nothing like the helipad in the first frames of phase 2: the true pad is found in
+            # ~99 % of them, so going on down to a_l would only cost time
+            self._finish_inspection(t, False, f"not the helipad: no detection in the first {mp.early_reject_frames} "
+                                    "frames of phase 2", hits=0, frames=self.decision.frames)
+            return self._velocity(state, self._target_xy, vz=0.0)
         if a <= mp.a_l:
             verdict = self.decision.decide()
             data = {
