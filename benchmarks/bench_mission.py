@@ -20,7 +20,9 @@ from saliency_landing.sim.scenario import load_scenario
 
 
 def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     ap.add_argument("--scenario", default="paper-moving-asv")
     ap.add_argument("--seeds", type=int, nargs="+", default=[1, 2, 3])
     args = ap.parse_args()
@@ -31,20 +33,26 @@ def main() -> None:
         s = run_mission_summary(scenario, seed=seed)
         ratio = s["mission_time_s"] / s["wall_time_s"]
         ratios.append(ratio)
-        print(f"seed {seed}: {s['outcome']:8s} {s['mission_time_s']:7.1f} s simulated in {s['wall_time_s']:6.1f} s "
-              f"wall = {ratio:5.1f}x real time")
+        print(
+            f"seed {seed}: {s['outcome']:8s} {s['mission_time_s']:7.1f} s simulated in {s['wall_time_s']:6.1f} s "
+            f"wall = {ratio:5.1f}x real time"
+        )
         for k, v in s["phase_wall_s"].items():
             wall_split[k] = wall_split.get(k, 0.0) + v
         for k, v in s["phase_time_s"].items():
             mission_split[k] = mission_split.get(k, 0.0) + v
-    print(f"\nmedian {statistics.median(ratios):.1f}x real time over {len(ratios)} missions "
-          f"(goal >= 20x)\n")
+    print(
+        f"\nmedian {statistics.median(ratios):.1f}x real time over {len(ratios)} missions "
+        f"(goal >= 20x)\n"
+    )
     total = sum(wall_split.values())
     print(f"{'state':18s} {'wall s':>8s} {'share':>6s} {'sim s':>8s} {'speed-up':>9s}")
     for k in sorted(wall_split, key=lambda k: -wall_split[k]):
         sim_s = mission_split.get(k, 0.0)
         speed = sim_s / wall_split[k] if wall_split[k] > 0 else float("inf")
-        print(f"{k:18s} {wall_split[k]:8.2f} {100 * wall_split[k] / total:5.1f}% {sim_s:8.1f} {speed:8.1f}x")
+        print(
+            f"{k:18s} {wall_split[k]:8.2f} {100 * wall_split[k] / total:5.1f}% {sim_s:8.1f} {speed:8.1f}x"
+        )
 
 
 if __name__ == "__main__":

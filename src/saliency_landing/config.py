@@ -451,7 +451,9 @@ class MissionParams:
     border_margin_px: int = 0
     acquire_radius_m: float = 4.0
     phase_timeout_s: float = 60.0
-    early_reject_frames: int = 25  #: reject when phase 2 has no detection after this many frames (0: off)
+    early_reject_frames: int = (
+        25  #: reject when phase 2 has no detection after this many frames (0: off)
+    )
     max_objects_per_site: int = 3  #: observe at most this many objects a frame
     reject_radius_m: float = 6.0
     reject_memory_s: float = 600.0
@@ -460,7 +462,12 @@ class MissionParams:
     def __post_init__(self):
         for name in ("a_h", "a_m", "a_l", "prep_altitude_m", "touchdown_altitude_m"):
             check_positive(name, getattr(self, name))
-        check(self.a_h > self.a_m > self.a_l, "a_h, a_m, a_l", (self.a_h, self.a_m, self.a_l), "must decrease")
+        check(
+            self.a_h > self.a_m > self.a_l,
+            "a_h, a_m, a_l",
+            (self.a_h, self.a_m, self.a_l),
+            "must decrease",
+        )
         check(
             self.a_l > self.prep_altitude_m > self.touchdown_altitude_m,
             "prep_altitude_m",
@@ -480,8 +487,18 @@ class MissionParams:
         check(self.border_margin_px >= 0, "border_margin_px", self.border_margin_px, "must be >= 0")
         check_positive("acquire_radius_m", self.acquire_radius_m)
         check_positive("phase_timeout_s", self.phase_timeout_s)
-        check(self.early_reject_frames >= 0, "early_reject_frames", self.early_reject_frames, "must be >= 0")
-        check(self.max_objects_per_site >= 1, "max_objects_per_site", self.max_objects_per_site, "must be >= 1")
+        check(
+            self.early_reject_frames >= 0,
+            "early_reject_frames",
+            self.early_reject_frames,
+            "must be >= 0",
+        )
+        check(
+            self.max_objects_per_site >= 1,
+            "max_objects_per_site",
+            self.max_objects_per_site,
+            "must be >= 1",
+        )
         check_nonnegative("reject_radius_m", self.reject_radius_m)
         check_nonnegative("reject_memory_s", self.reject_memory_s)
 

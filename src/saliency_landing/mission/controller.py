@@ -510,19 +510,12 @@ class MissionController:
     def _look_for_objects(self, t, state, frame, debug, *, source: str) -> None:
         """Rank the objects in view (eq. 9-11) and add them, geo-located, to the candidate book."""
         mp = self.params.mission
-        a = self._altitude(state)
-        maps = self._saliency(frame, a, debug)
-        entry = self.memory.recall(a)
-        objects = find_objects(
-            maps,
-            recalled_box_px=None if entry is None else entry.box_px,
-            params=self.params.objects,
-        )
-        debug.objects = objects
+        plausible = self._objects_in_view(frame, self._altitude(state), debug)
         height = float(state.position_enu_m[2])
         uav = np.asarray(state.position_enu_m[:2], dtype=np.float64)
-        plausible = self._plausible(objects, entry)
-        self._last_objects = [(self._ground_point(state, o.centroid_px, height), o) for o in plausible]
+        self._last_objects = [
+            (self._ground_point(state, o.centroid_px, height), o) for o in plausible
+        ]
         for enu, obj in self._last_objects[: mp.max_objects_per_site]:
             if obj.value < mp.min_object_value:
                 continue
@@ -536,6 +529,20 @@ class MissionController:
                     value=round(float(track.value), 4),
                 )
         self.book.expire(t)
+
+    def _objects_in_view(
+        self, frame: np.ndarray, altitude_m: float, debug: PerceptionDebug
+    ) -> list[SalientObject]:
+        """Objects of interest (eq. 9-11) with the appearance recalled for ``altitude_m``, plausible ones only."""
+        maps = self._saliency(frame, altitude_m, debug)
+        entry = self.memory.recall(altitude_m)
+        objects = find_objects(
+            maps,
+            recalled_box_px=None if entry is None else entry.box_px,
+            params=self.params.objects,
+        )
+        debug.objects = objects
+        return self._plausible(objects, entry)
 
     def _plausible(self, objects: list[SalientObject], entry) -> list[SalientObject]:
         """Objects whose box is like the helipad's recalled box (Phi of eq. 10 above a floor)
@@ -560,12 +567,21 @@ class MissionController:
         frame lies within ``acquire_radius_m`` of it; candidates out of view are kept.
         """
         mp = self.params.mission
-        px = self.camera.ground_to_pixel(c.enu_m[None, :], altitude_m=float(state.position_enu_m[2]),
-                                         position_enu=state.position_enu_m[:2], yaw_rad=float(state.yaw_rad))[0]
+        px = self.camera.ground_to_pixel(
+            c.enu_m[None, :],
+            altitude_m=float(state.position_enu_m[2]),
+            position_enu=state.position_enu_m[:2],
+            yaw_rad=float(state.yaw_rad),
+        )[0]
         margin = 4 * mp.border_margin_px
-        if not (margin <= px[0] < self.camera.width - margin and margin <= px[1] < self.camera.height - margin):
+        if not (
+            margin <= px[0] < self.camera.width - margin
+            and margin <= px[1] < self.camera.height - margin
+        ):
             return True
-        if any(float(np.hypot(*(enu - c.enu_m))) < mp.acquire_radius_m for enu, _ in self._last_objects):
+        if any(
+            float(np.hypot(*(enu - c.enu_m))) < mp.acquire_radius_m for enu, _ in self._last_objects
+        ):
             return True
         self.book.reject(t, c.enu_m)
         self._event(t, "gone", enu_m=[round(float(v), 2) for v in c.enu_m])
@@ -648,17 +664,9 @@ class MissionController:
                 state, self._target_xy if self._target_xy is not None else c.enu_m, vz=0.0
             )
         if self.sub == "acquire":
-            maps = self._saliency(frame, a, debug)
-            entry = self.memory.recall(a)
-            objects = find_objects(
-                maps,
-                recalled_box_px=None if entry is None else entry.box_px,
-                params=self.params.objects,
-            )
-            debug.objects = objects
             anchor = c.enu_m if self._target_xy is None else self._target_xy
             best = None
-            for obj in self._plausible(objects, entry):
+            for obj in self._objects_in_view(frame, a, debug):
                 ground = self._ground_point(state, obj.centroid_px, a)
                 if float(np.hypot(*(ground - anchor))) < mp.acquire_radius_m and (
                     best is None or obj.value > best[0].value
@@ -732,8 +740,14 @@ class MissionController:
         if self.decision.hits == 0 and self.decision.frames >= mp.early_reject_frames > 0:
             # nothing like the helipad in the first frames of phase 2: the true pad is found in
             # ~99 % of them, so going on down to a_l would only cost time
-            self._finish_inspection(t, False, f"not the helipad: no detection in the first {mp.early_reject_frames} "
-                                    "frames of phase 2", hits=0, frames=self.decision.frames)
+            self._finish_inspection(
+                t,
+                False,
+                f"not the helipad: no detection in the first {mp.early_reject_frames} "
+                "frames of phase 2",
+                hits=0,
+                frames=self.decision.frames,
+            )
             return self._velocity(state, self._target_xy, vz=0.0)
         if a <= mp.a_l:
             verdict = self.decision.decide()
