@@ -707,15 +707,15 @@ class MissionController:
                 # an ASV moves at most a few m/s: a track that jumps or wanders further has left it
                 step_m = float(np.hypot(*(ground - self._target_xy)))
                 drift_m = float(np.hypot(*(ground - c.enu_m)))
-                if step_m > 0.3 + 0.05 * a or drift_m > mp.acquire_radius_m + 1.0 * (
-                    t - self._phase1_start_s
-                ):
-                    self.sub = "acquire"
-                    self._event(
-                        t,
-                        "track_rejected",
-                        reason="jumped" if step_m > 0.3 + 0.05 * a else "wandered",
+                if drift_m > mp.acquire_radius_m + 1.0 * (t - self._phase1_start_s):
+                    # the window has left the candidate for good: re-acquiring would only chase it
+                    self._finish_inspection(
+                        t, False, "the tracked object wandered off the candidate"
                     )
+                    return self._velocity(state, pos[:2], vz=0.0)
+                if step_m > 0.3 + 0.05 * a:
+                    self.sub = "acquire"
+                    self._event(t, "track_rejected", reason="jumped")
                 else:
                     self._target_xy = ground
             if t - self._phase1_start_s > mp.phase_timeout_s:
