@@ -33,7 +33,8 @@ def _as_points(points, dims: int, name: str) -> np.ndarray:
     return arr
 
 
-def _check_altitude(altitude_m: float) -> float:
+def check_altitude(altitude_m: float) -> float:
+    """``altitude_m`` as a float, or ``ValueError`` naming it unless it is a finite number > 0."""
     if not (
         isinstance(altitude_m, int | float | np.floating)
         and math.isfinite(altitude_m)
@@ -102,12 +103,12 @@ class PinholeCamera:
 
     def footprint_m(self, altitude_m: float) -> tuple[float, float]:
         """Ground footprint ``(width_m, height_m)`` of a nadir view from ``altitude_m`` over flat ground."""
-        a = _check_altitude(altitude_m)
+        a = check_altitude(altitude_m)
         return float(self.width * a / self.K[0, 0]), float(self.height * a / self.K[1, 1])
 
     def size_px(self, size_m: float, altitude_m: float) -> float:
         """Apparent size in pixels of a ground length ``size_m`` seen from ``altitude_m`` (f * size / a)."""
-        return self.focal_px * size_m / _check_altitude(altitude_m)
+        return self.focal_px * size_m / check_altitude(altitude_m)
 
     def project(self, points_cam) -> np.ndarray:
         """Pixels ``(N, 2)`` of camera-frame points ``(N, 3)`` (z > 0), through the distortion."""
@@ -130,7 +131,7 @@ class PinholeCamera:
         The camera is at ``position_enu`` (x, y), ``altitude_m`` above the ground plane,
         its image top along ``yaw_rad``. Distortion is ignored (nadir use is undistorted).
         """
-        a = _check_altitude(altitude_m)
+        a = check_altitude(altitude_m)
         pts = _as_points(points_enu, 2, "points_enu")
         d = pts - np.asarray(position_enu, dtype=np.float64)[None, :2]
         s, c = math.sin(yaw_rad), math.cos(yaw_rad)
@@ -144,7 +145,7 @@ class PinholeCamera:
         self, pixels, *, altitude_m: float, position_enu=(0.0, 0.0), yaw_rad: float = 0.0
     ):
         """ENU ground points ``(N, 2)`` under pixels ``(N, 2)``: the inverse of :meth:`ground_to_pixel`."""
-        a = _check_altitude(altitude_m)
+        a = check_altitude(altitude_m)
         px = _as_points(pixels, 2, "pixels")
         x_cam = (px[:, 0] - self.K[0, 2]) * a / self.K[0, 0]
         y_cam = (px[:, 1] - self.K[1, 2]) * a / self.K[1, 1]

@@ -18,7 +18,7 @@ from typing import Any
 
 import numpy as np
 
-from ..camera import _check_altitude
+from ..camera import check_altitude
 from ..config import AppearanceParams, from_mapping, to_dict
 from ..errors import ConfigError
 from .saliency import CHANNELS, SaliencyMaps, box_to_map, check_box
@@ -136,7 +136,7 @@ class AppearanceMemory:
         below ``freeze_ratio``: the box has drifted off anything salient.
         """
         box = check_box(box_px)
-        alt = _check_altitude(altitude_m)
+        alt = check_altitude(altitude_m)
         if tuple(maps.conspicuity) != self.map_names:
             raise ValueError(
                 f"maps.conspicuity has maps {tuple(maps.conspicuity)}, expected {self.map_names}"
@@ -155,7 +155,7 @@ class AppearanceMemory:
 
     def recall(self, altitude_m: float) -> AppearanceEntry | None:
         """The entry whose altitude is nearest ``altitude_m`` (the latest on ties); None if empty."""
-        alt = _check_altitude(altitude_m)
+        alt = check_altitude(altitude_m)
         if not self.entries:
             return None
         gap = np.abs(self._altitudes - alt)

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
-from ..camera import PinholeCamera, _check_altitude
+from ..camera import PinholeCamera, check_altitude
 from ..config import HelipadParams
 from .saliency import check_bgr_image
 
@@ -163,7 +163,7 @@ class HelipadDetector:
 
     def expected_radius_px(self, altitude_m: float) -> float:
         """gamma = f r / a: the ring's expected outer radius in pixels at ``altitude_m``."""
-        return self.camera.focal_px * self.params.circle_radius_m / _check_altitude(altitude_m)
+        return self.camera.focal_px * self.params.circle_radius_m / check_altitude(altitude_m)
 
     def circles(self, grey: np.ndarray, altitude_m: float) -> list[tuple[float, float, float]]:
         """Hough circles ``(x, y, r)`` in full-image px with radii in ``gamma (1 +- delta)``, strongest first."""
@@ -209,7 +209,7 @@ class HelipadDetector:
         when no circle passes (never raises on image content).
         """
         img = check_bgr_image(image)
-        alt = _check_altitude(altitude_m)
+        alt = check_altitude(altitude_m)
         grey = cv2.cvtColor(img, cv2.COLOR_BGR2GRAY)
         best: _Inspection | None = None
         xi = self.threshold
