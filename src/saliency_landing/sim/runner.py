@@ -471,7 +471,7 @@ def run_mission(
                     search_snaps.append(
                         (
                             f"t = {t:.0f} s, site {ctrl.sites_visited}",
-                            {k: v.copy() for k, v in ctrl.search.maps.items()},
+                            ctrl.search.maps,  # already copies
                         )
                     )
             for ev in c.events:
@@ -590,11 +590,7 @@ def _snapshot_label(ctrl, dbg) -> str | None:
         if dbg.track is not None and not dbg.track.lost:
             return "takeoff: CamShift guides learning"
     if phase == Phase.LOCAL_SEARCH and dbg.objects:
-        return (
-            f"local search: objects of interest (site {ctrl.sites_visited})"
-            if ctrl.sites_visited <= 1
-            else "local search: objects of interest"
-        )
+        return "local search: objects of interest"
     if phase == Phase.CLOSE_IN and sub == "phase1" and dbg.track is not None:
         return "close-in phase 1: CamShift"
     if phase == Phase.CLOSE_IN and dbg.detection is not None:
