@@ -64,6 +64,8 @@ _TILE = 1024
 _SPRITE_PPM = 256.0  # deck sprites: texels per metre at the finest level
 _MAX_TEXELS_PER_PX = 1.25  # mip-map choice: at most this many texels per pixel
 _NOISE_EXTRA = 0.25  # the noise tile is this much larger than a frame (random windows)
+_MAP_STEPS = (5, 3)  # upward camera: texel maps exact every 5th or 3rd pixel (odd: _roi_maps)
+_MAP_TOL = 0.03  # ... and bilinear between if within this many texels of exact
 
 
 # ============================================================================ truth
@@ -170,13 +172,15 @@ class _Scratch:
     def __init__(self):
         self._bufs: dict[str, np.ndarray] = {}
 
-    def get(self, name: str, shape: tuple[int, ...]) -> np.ndarray:
-        """A contiguous uint8 array of ``shape`` in the buffer ``name`` (grown as needed)."""
-        n = math.prod(shape)
+    def get(self, name: str, shape: tuple[int, ...], dtype=np.uint8) -> np.ndarray:
+        """A contiguous array of ``shape`` and ``dtype`` (uint8 by default) in the buffer
+        ``name`` (grown as needed)."""
+        dtype = np.dtype(dtype)
+        n = math.prod(shape) * dtype.itemsize
         buf = self._bufs.get(name)
         if buf is None or buf.size < n:
             buf = self._bufs[name] = np.empty(n, np.uint8)
-        return buf[:n].reshape(shape)
+        return buf[:n].view(dtype).reshape(shape)
 
 
 def _blend_premultiplied(
@@ -780,6 +784,7 @@ class DownCameraRenderer:
         )
         self._size = (int(cam.width), int(cam.height))
         self._half = ((cam.width + 1) // 2, (cam.height + 1) // 2)
+        self._up2 = np.array([[0.5, 0.0, 0.0], [0.0, 0.5, 0.0]])  # full pixel 2j = half pixel j
         self._focal = cam.focal_px
         self._has_dist = bool(np.any(cam.dist))
         self._intrinsics = tuple(float(v) for v in cam.K[[0, 1, 0, 1], [0, 1, 2, 2]])
@@ -1038,9 +1043,11 @@ class DownCameraRenderer:
             roi = colour[y0:y1, x0:x1]
             cv2.add(roi, cv2.merge([sparkle] * 4, dst=buf.get("g4", (h, w, 4))), dst=roi)
         self._shadows(colour, visible, C, R_cam)
-        # (BGRA: OpenCV's 4-channel paths are faster than its 3-channel ones.)
-        colour = cv2.pyrUp(colour, dst=buf.get("u4", (H, W, 4)), dstsize=(W, H))
-        colour = cv2.cvtColor(colour, cv2.COLOR_BGRA2BGR, dst=buf.get("c3", (H, W, 3)))
+        colour = cv2.cvtColor(colour, cv2.COLOR_BGRA2BGR, dst=buf.get("h3", (hh, hw, 3)))
+        colour = cv2.warpAffine(
+            colour, self._up2, (W, H), dst=buf.get("c3", (H, W, 3)),
+            flags=cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP, borderMode=cv2.BORDER_REPLICATE,
+        )  # fmt: skip
         detail3 = cv2.merge([detail, detail, detail], dst=buf.get("d3", (H, W, 3)))
         frame = np.empty((H, W, 3), np.uint8)
         cv2.multiply(colour, detail3, dst=frame, scale=1 / 128)
@@ -1380,9 +1387,6 @@ class UpCameraRenderer:
         W, H = int(cam.width), int(cam.height)
         self._size = (W, H)
         self._focal = cam.focal_px
-        xs, ys = np.meshgrid(np.arange(W, dtype=np.float64), np.arange(H, dtype=np.float64))
-        norm = cam.undistort_points(np.stack([xs.ravel(), ys.ravel()], 1))
-        self._norm = norm.reshape(H, W, 2).astype(np.float32)  # x/z, y/z of each pixel's ray
         # Coarse grid of rays (about every 16th pixel) at cv2.resize's sample positions.
         gw, gh = (W + 15) // 16, (H + 15) // 16
         sx, sy = W / gw, H / gh
@@ -1391,68 +1395,109 @@ class UpCameraRenderer:
         rays = np.concatenate([nrm, np.ones((len(nrm), 1))], 1)
         self._rays = (rays / np.linalg.norm(rays, axis=1, keepdims=True)).T
         self._grid = (gw, gh)
+        self._sky_up = np.array(
+            [[gw / W, 0.0, 0.5 * gw / W - 0.5], [0.0, gh / H, 0.5 * gh / H - 0.5]]
+        )
+        xs, ys = np.meshgrid(np.arange(W, dtype=np.float64), np.arange(H, dtype=np.float64))
+        norm = cam.undistort_points(np.stack([xs.ravel(), ys.ravel()], 1))
+        self._norm = norm.reshape(H, W, 2).astype(np.float32)  # x/z, y/z of each pixel's ray
+        # The same on lattices of every 5th and every 3rd pixel, reaching beyond the image:
+        # the nodes of the underside's texel maps (_roi_maps).
+        self._lattice = {}
+        for step in _MAP_STEPS:
+            lx, ly = np.meshgrid(
+                step * np.arange((W - 1) // step + 3, dtype=np.float64),
+                step * np.arange((H - 1) // step + 3, dtype=np.float64),
+            )
+            n = cam.undistort_points(np.stack([lx.ravel(), ly.ravel()], 1))
+            self._lattice[step] = n.reshape(*lx.shape, 2).astype(np.float32)
+        self._zero3 = np.zeros(3)
         self.airframe = _airframe(self.marker_size_m, self.marker_id, self.dictionary)
         self.sprite, self._extent = self.airframe.sprite, self.airframe.extent_m
         self._noise = _noise_tile(np.random.default_rng([world.appearance_seed, 2]), 2.0, W * H * 3)
         self._scratch = _Scratch()
         sun = world.sun_direction_enu
+        self._sun = sun
         self._sun_zenith = math.acos(min(1.0, sun[2]))
         self._sky_norm = _cie_zenith(self._sun_zenith)
         self._sky_blue = np.array([1.0, 0.66, 0.42])[:, None] / 0.63
         self._sky_below = np.array([[70.0], [60.0], [45.0]])
-        # The underside's outline (9 points a side of the sprite's square) as (u, v, 1).
-        e = self._extent / 2
-        edge = np.linspace(-e, e, 9)
+        # Points of the underside in its plane (u, v), projected together each frame: the
+        # outline of a unit square (9 points a side; scaled to the plate's), then the arms
+        # and motors.
+        edge = np.linspace(-1.0, 1.0, 9)
         border = np.concatenate(
             [
-                np.stack([edge, np.full(9, e)], 1),
-                np.stack([np.full(9, e), edge], 1),
-                np.stack([edge, np.full(9, -e)], 1),
-                np.stack([np.full(9, -e), edge], 1),
+                np.stack([edge, np.ones(9)], 1),
+                np.stack([np.ones(9), edge], 1),
+                np.stack([edge, -np.ones(9)], 1),
+                np.stack([-np.ones(9), edge], 1),
             ]
         )
-        self._border_h = np.column_stack([border, np.ones(len(border))]).T
         a = self.airframe
-        self._arm_pts = np.concatenate([a.arms.reshape(-1, 2), a.motors.reshape(-1, 2)])
-        self._arm_ones = np.ones(len(self._arm_pts))
+        arm_pts = np.concatenate([a.arms.reshape(-1, 2), a.motors.reshape(-1, 2)])
+        self._n_border = len(border)
+        self._plane_uv = np.concatenate([border, arm_pts])
+        self._plane_dirs = np.concatenate([np.zeros_like(border), a.inset])  # inset directions
+        self._border_scale = np.ones((len(self._plane_uv), 1))
         self._arm_trig = [
             (math.cos(math.pi / 6 + k * math.pi / 3), math.sin(math.pi / 6 + k * math.pi / 3))
             for k in range(6)
         ]
 
-    def _sky(self, R_cw: np.ndarray, exposure: float):
-        """Sky (coarse BGR uint8), the lens's veiling glare from the sun and from the sky
-        around it (coarse float DN), and the sun's direction in the camera frame."""
-        world = self.world
-        rays_w = R_cw.T @ self._rays
-        sun = world.sun_direction_enu
-        cos_g = np.clip(sun @ rays_w, -1, 1)
+    def _project(self, pts: np.ndarray) -> np.ndarray:
+        """Pixels (N, 2) of camera-frame points (N, 3) with z > 0: what ``camera.project``
+        computes (cv2.fisheye.projectPoints), without its argument checks."""
+        cam = self.camera
+        out, _ = cv2.fisheye.projectPoints(
+            pts.reshape(-1, 1, 3), self._zero3, self._zero3, cam.K, cam.D
+        )
+        return out.reshape(-1, 2)
+
+    def _sky(self, R_cw: np.ndarray, sun_cam: np.ndarray, exposure: float):
+        """Sky (coarse BGR uint8), and the lens's veiling glare from the sun and from the
+        sky around it (coarse float DN)."""
+        rays = self._rays  # camera frame
+        cos_z = R_cw[:, 2] @ rays  # the rays' world z
+        cos_g = np.clip(sun_cam @ rays, -1.0, 1.0)  # cosine of the angle to the sun
         gamma = np.arccos(cos_g)
-        cos_z = rays_w[2]
-        lum = _cie_clear_sky(np.clip(cos_z, 0.0, 1.0), gamma, self._sun_zenith, norm=self._sky_norm)
-        dn = self.zenith_dn * lum
+        # CIE clear sky (_cie_clear_sky): indicatrix(gamma) gradation(cos z) / zenith's.
+        a, b, c, d, e = _CIE12
+        lum = np.exp(d * gamma)
+        lum -= math.exp(d * math.pi / 2)
+        lum *= c
+        lum += 1.0 + e * cos_g * cos_g
+        cz = np.clip(cos_z, 1e-3, 1.0)
+        grad = np.exp(np.divide(b, cz, out=cz), out=cz)
+        grad *= a
+        grad += 1.0
+        lum *= grad
+        lum *= 1.0 / self._sky_norm
         # Deep blue at the zenith, whiter towards the horizon and the sun (BGR, unit luma).
-        whiten = np.clip(1.0 - cos_z, 0, 1) ** 2 * 0.6 + np.clip(lum / 6.0, 0, 1) * 0.4
-        tint = self._sky_blue * (1 - whiten) + whiten
-        sky = dn[None, :] * tint
+        horizon = np.clip(1.0 - cos_z, 0.0, 1.0)
+        whiten = horizon * horizon * 0.6 + np.clip(lum * (0.4 / 6.0), 0.0, 0.4)
+        sky = self._sky_blue + (1.0 - self._sky_blue) * whiten  # tint
+        sky *= (self.zenith_dn * exposure) * lum
         below = cos_z <= 0  # the sea and the horizon, under a tilted deck
         if below.any():
-            sky[:, below] = self._sky_below
+            sky[:, below] = self._sky_below * exposure
         gw, gh = self._grid
-        sky = np.clip(sky.T.reshape(gh, gw, 3) * exposure, 0, 255).astype(np.uint8, order="C")
+        np.clip(sky, 0, 255, out=sky)
+        sky = sky.T.reshape(gh, gw, 3).astype(np.uint8, order="C")
         # Veiling glare, a lens's point-spread tail: from the sun's disc (a core, a wide
         # halo and a uniform veil when it shines into the lens) and from the bright sky
         # around it (which a UAV in front of the sun does not hide).
-        gdeg = np.degrees(gamma)
-        halo = 100.0 / (100.0 + gdeg**2)  # ~1/angle^2 beyond 10 deg
-        sun_cam = R_cw @ sun
-        from_sun = self.glare_dn * (halo + 6.0 * np.exp(-gdeg / 1.2) + 0.08 * max(0.0, sun_cam[2]))
-        from_sky = 0.35 * self.glare_dn * halo
-        return (
-            sky,
-            (from_sun.reshape(gh, gw) * exposure, from_sky.reshape(gh, gw) * exposure),
-            sun_cam,
-        )
+        gdeg = gamma * (180.0 / math.pi)
+        k = self.glare_dn * exposure
+        halo = np.square(gdeg)
+        halo += 100.0
+        np.divide(100.0 * k, halo, out=halo)  # ~1/angle^2 beyond 10 deg
+        from_sun = np.exp(gdeg * (-1 / 1.2), out=gdeg)
+        from_sun *= 6.0 * k
+        from_sun += halo
+        from_sun += 0.08 * k * max(0.0, float(sun_cam[2]))
+        halo *= 0.35
+        return sky, (from_sun.reshape(gh, gw), halo.reshape(gh, gw))
 
     def render(
         self,
@@ -1483,75 +1528,99 @@ class UpCameraRenderer:
         s = self.marker_size_m / 2
         uv = np.array([[-s, s], [s, s], [s, -s], [-s, -s]])
         corners_cam = p0[None, :] + uv[:, :1] * ax[None, :] + uv[:, 1:] * ay[None, :]
-        corners_px = None
-        if np.all(corners_cam[:, 2] > 1e-3):
-            corners_px = self.camera.project(corners_cam)
+        sun_cam = R_cw @ self._sun
+        # The marker's corners and the sun, projected together (where in front of the lens).
+        front = corners_cam[:, 2].min() > 1e-3
+        sun_up = sun_cam[2] > 0.05
+        pts = np.vstack([corners_cam if front else np.eye(3)[[2] * 4], sun_cam[None, :]])
+        if not sun_up:
+            pts[4] = (0.0, 0.0, 1.0)
+        px = self._project(pts)
+        corners_px = px[:4] if front else None
 
-        sky, (from_sun, from_sky), sun_cam = self._sky(R_cw, exposure)
+        sky, (from_sun, from_sky) = self._sky(R_cw, sun_cam, exposure)
         covered = p0[2] < 0.08  # sitting on the camera
-        airframe = None if covered else self._underside_map(p0, ax, ay, corners_px)
+        under = None if covered else self._underside_map(p0, ax, ay, corners_px)
         # The sun's own glare only when its light enters the lens.
-        sun_blocked = covered or (airframe is not None and self._hides_sun(airframe, sun_cam))
+        sun_blocked = covered or (under is not None and self._hides_sun(under[4], sun_cam))
         glare = from_sky if sun_blocked else from_sky + from_sun
-        glare = np.clip(glare, 0, 255).astype(np.uint8)
+        glare = np.clip(glare, 0, 255, out=glare).astype(np.uint8)
         cv2.add(sky, cv2.merge([glare, glare, glare]), dst=sky)
-        frame = cv2.resize(sky, (W, H), interpolation=cv2.INTER_LINEAR)
-        if sun_cam[2] > 0.05:  # the sun's disc, saturated
-            sp = self.camera.project(sun_cam[None, :])[0]
-            cv2.circle(frame, (round(sp[0] * 16), round(sp[1] * 16)), 5 * 16, (255, 255, 255),
+        # Bilinear from the coarse grid (cv2.resize's sample positions): warpAffine's
+        # axis-aligned path is ~3x faster than cv2.resize's.
+        frame = cv2.warpAffine(
+            sky, self._sky_up, (W, H), flags=cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP,
+            borderMode=cv2.BORDER_REPLICATE,
+        )  # fmt: skip
+        if sun_up:  # the sun's disc, saturated
+            sx, sy = px[4].tolist()
+            cv2.circle(frame, (round(sx * 16), round(sy * 16)), 5 * 16, (255, 255, 255),
                        -1, cv2.LINE_AA, 4)  # fmt: skip
         if covered:
             frame[:] = 10
-        elif airframe is not None:
-            self._draw_underside(frame, airframe, glare, exposure)
+        elif under is not None:
+            self._draw_underside(frame, under, glare, exposure)
         if occluded and corners_px is not None and not covered:
             self._draw_occluder(frame, corners_px, rng)
         if self.noise:
             _add_noise(frame, self._noise, rng)
-        visible = (
-            corners_px is not None
-            and not occluded
-            and not covered
-            and bool(
-                np.all(
-                    (corners_px[:, 0] >= 0)
-                    & (corners_px[:, 0] <= W - 1)
-                    & (corners_px[:, 1] >= 0)
-                    & (corners_px[:, 1] <= H - 1)
-                )
-            )
-        )
-        return frame, UpTruth(corners_px, visible, p0)
+        visible = corners_px is not None and not occluded and not covered
+        if visible:
+            xs, ys = corners_px[:, 0].tolist(), corners_px[:, 1].tolist()
+            visible = min(xs) >= 0 and max(xs) <= W - 1 and min(ys) >= 0 and max(ys) <= H - 1
+        return frame, UpTruth(corners_px, bool(visible), p0)
 
     def _underside_map(self, p0, ax, ay, corners_px):
         """Where the underside sprite lands: (mip image, its texel maps over the image region,
-        the region (x0, y0, x1, y1), the ray -> texel homography, the plane's matrix
-        ``[ax ay p0]``), or None if out of view."""
+        the region (x0, y0, x1, y1), the arms' and motors' pixels (N, 2) and which are in
+        front of the lens, the plane's matrix ``[ax ay p0]``), or None if out of view."""
         W, H = self._size
         E = self._extent
         # Sprite plane: P(u, v) = p0 + u ax + v ay, (u, v) metres, x right / y up on the print.
         M = np.column_stack([ax, ay, p0])  # (u, v, 1) -> camera ray (unnormalised)
-        pts_cam = (M @ self._border_h).T
         # Mip level from the marker's projected size.
         if corners_px is not None:
-            sides = np.linalg.norm(corners_px - corners_px[[3, 0, 1, 2]], axis=1)
-            px_per_m = float(sides.mean()) / self.marker_size_m
+            (x0, y0), (x1, y1), (x2, y2), (x3, y3) = corners_px.tolist()
+            sides = (
+                math.hypot(x0 - x3, y0 - y3) + math.hypot(x1 - x0, y1 - y0)
+                + math.hypot(x2 - x1, y2 - y1) + math.hypot(x3 - x2, y3 - y2)
+            )  # fmt: skip
+            px_per_m = sides / 4 / self.marker_size_m
         else:
-            px_per_m = self.camera.focal_px / max(p0[2], 1e-3)
+            px_per_m = self._focal / max(float(p0[2]), 1e-3)
         img, tpm = self.sprite.pick(px_per_m)
-        # Camera ray (x/z, y/z) -> texel: inverse of (u, v) -> ray, then metres -> texels.
-        tex = np.array(
-            [[tpm, 0.0, tpm * E / 2 - 0.5], [0.0, -tpm, tpm * E / 2 - 0.5], [0.0, 0.0, 1.0]]
-        )
-        Hn = tex @ np.linalg.inv(M)
-        if pts_cam[:, 2].min() > 1e-3:
-            bpx = self.camera.project(pts_cam)
-            xs, ys = bpx[:, 0].tolist(), bpx[:, 1].tolist()
+        # The plate's outline (where its edge's anti-aliasing and the bilinear sampling end,
+        # two texels out), and the arms and motors moved in by OpenCV's anti-aliasing spill
+        # at the plate's scale.
+        a = self.airframe
+        nb = self._n_border
+        scale = self._border_scale
+        scale[:nb] = a.plate_m + 2.0 / tpm
+        dist = math.sqrt(float(p0 @ p0))
+        spill = min(_AA_SPILL_PX * max(dist, 1e-3) / self._focal, 0.3 * a.arm_width_m)
+        cam = (self._plane_uv * scale + spill * self._plane_dirs) @ M[:, :2].T + p0
+        ok = cam[:, 2] > 1e-3
+        border_ok = bool(ok[:nb].all())
+        if bool(ok.all()):
+            px = self._project(cam)
+        else:
+            px = np.zeros((len(cam), 2))
+            if ok.any():
+                px[ok] = self._project(cam[ok])
+        arms = (px[nb:], ok[nb:])
+        if border_ok:
+            xs, ys = px[:nb, 0].tolist(), px[:nb, 1].tolist()
             x0, y0 = max(0, math.floor(min(xs)) - 2), max(0, math.floor(min(ys)) - 2)
             x1, y1 = min(W, math.ceil(max(xs)) + 3), min(H, math.ceil(max(ys)) + 3)
             if x1 <= x0 or y1 <= y0:
                 return None
-            maps = cv2.perspectiveTransform(self._norm[y0:y1, x0:x1], Hn)
+            # Camera ray (x/z, y/z) -> texel: (u, v, 1) = M^-1 ray (its rows: cross products
+            # of M's columns over its determinant), then metres -> texels.
+            r0, r1, r2 = _cross(ay, p0), _cross(p0, ax), _cross(ax, ay)
+            inv = np.array([r0, r1, r2]) / float(ax @ r0)
+            c = tpm * E / 2 - 0.5
+            Hn = np.array([tpm * inv[0] + c * inv[2], c * inv[2] - tpm * inv[1], inv[2]])
+            maps = self._roi_maps(Hn, x0, y0, x1 - x0, y1 - y0)
         else:
             # Part of the airframe is level with the camera: intersect each ray with the
             # plane and drop the rays that meet it behind the camera.
@@ -1568,11 +1637,39 @@ class UpCameraRenderer:
             bad = ~(lam > 0)
             col[bad] = row[bad] = -10.0
             maps = np.stack([col, row], 1).reshape(H, W, 2).astype(np.float32)
-        return img, maps, (x0, y0, x1, y1), Hn, M
+        return img, maps, (x0, y0, x1, y1), arms, M
 
-    def _hides_sun(self, airframe, sun_cam) -> bool:
+    def _roi_maps(self, Hn: np.ndarray, x0: int, y0: int, w: int, h: int) -> np.ndarray:
+        """Texel coordinates (h, w, 2) of the pixels of the region at (x0, y0): the ray ->
+        texel homography ``Hn`` applied exactly on the nodes of a lattice of every 5th (or
+        3rd) pixel and bilinear between, where that is within _MAP_TOL texels of the exact
+        map; else at every pixel."""
+        for step in _MAP_STEPS:
+            i0, j0 = x0 // step, y0 // step
+            nx = (x0 + w - 1) // step - i0 + 2  # nodes up to (at least) the last pixel
+            ny = (y0 + h - 1) // step - j0 + 2
+            coarse = cv2.perspectiveTransform(self._lattice[step][j0 : j0 + ny, i0 : i0 + nx], Hn)
+            # Bilinear interpolation's error: at most an eighth of the second differences.
+            if nx > 2 and ny > 2:
+                mid = coarse[1:-1, 1:-1] * 2
+                d2 = np.abs(coarse[1:-1, 2:] + coarse[1:-1, :-2] - mid)
+                d2 += np.abs(coarse[2:, 1:-1] + coarse[:-2, 1:-1] - mid)
+                if float(d2.max()) > 8 * _MAP_TOL:
+                    continue
+            # cv2.resize by an odd factor puts node i at pixel step i + (step - 1) / 2.
+            fine = cv2.resize(
+                coarse,
+                (step * nx, step * ny),
+                dst=self._scratch.get("map", (step * ny, step * nx, 2), np.float32),
+                interpolation=cv2.INTER_LINEAR,
+            )
+            o = (step - 1) // 2
+            ox, oy = o + x0 - step * i0, o + y0 - step * j0
+            return fine[oy : oy + h, ox : ox + w]
+        return cv2.perspectiveTransform(self._norm[y0 : y0 + h, x0 : x0 + w], Hn)
+
+    def _hides_sun(self, M, sun_cam) -> bool:
         """Whether the opaque airframe (plate, arms, motors) covers the sun's disc."""
-        M = airframe[4]
         if sun_cam[2] <= 0:
             return False
         normal = _cross(M[:, 0], M[:, 1])
@@ -1593,9 +1690,9 @@ class UpCameraRenderer:
                 return True
         return False
 
-    def _draw_underside(self, frame, airframe, glare: np.ndarray, exposure) -> None:
+    def _draw_underside(self, frame, under, glare: np.ndarray, exposure) -> None:
         """Composite the arms and the plate, plus the lens glare over them (``glare``: coarse)."""
-        img, maps, (x0, y0, x1, y1), _, _ = airframe
+        img, maps, (x0, y0, x1, y1), arms, _ = under
         W, H = self._size
         h, w = y1 - y0, x1 - x0
         buf = self._scratch
@@ -1603,10 +1700,12 @@ class UpCameraRenderer:
             img, maps, None, cv2.INTER_LINEAR, dst=buf.get("sp", (h, w, 4)),
             borderMode=cv2.BORDER_CONSTANT, borderValue=(0, 0, 0, 0),
         )  # fmt: skip
-        self._draw_arms(frame, airframe[4], exposure)
-        roi = frame[y0:y1, x0:x1]
-        _blend_premultiplied(roi, sprite, buf, self.underside_gain * exposure)
-        # The glare falls on the airframe too: bilinear from the coarse grid, as cv2.resize.
+        self._draw_arms(frame, arms, exposure)
+        alpha = cv2.extractChannel(sprite, 3, dst=buf.get("a", (h, w)))
+        if cv2.countNonZero(alpha) == 0:
+            return
+        # The sprite is grey (premultiplied); its light plus the glare on it, one channel:
+        # gain * sprite + glare * alpha. The glare: bilinear from the coarse grid, as the sky.
         gh, gw = glare.shape
         A = np.array(
             [
@@ -1614,38 +1713,35 @@ class UpCameraRenderer:
                 [0.0, gh / H, (y0 + 0.5) * gh / H - 0.5],
             ]
         )
-        g = cv2.warpAffine(
+        light = cv2.warpAffine(
             glare, A, (w, h), dst=buf.get("gl", (h, w)),
             flags=cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP, borderMode=cv2.BORDER_REPLICATE,
         )  # fmt: skip
-        alpha = cv2.extractChannel(sprite, 3, dst=buf.get("ga", (h, w)))
-        cv2.multiply(g, alpha, dst=g, scale=1 / 255)
-        cv2.add(roi, cv2.merge([g, g, g], dst=buf.get("g3", (h, w, 3))), dst=roi)
+        cv2.multiply(light, alpha, dst=light, scale=1 / 255)
+        grey = cv2.extractChannel(sprite, 0, dst=buf.get("g", (h, w)))
+        cv2.addWeighted(grey, self.underside_gain * exposure, light, 1.0, 0.0, dst=light)
+        # frame = frame (1 - alpha) + light
+        roi = frame[y0:y1, x0:x1]
+        inv = cv2.bitwise_not(alpha, dst=alpha)
+        cv2.multiply(roi, cv2.cvtColor(inv, cv2.COLOR_GRAY2BGR, dst=buf.get("i3", (h, w, 3))),
+                     dst=roi, scale=1 / 255)  # fmt: skip
+        cv2.add(roi, cv2.cvtColor(light, cv2.COLOR_GRAY2BGR, dst=buf.get("l3", (h, w, 3))), dst=roi)
 
-    def _draw_arms(self, frame, M, exposure) -> None:
-        """The arms and motors, dark, as polygons projected through the fisheye."""
+    def _draw_arms(self, frame, arms, exposure) -> None:
+        """The arms and motors, dark, as polygons projected through the fisheye (``arms``:
+        their vertices' pixels, moved in by the anti-aliasing spill, and which are valid)."""
+        px, ok = arms
         a = self.airframe
-        # Moved in by OpenCV's anti-aliasing spill at the plate's scale (~0.65 px).
-        scale = self._focal / max(float(np.linalg.norm(M[:, 2])), 1e-3)
-        pts = self._arm_pts + min(_AA_SPILL_PX / scale, 0.3 * a.arm_width_m) * a.inset
-        cam = (M @ np.column_stack([pts, self._arm_ones]).T).T
-        ok = cam[:, 2] > 1e-3
-        all_ok = bool(ok.all())
-        if all_ok:
-            px = self.camera.project(cam)
-        else:
-            px = np.zeros((len(pts), 2))
-            if ok.any():
-                px[ok] = self.camera.project(cam[ok])
         q = np.round(px * 16).astype(np.int32)  # as _fill_convex(..., hull=False) rounds
+        all_ok = bool(ok.all())
         ok = ok.tolist()
         colour = (22.0 * self.underside_gain * exposure,) * 3
-        n_arm = a.arms.shape[1]
+        n_arm, n_mot = a.arms.shape[1], a.motors.shape[1]
         for k in range(6):
             lo, hi = k * n_arm, (k + 1) * n_arm
             if all_ok or all(ok[lo:hi]):
                 cv2.fillConvexPoly(frame, q[lo:hi], colour, cv2.LINE_AA, 4)
-        base, n_mot = 6 * n_arm, a.motors.shape[1]
+        base = 6 * n_arm
         for k in range(6):
             lo, hi = base + k * n_mot, base + (k + 1) * n_mot
             if all_ok or all(ok[lo:hi]):
