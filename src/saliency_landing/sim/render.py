@@ -538,6 +538,35 @@ class _Body:
         return top, base
 
 
+class _BodyPoints:
+    """A body's points in its top's frame (metres), projected together each frame
+    (:meth:`DownCameraRenderer._body_pixels`): its planform (``n_out`` points), its
+    polygons' vertices (with their inset directions in ``dirs``, None without polygons),
+    its sprite's corners and, for the target, the helipad's centre and corners."""
+
+    __slots__ = ("corners", "dirs", "local", "n_out", "outline", "polys", "truth")
+
+    def __init__(self, body: _Body, helipad_square: np.ndarray | None = None):
+        outline = body.outline if body.outline is not None else np.zeros((0, 2))
+        polys = body.poly_pts if body.poly_pts is not None else np.zeros((0, 2))
+        ex, ey = body.extent_m
+        corners = np.array([[-ex, ey], [ex, ey], [ex, -ey], [-ex, -ey]]) / 2
+        parts = [outline, polys, corners]
+        if helipad_square is not None:
+            parts.append(np.vstack([np.zeros((1, 2)), helipad_square]))
+        self.local = np.concatenate(parts).astype(np.float64)
+        self.outline = outline
+        n, m = len(outline), len(polys)
+        self.n_out = n
+        self.polys = slice(n, n + m)
+        self.corners = slice(n + m, n + m + 4)
+        self.truth = slice(n + m + 4, n + m + 9) if helipad_square is not None else None
+        self.dirs = None
+        if m:
+            self.dirs = np.zeros_like(self.local)
+            self.dirs[self.polys] = body.poly_dirs
+
+
 def _sprite_frame(length_m: float, width_m: float, ppm: float, multiple: int = 32):
     cols = int(math.ceil(length_m * ppm / multiple) * multiple + multiple)
     rows = int(math.ceil(width_m * ppm / multiple) * multiple + multiple)
@@ -803,15 +832,21 @@ class DownCameraRenderer:
         # Heave is a sum of three sinusoids of std / 2.45 each (world._DeckMotion): 4 std
         # bounds it. Decoys do not move horizontally (World.decoy_pose3d).
         heave = 4.0 * world.sea.heave_std_m + 0.1 if world.sea is not None else 0.1
-        self._bodies = []  # (body, its fixed (x, y) or None, lowest top, bound in the image)
+        # (body, its fixed (x, y) or None, lowest top, bound in the image, its points)
+        self._bodies = []
         for body in self.appearance.bodies:
             if body.kind == "target":
-                self._bodies.append((body, None, 0.0, 0.0))
+                points = _BodyPoints(body, self._helipad_square.T)
+                self._bodies.append((body, None, 0.0, 0.0, points))
             else:
                 d = world.scenario.decoys[body.index]
                 z_min = min(0.0, d.deck_height_m or 0.0) - heave
                 xy = (float(d.position[0]), float(d.position[1]))
-                self._bodies.append((body, xy, z_min, body.bound_m * bound_gain + 1.0))
+                bound = body.bound_m * bound_gain + 1.0
+                self._bodies.append((body, xy, z_min, bound, _BodyPoints(body)))
+        sun = world.sun_direction_enu
+        self._along = (sun / max(sun[2], 1e-6))[None, :]  # shadow offset per metre of height
+        self._shadow_dn = round(255 * (0.3 if world.is_sea else 0.5))  # shade in shadows
         # Rays of a coarse grid (about every 16th pixel), at the pixel centres that
         # cv2.resize aligns with the grid's samples when it upsamples to the full frame.
         gw, gh = (cam.width + 15) // 16, (cam.height + 15) // 16
@@ -833,18 +868,14 @@ class DownCameraRenderer:
 
     # --------------------------------------------------------------- geometry
 
-    def _pixel_to_ground(self, C: np.ndarray, yaw: float, z: float) -> np.ndarray:
-        """3x3 affine: pixel (u, v, 1) -> ENU (x, y, 1) on the horizontal plane at height z."""
-        K = self.camera.K
-        a = C[2] - z
-        s, c = math.sin(yaw), math.cos(yaw)
-        fx, fy, cx, cy = K[0, 0], K[1, 1], K[0, 2], K[1, 2]
-        return np.array(
-            [
-                [s * a / fx, -c * a / fy, C[0] - s * a * cx / fx + c * a * cy / fy],
-                [-c * a / fx, -s * a / fy, C[1] + c * a * cx / fx + s * a * cy / fy],
-                [0.0, 0.0, 1.0],
-            ]
+    def _pixel_to_ground(self, cx: float, cy: float, a: float, s: float, c: float):
+        """The affine pixel (u, v, 1) -> ENU (x, y) on the plane ``a`` metres below the
+        camera at (cx, cy), image top along the yaw of sine ``s`` and cosine ``c``: its two
+        rows."""
+        fx, fy, u0, v0 = self._intrinsics
+        return (
+            (s * a / fx, -c * a / fy, cx - s * a * u0 / fx + c * a * v0 / fy),
+            (-c * a / fx, -s * a / fy, cy + c * a * u0 / fx + s * a * v0 / fy),
         )
 
     def _project(self, R_cam: np.ndarray, C: np.ndarray, pts: np.ndarray) -> np.ndarray:
@@ -857,23 +888,25 @@ class DownCameraRenderer:
         out[:, 1] = fy * p[:, 1] / z + cy
         return out
 
-    def _texture(self, mip: _Mip, px_m: float, ground: np.ndarray, shift: np.ndarray, dsize, dst):
+    def _texture(self, mip: _Mip, px_m: float, ground, sx: float, sy: float, dsize, dst):
+        """Warp the periodic layer ``mip`` into ``dst`` (``dsize``) by ``ground`` (the
+        pixel -> ENU affine's rows), the layer shifted by (sx, sy) metres."""
         k = mip.level(1.0 / px_m)
         tpm = mip.texels_per_m[k]
         img, n, pad = self._padded(mip, k, dsize)
         # ENU -> texel: col = (x - sx) tpm - 0.5, row = -(y - sy) tpm - 0.5 (periodic).
-        T = np.array([[tpm, 0.0, -shift[0] * tpm - 0.5], [0.0, -tpm, shift[1] * tpm - 0.5]])
-        A = T @ ground
+        (g00, g01, g02), (g10, g11, g12) = ground
+        a00, a01, a02 = tpm * g00, tpm * g01, tpm * g02 + (-sx * tpm - 0.5)
+        a10, a11, a12 = -tpm * g10, -tpm * g11, -tpm * g12 + (sy * tpm - 0.5)
         # Move the view's centre into the central period of the padded tile: the whole view
         # then reads inside the image (OpenCV's border handling is ~4x slower). (A shift
         # by whole periods: the tile is periodic.)
-        (a00, a01, a02), (a10, a11, a12) = A.tolist()
         cw, ch = dsize[0] / 2, dsize[1] / 2
-        A[0, 2] += pad - math.floor((a00 * cw + a01 * ch + a02) / n) * n
-        A[1, 2] += pad - math.floor((a10 * cw + a11 * ch + a12) / n) * n
+        a02 += pad - math.floor((a00 * cw + a01 * ch + a02) / n) * n
+        a12 += pad - math.floor((a10 * cw + a11 * ch + a12) / n) * n
         return cv2.warpAffine(
             img,
-            A,
+            np.array([[a00, a01, a02], [a10, a11, a12]]),
             dsize,
             dst=dst,
             flags=cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP,
@@ -979,7 +1012,8 @@ class DownCameraRenderer:
         if not (math.isfinite(exposure) and exposure > 0):
             raise ValueError(f"exposure must be a finite number > 0, got {exposure!r}")
         world, app = self.world, self.appearance
-        if C[2] <= 0.05:  # in the water (after a crash) or in the grass: nothing to see
+        cx, cy, cz = C.tolist()
+        if cz <= 0.05:  # in the water (after a crash) or in the grass: nothing to see
             frame = np.full((self._size[1], self._size[0], 3), 12, np.uint8)
             if self.noise:
                 _add_noise(frame, self._noise, rng)
@@ -987,128 +1021,140 @@ class DownCameraRenderer:
             return frame, DownTruth(None, 0.0, False, False, None, decoys)
         t = float(t)
         W, H = self._size
-        cam = self.camera
-        f = cam.focal_px
+        hw, hh = self._half
+        f = self._focal
         R_cam = nadir_rotation(yaw_rad)
-        px_m = C[2] / f  # ground sampling distance at the datum
+        sin_yaw, cos_yaw = math.sin(yaw_rad), math.cos(yaw_rad)
+        px_m = cz / f  # ground sampling distance at the datum
 
         # Surface: fine layer at full resolution times colour layer at half resolution.
         buf = self._scratch
-        ground = self._pixel_to_ground(C, yaw_rad, 0.0)
+        ground = self._pixel_to_ground(cx, cy, cz, sin_yaw, cos_yaw)
+        (dvx, dvy), (cvx, cvy) = app.detail_velocity.tolist(), app.colour_velocity.tolist()
         detail = self._texture(
-            app.detail, px_m, ground, app.detail_velocity * t, (W, H), buf.get("d", (H, W))
+            app.detail, px_m, ground, dvx * t, dvy * t, (W, H), buf.get("d", (H, W))
         )
-        # Half-resolution pixel j is full-resolution pixel 2j for cv2.pyrUp.
-        half_to_full = np.array([[2.0, 0.0, 0.0], [0.0, 2.0, 0.0], [0.0, 0.0, 1.0]])
-        hw, hh = self._half
+        # Half-resolution pixel j is full-resolution pixel 2j.
+        (g00, g01, g02), (g10, g11, g12) = ground
+        ground_h = ((2 * g00, 2 * g01, g02), (2 * g10, 2 * g11, g12))
         colour = self._texture(
-            app.colour,
-            2 * px_m,
-            ground @ half_to_full,
-            app.colour_velocity * t,
-            self._half,
-            buf.get("h4", (hh, hw, 4)),
+            app.colour, 2 * px_m, ground_h, cvx * t, cvy * t, self._half, buf.get("h4", (hh, hw, 4))
         )
+        colour = cv2.cvtColor(colour, cv2.COLOR_BGRA2BGR, dst=buf.get("h3", (hh, hw, 3)))
         if exposure != 1.0:
             cv2.convertScaleAbs(colour, dst=colour, alpha=exposure)
         # The bodies in view, and their shadows on the surface (at half resolution: soft).
         helipad = world.helipad_pose(t)
         visible = []
-        for body, xy, z_min, bound in self._bodies:
+        reach = self._reach_per_m
+        for body, xy, z_min, bound, points in self._bodies:
             if xy is None:
                 pose = helipad
-            elif (
-                math.hypot(xy[0] - C[0], xy[1] - C[1]) > (C[2] - z_min) * self._reach_per_m + bound
-            ):
+            elif math.hypot(xy[0] - cx, xy[1] - cy) > (cz - z_min) * reach + bound:
                 continue  # far outside the view whatever its deck motion
             else:
                 pose = world.decoy_pose3d(body.index, t)
-            if self._in_view(body, pose[0], C, R_cam):
-                prism = body.prism(*pose) if body.outline is not None else None
-                visible.append((body, pose, prism))
+            if self._in_view(body, pose[0], cx, cy, cz, sin_yaw, cos_yaw):
+                px = self._body_pixels(points, *pose, C, R_cam)
+                visible.append((body, pose, points, px))
         glint = self._glint(yaw_rad, exposure)
         if glint is not None:  # glitter (at half resolution), then the shadows dim it too
             g, (x0, y0, x1, y1) = glint
             h, w = y1 - y0, x1 - x0
+            ground_g = (
+                (2 * g00, 2 * g01, g02 + 2 * (g00 * x0 + g01 * y0)),
+                (2 * g10, 2 * g11, g12 + 2 * (g10 * x0 + g11 * y0)),
+            )
             facets = self._texture(
-                app.detail,
-                2 * px_m,
-                np.array([[1.0, 0, x0], [0, 1.0, y0], [0, 0, 1.0]]) @ ground @ half_to_full,
-                app.detail_velocity * t,
-                (w, h),
-                buf.get("hd", (h, w)),
+                app.detail, 2 * px_m, ground_g, dvx * t, dvy * t, (w, h), buf.get("hd", (h, w))
             )
             sparkle = cv2.LUT(facets, app.sparkle_lut, dst=facets)
             cv2.multiply(g, sparkle, dst=sparkle, scale=2 / 64)
             roi = colour[y0:y1, x0:x1]
-            cv2.add(roi, cv2.merge([sparkle] * 4, dst=buf.get("g4", (h, w, 4))), dst=roi)
-        self._shadows(colour, visible, C, R_cam)
-        colour = cv2.cvtColor(colour, cv2.COLOR_BGRA2BGR, dst=buf.get("h3", (hh, hw, 3)))
+            cv2.add(roi, cv2.cvtColor(sparkle, cv2.COLOR_GRAY2BGR, dst=buf.get("g3", (h, w, 3))),
+                    dst=roi)  # fmt: skip
+        self._shadows(colour, visible)
         colour = cv2.warpAffine(
             colour, self._up2, (W, H), dst=buf.get("c3", (H, W, 3)),
             flags=cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP, borderMode=cv2.BORDER_REPLICATE,
         )  # fmt: skip
-        detail3 = cv2.merge([detail, detail, detail], dst=buf.get("d3", (H, W, 3)))
+        detail3 = cv2.cvtColor(detail, cv2.COLOR_GRAY2BGR, dst=buf.get("d3", (H, W, 3)))
         frame = np.empty((H, W, 3), np.uint8)
         cv2.multiply(colour, detail3, dst=frame, scale=1 / 128)
 
         # Bodies: hull side, then the top.
         target_box = None
+        truth_px = None
         decoy_boxes: list = [None] * len(world.scenario.decoys)
-        for body, pose, prism in visible:
-            box = self._draw_body(frame, body, *pose, prism, C, R_cam, exposure)
+        for body, pose, points, px in visible:
+            box = self._draw_body(frame, body, *pose, points, px, C, R_cam, exposure)
             if body.kind == "target":
                 target_box = box
+                truth_px = px[points.truth]
             else:
                 decoy_boxes[body.index] = box
 
         # Motion blur over the shutter time, along the image velocity of the ground.
         shutter = self.shutter_s * exposure
-        if vel[0] or vel[1]:
-            v_img = -(R_cam[:2, :2] @ vel[:2]) * f / C[2]
-            blur_px = float(np.hypot(*v_img)) * shutter
+        vx, vy = vel[:2].tolist()
+        if vx or vy:
+            # -(R_cam[:2, :2] @ v) f / z: the ground's image velocity.
+            v_img = np.array([-(sin_yaw * vx - cos_yaw * vy), cos_yaw * vx + sin_yaw * vy]) * f / cz
+            blur_px = math.hypot(*v_img.tolist()) * shutter
             if blur_px >= 0.5:
                 frame = cv2.filter2D(frame, -1, _line_kernel(v_img * shutter))
         if self._distortion_map is not None:
             frame = cv2.remap(frame, *self._distortion_map, cv2.INTER_LINEAR)
         if self.noise:
             _add_noise(frame, self._noise, rng)
-        return frame, self._truth(helipad, C, R_cam, target_box, decoy_boxes)
+        return frame, self._truth(helipad, C, R_cam, target_box, decoy_boxes, truth_px)
 
-    def _in_view(self, body: _Body, centre, C, R_cam) -> bool:
-        """Whether the body, below the camera, has its bounding circle touching the image."""
-        depth = C[2] - centre[2]
+    def _in_view(self, body: _Body, centre, cx, cy, cz, s, c) -> bool:
+        """Whether the body, below the camera at (cx, cy, cz) (yaw's sine and cosine
+        ``s``, ``c``), has its bounding circle touching the image."""
+        x, y, z = centre.tolist()
+        depth = cz - z
         if depth <= 0.05:  # at or above the camera: cannot be seen
             return False
         W, H = self._size
-        K = self.camera.K
-        d = centre - C
-        cx = K[0, 2] + K[0, 0] * float(R_cam[0] @ d) / depth
-        cy = K[1, 2] + K[1, 1] * float(R_cam[1] @ d) / depth
-        r = body.bound_m * self.camera.focal_px / depth
-        return -r <= cx <= W + r and -r <= cy <= H + r
+        fx, fy, u0, v0 = self._intrinsics
+        dx, dy = x - cx, y - cy
+        u = u0 + fx * (s * dx - c * dy) / depth  # nadir_rotation's rows: (s, -c, 0), (-c, -s, 0)
+        v = v0 + fy * (-c * dx - s * dy) / depth
+        r = body.bound_m * self._focal / depth
+        return -r <= u <= W + r and -r <= v <= H + r
 
-    def _shadows(self, colour: np.ndarray, visible, C, R_cam) -> None:
-        """Darken the half-resolution surface colour (BGRA) in the bodies' shadows, cast along
+    def _body_pixels(self, points: _BodyPoints, centre, R, C, R_cam) -> np.ndarray:
+        """Pixels of a body's points at this pose (:class:`_BodyPoints`' order): its top's
+        outline, polygons (moved in on the deck by OpenCV's anti-aliasing spill, ~0.65 px),
+        sprite corners and truth points, then its waterline and its shadow's outline."""
+        local = points.local
+        if points.dirs is not None:
+            local = local + (_AA_SPILL_PX * (C[2] - centre[2]) / self._focal) * points.dirs
+        P = local @ R[:, :2].T + centre
+        n = points.n_out
+        if n:
+            heading = math.atan2(R[1, 0], R[0, 0])
+            c, s = math.cos(heading), math.sin(heading)
+            cx, cy = centre[:2].tolist()
+            base = points.outline @ np.array([[c, s, 0.0], [-s, c, 0.0]]) + (cx, cy, 0.0)
+            top = P[:n]
+            P = np.concatenate((P, base, top - top[:, 2:3] * self._along))
+        return self._project(R_cam, C, P)
+
+    def _shadows(self, colour: np.ndarray, visible) -> None:
+        """Darken the half-resolution surface colour (BGR) in the bodies' shadows, cast along
         the sun."""
-        world = self.world
-        sun = world.sun_direction_enu
         hh, hw = colour.shape[:2]
-        amount = round(255 * (0.3 if world.is_sea else 0.5))
         hulls = []
-        along = None
-        for _, _, prism in visible:
-            if prism is None:
-                continue
-            if along is None:
-                along = (sun / sun[2])[None, :]
-            top, base = prism
-            shadow = top - top[:, 2:3] * along
-            px = self._project(R_cam, C, np.concatenate([shadow, base])) / 2  # pyrUp: 2j -> j
-            hulls.append(cv2.convexHull(px.astype(np.float32)).reshape(-1, 2))
+        for _, _, points, px in visible:
+            n = points.n_out
+            if n:  # the waterline and the shadow's outline; pixel 2j -> half pixel j
+                k = len(points.local)
+                hulls.append(cv2.convexHull((px[k : k + 2 * n] * 0.5).astype(np.float32)))
         if not hulls:
             return
-        pts = np.concatenate(hulls)
+        pts = np.concatenate(hulls).reshape(-1, 2)
         xs, ys = pts[:, 0].tolist(), pts[:, 1].tolist()
         x0, y0 = max(0, math.floor(min(xs)) - 1), max(0, math.floor(min(ys)) - 1)
         x1, y1 = min(hw, math.ceil(max(xs)) + 2), min(hh, math.ceil(max(ys)) + 2)
@@ -1117,52 +1163,49 @@ class DownCameraRenderer:
         h, w = y1 - y0, x1 - x0
         mask = self._scratch.get("sh", (h, w))
         mask[:] = 0
+        offset = np.array([x0, y0], np.float64)
         for hull in hulls:
-            q = np.round((hull - [x0, y0]) * 16).astype(np.int32)
-            cv2.fillConvexPoly(mask, q, amount, lineType=cv2.LINE_AA, shift=4)
+            q = np.round((hull.reshape(-1, 2) - offset) * 16).astype(np.int32)
+            cv2.fillConvexPoly(mask, q, self._shadow_dn, lineType=cv2.LINE_AA, shift=4)
         keep = cv2.bitwise_not(mask, dst=mask)
-        keep4 = cv2.merge([keep] * 4, dst=self._scratch.get("sh4", (h, w, 4)))
+        keep3 = cv2.cvtColor(keep, cv2.COLOR_GRAY2BGR, dst=self._scratch.get("sh3", (h, w, 3)))
         roi = colour[y0:y1, x0:x1]
-        cv2.multiply(roi, keep4, dst=roi, scale=1 / 255)
+        cv2.multiply(roi, keep3, dst=roi, scale=1 / 255)
 
-    def _draw_body(self, frame, body: _Body, centre, R, prism, C, R_cam, exposure):
+    def _draw_body(self, frame, body: _Body, centre, R, points, px, C, R_cam, exposure):
         """Draw one object in view (hull side, then its top); return its clipped box or None.
-        ``prism``: :meth:`_Body.prism` at this pose (None for flat bodies)."""
+        ``px``: :meth:`_body_pixels` at this pose."""
         W, H = self._size
         sun = self.world.sun_direction_enu
         # Lambert lighting of the (tilted) top: sun plus a fifth of it as skylight.
         light = (0.2 + max(0.0, float(R[:, 2] @ sun))) / (0.2 + sun[2]) * exposure
+        n = points.n_out
         silhouette = None
-        if prism is not None and centre[2] > 0.01:  # a flat top has no side
-            silhouette = self._project(R_cam, C, np.concatenate(prism))
+        if n and centre[2] > 0.01:  # a flat top has no side
+            k = len(points.local)
+            silhouette = np.concatenate((px[:n], px[k : k + n]))  # the top and the waterline
             _fill_convex(frame, silhouette, tuple(v * exposure for v in body.side_bgr))
         if body.polys:
-            # Polygons moved in (on the deck) by OpenCV's anti-aliasing spill, ~0.65 px.
-            spill_m = _AA_SPILL_PX * (C[2] - centre[2]) / self.camera.focal_px
-            flat = body.poly_pts + spill_m * body.poly_dirs
-            px = np.round(self._project(R_cam, C, centre + flat @ R[:, :2].T) * 16).astype(np.int32)
+            q = np.round(px[points.polys] * 16).astype(np.int32)
             for sl, (_, _, bgr) in zip(body.poly_slices, body.polys, strict=True):
                 colour = tuple(min(255.0, v * light) for v in bgr)
-                cv2.fillConvexPoly(frame, px[sl], colour, cv2.LINE_AA, 4)
+                cv2.fillConvexPoly(frame, q[sl], colour, cv2.LINE_AA, 4)
+        corners = px[points.corners]
         if body.sprite is not None:
-            self._draw_sprite(frame, body, centre, R, C, R_cam, light)
-        if silhouette is None:
-            ex, ey = body.extent_m
-            corners = np.array([[-ex, -ey], [ex, -ey], [ex, ey], [-ex, ey]]) / 2
-            silhouette = self._project(R_cam, C, centre + (R[:, :2] @ corners.T).T)
-        return _clip_box(silhouette, W, H)
+            self._draw_sprite(frame, body, centre, R, corners, C, R_cam, light)
+        return _clip_box(corners if silhouette is None else silhouette, W, H)
 
-    def _draw_sprite(self, frame, body: _Body, centre, R, C, R_cam, gain) -> None:
-        """Warp a body's sprite by the homography of its plane into its image region."""
+    def _draw_sprite(self, frame, body: _Body, centre, R, corners, C, R_cam, gain) -> None:
+        """Warp a body's sprite by the homography of its plane into its image region
+        (``corners``: the sprite's corners' pixels)."""
         W, H = self._size
         depth = C[2] - centre[2]
         k = body.sprite.level(self._focal / depth)
         key = (id(body), k)
         level = self._sprite_levels.get(key)
-        if level is None:  # texel -> sprite metres, and the sprite's corners in texels
+        if level is None:  # texel -> sprite metres
             img, tpm = body.sprite.levels[k], body.sprite.texels_per_m[k]
             ex, ey = body.extent_m
-            rows, cols = img.shape[:2]
             T = np.array(
                 [
                     [1 / tpm, 0.0, 0.5 / tpm - ex / 2],
@@ -1170,23 +1213,20 @@ class DownCameraRenderer:
                     [0, 0, 1.0],
                 ]
             )
-            corners = np.array(
-                [[-0.5, -0.5], [cols - 0.5, -0.5], [cols - 0.5, rows - 0.5], [-0.5, rows - 0.5]]
-            ).reshape(-1, 1, 2)
-            level = self._sprite_levels[key] = (img, T, corners)
-        img, T, corners = level
-        plane = np.column_stack([R[:, 0], R[:, 1], centre - C])
-        Hm = self.camera.K @ R_cam @ plane @ T
-        pc = cv2.perspectiveTransform(corners, Hm).reshape(-1, 2)
-        xs, ys = pc[:, 0].tolist(), pc[:, 1].tolist()
+            level = self._sprite_levels[key] = (img, T)
+        img, T = level
+        xs, ys = corners[:, 0].tolist(), corners[:, 1].tolist()
         x0, y0 = max(0, math.floor(min(xs))), max(0, math.floor(min(ys)))
         x1, y1 = min(W, math.ceil(max(xs)) + 1), min(H, math.ceil(max(ys)) + 1)
         if x1 <= x0 or y1 <= y0:
             return
-        shift = np.array([[1.0, 0, -x0], [0, 1.0, -y0], [0, 0, 1.0]])
+        plane = np.column_stack([R[:, 0], R[:, 1], centre - C])
+        Hm = self.camera.K @ R_cam @ plane @ T
+        # ... to the region's pixels.
+        Hm[:2] -= np.outer((x0, y0), Hm[2])
         warped = cv2.warpPerspective(
             img,
-            shift @ Hm,
+            Hm,
             (x1 - x0, y1 - y0),
             dst=self._scratch.get("w4", (y1 - y0, x1 - x0, 4)),
             flags=cv2.INTER_LINEAR,
@@ -1195,7 +1235,9 @@ class DownCameraRenderer:
         )
         _blend_premultiplied(frame[y0:y1, x0:x1], warped, self._scratch, gain)
 
-    def _truth(self, helipad, C, R_cam, target_box, decoy_boxes) -> DownTruth:
+    def _truth(self, helipad, C, R_cam, target_box, decoy_boxes, px=None) -> DownTruth:
+        """The frame's :class:`DownTruth`; ``px``: the helipad's centre and corners' pixels
+        (undistorted), if the target's were projected already."""
         world = self.world
         W, H = self._size
         centre, R = helipad
@@ -1203,11 +1245,12 @@ class DownCameraRenderer:
         depth = C[2] - centre[2]
         if depth <= 0:
             return DownTruth(None, 0.0, False, False, target_box, tuple(decoy_boxes))
-        pts = np.vstack([centre[None, :], centre + (R[:, :2] @ self._helipad_square).T])
-        if self._has_dist:
-            px = self.camera.project((pts - C) @ R_cam.T)
-        else:
-            px = self._project(R_cam, C, pts)
+        if self._has_dist or px is None:
+            pts = np.vstack([centre[None, :], centre + (R[:, :2] @ self._helipad_square).T])
+            if self._has_dist:
+                px = self.camera.project((pts - C) @ R_cam.T)
+            else:
+                px = self._project(R_cam, C, pts)
         corners = px[1:]
         inside = all(-0.5 <= u <= W - 0.5 and -0.5 <= v <= H - 0.5 for u, v in corners.tolist())
         in_view = _clip_box(corners, W, H) is not None
@@ -1420,8 +1463,12 @@ class UpCameraRenderer:
         self._sun = sun
         self._sun_zenith = math.acos(min(1.0, sun[2]))
         self._sky_norm = _cie_zenith(self._sun_zenith)
-        self._sky_blue = np.array([1.0, 0.66, 0.42])[:, None] / 0.63
-        self._sky_below = np.array([[70.0], [60.0], [45.0]])
+        blue = np.array([[1.0], [0.66], [0.42]], np.float32) / np.float32(0.63)  # unit luma
+        self._sky_blue, self._sky_white = blue, np.float32(1.0) - blue
+        self._sky_below = np.array([[70.0], [60.0], [45.0]], np.float32)
+        self._rays32 = self._rays.astype(np.float32)
+        self._corner_pts = np.zeros((5, 3))  # the marker's corners and the sun
+        self._glare_roi = np.array([[gw / W, 0.0, 0.0], [0.0, gh / H, 0.0]])
         # Points of the underside in its plane (u, v), projected together each frame: the
         # outline of a unit square (9 points a side; scaled to the plate's), then the arms
         # and motors.
@@ -1435,14 +1482,36 @@ class UpCameraRenderer:
             ]
         )
         a = self.airframe
-        arm_pts = np.concatenate([a.arms.reshape(-1, 2), a.motors.reshape(-1, 2)])
         self._n_border = len(border)
-        self._plane_uv = np.concatenate([border, arm_pts])
+        # Per mip level: the arms start where the plate, opaque there at that level (4 cm
+        # inside its edge: beyond the anti-aliasing and the mip-map's blur of the finer
+        # levels), hides them; at the coarser levels, at the centre.
+        self._plane_uv = []
+        for k in range(len(self.sprite.levels)):
+            arms = a.arms.copy()
+            if k <= 2:
+                inner = a.plate_m - 0.04
+                for quad in arms:  # vertices 0 and 3 sit at the centre, +- half the width
+                    side = quad[0] - quad[3]
+                    axis = (quad[1] + quad[2]) / 2
+                    axis /= np.linalg.norm(axis)
+                    r = min(
+                        (inner - abs(c)) / abs(d)
+                        for c, d in zip(side / 2, axis, strict=True)
+                        if abs(d) > 1e-9
+                    )
+                    quad[0], quad[3] = r * axis + side / 2, r * axis - side / 2
+            uv = np.concatenate([border, arms.reshape(-1, 2), a.motors.reshape(-1, 2)])
+            self._plane_uv.append(uv)
         self._plane_dirs = np.concatenate([np.zeros_like(border), a.inset])  # inset directions
-        self._border_scale = np.ones((len(self._plane_uv), 1))
+        self._border_scale = np.ones((len(self._plane_uv[0]), 1))
         self._arm_trig = [
             (math.cos(math.pi / 6 + k * math.pi / 3), math.sin(math.pi / 6 + k * math.pi / 3))
             for k in range(6)
+        ]
+        n_arm, n_mot = a.arms.shape[1], a.motors.shape[1]
+        self._arm_slices = [slice(k * n_arm, (k + 1) * n_arm) for k in range(6)] + [
+            slice(6 * n_arm + k * n_mot, 6 * n_arm + (k + 1) * n_mot) for k in range(6)
         ]
 
     def _project(self, pts: np.ndarray) -> np.ndarray:
@@ -1455,49 +1524,63 @@ class UpCameraRenderer:
         return out.reshape(-1, 2)
 
     def _sky(self, R_cw: np.ndarray, sun_cam: np.ndarray, exposure: float):
-        """Sky (coarse BGR uint8), and the lens's veiling glare from the sun and from the
-        sky around it (coarse float DN)."""
-        rays = self._rays  # camera frame
-        cos_z = R_cw[:, 2] @ rays  # the rays' world z
-        cos_g = np.clip(sun_cam @ rays, -1.0, 1.0)  # cosine of the angle to the sun
+        """Sky (BGR (3, N) float DN of the coarse rays), the lens's veiling glare from the
+        sun and from the sky around it (coarse (gh, gw) float DN), in float32."""
+        f32 = np.float32
+        rays = self._rays32  # camera frame (3, N)
+        cos_z = R_cw[:, 2].astype(f32) @ rays  # the rays' world z
+        cos_g = sun_cam.astype(f32) @ rays  # cosine of the angle to the sun
+        np.minimum(cos_g, f32(1.0), out=cos_g)
+        np.maximum(cos_g, f32(-1.0), out=cos_g)
         gamma = np.arccos(cos_g)
         # CIE clear sky (_cie_clear_sky): indicatrix(gamma) gradation(cos z) / zenith's.
         a, b, c, d, e = _CIE12
-        lum = np.exp(d * gamma)
-        lum -= math.exp(d * math.pi / 2)
-        lum *= c
-        lum += 1.0 + e * cos_g * cos_g
-        cz = np.clip(cos_z, 1e-3, 1.0)
-        grad = np.exp(np.divide(b, cz, out=cz), out=cz)
-        grad *= a
-        grad += 1.0
+        lum = gamma * f32(d)
+        np.exp(lum, out=lum)
+        lum -= f32(math.exp(d * math.pi / 2))
+        lum *= f32(c)
+        cos_g *= cos_g
+        cos_g *= f32(e)
+        lum += cos_g
+        lum += f32(1.0)
+        grad = np.maximum(cos_z, f32(1e-3))
+        np.divide(f32(b), grad, out=grad)
+        np.exp(grad, out=grad)
+        grad *= f32(a)
+        grad += f32(1.0)
         lum *= grad
-        lum *= 1.0 / self._sky_norm
+        lum *= f32(1.0 / self._sky_norm)
         # Deep blue at the zenith, whiter towards the horizon and the sun (BGR, unit luma).
-        horizon = np.clip(1.0 - cos_z, 0.0, 1.0)
-        whiten = horizon * horizon * 0.6 + np.clip(lum * (0.4 / 6.0), 0.0, 0.4)
-        sky = self._sky_blue + (1.0 - self._sky_blue) * whiten  # tint
-        sky *= (self.zenith_dn * exposure) * lum
+        horizon = f32(1.0) - cos_z
+        np.maximum(horizon, f32(0.0), out=horizon)
+        horizon *= horizon
+        horizon *= f32(0.6)
+        whiten = lum * f32(0.4 / 6.0)
+        np.minimum(whiten, f32(0.4), out=whiten)
+        whiten += horizon
+        sky = self._sky_white * whiten  # (3, N) tint: blue (1 - whiten) + whiten
+        sky += self._sky_blue
+        lum *= f32(self.zenith_dn * exposure)
+        sky *= lum
         below = cos_z <= 0  # the sea and the horizon, under a tilted deck
         if below.any():
-            sky[:, below] = self._sky_below * exposure
-        gw, gh = self._grid
-        np.clip(sky, 0, 255, out=sky)
-        sky = sky.T.reshape(gh, gw, 3).astype(np.uint8, order="C")
+            sky[:, below] = self._sky_below * f32(exposure)
         # Veiling glare, a lens's point-spread tail: from the sun's disc (a core, a wide
         # halo and a uniform veil when it shines into the lens) and from the bright sky
         # around it (which a UAV in front of the sun does not hide).
-        gdeg = gamma * (180.0 / math.pi)
         k = self.glare_dn * exposure
-        halo = np.square(gdeg)
-        halo += 100.0
-        np.divide(100.0 * k, halo, out=halo)  # ~1/angle^2 beyond 10 deg
-        from_sun = np.exp(gdeg * (-1 / 1.2), out=gdeg)
-        from_sun *= 6.0 * k
+        gamma *= f32(180.0 / math.pi)  # degrees
+        halo = gamma * gamma
+        halo += f32(100.0)
+        np.divide(f32(100.0 * k), halo, out=halo)  # ~1/angle^2 beyond 10 deg
+        gamma *= f32(-1 / 1.2)
+        from_sun = np.exp(gamma, out=gamma)
+        from_sun *= f32(6.0 * k)
         from_sun += halo
-        from_sun += 0.08 * k * max(0.0, float(sun_cam[2]))
-        halo *= 0.35
-        return sky, (from_sun.reshape(gh, gw), halo.reshape(gh, gw))
+        from_sun += f32(0.08 * k * max(0.0, float(sun_cam[2])))
+        halo *= f32(0.35)
+        gw, gh = self._grid
+        return sky, from_sun.reshape(gh, gw), halo.reshape(gh, gw)
 
     def render(
         self,
@@ -1525,27 +1608,37 @@ class UpCameraRenderer:
         ax = R_cw @ R_bw[:, 0]  # marker x: the UAV's heading
         ay = R_cw @ -R_bw[:, 1]  # marker y: the UAV's right (printed face down)
         p0 = R_cw @ (p - cam_pos)
+        # The marker's corners (TL, TR, BR, BL) and the sun, projected together (where in
+        # front of the lens).
+        pts = self._corner_pts
         s = self.marker_size_m / 2
-        uv = np.array([[-s, s], [s, s], [s, -s], [-s, -s]])
-        corners_cam = p0[None, :] + uv[:, :1] * ax[None, :] + uv[:, 1:] * ay[None, :]
+        pts[:4] = p0
+        pts[[0, 3]] -= s * ax
+        pts[[1, 2]] += s * ax
+        pts[:2] += s * ay
+        pts[2:4] -= s * ay
         sun_cam = R_cw @ self._sun
-        # The marker's corners and the sun, projected together (where in front of the lens).
-        front = corners_cam[:, 2].min() > 1e-3
+        front = pts[:4, 2].min() > 1e-3
         sun_up = sun_cam[2] > 0.05
-        pts = np.vstack([corners_cam if front else np.eye(3)[[2] * 4], sun_cam[None, :]])
-        if not sun_up:
-            pts[4] = (0.0, 0.0, 1.0)
+        if not front:
+            pts[:4] = (0.0, 0.0, 1.0)
+        pts[4] = sun_cam if sun_up else (0.0, 0.0, 1.0)
         px = self._project(pts)
         corners_px = px[:4] if front else None
 
-        sky, (from_sun, from_sky) = self._sky(R_cw, sun_cam, exposure)
+        sky, from_sun, from_sky = self._sky(R_cw, sun_cam, exposure)
         covered = p0[2] < 0.08  # sitting on the camera
         under = None if covered else self._underside_map(p0, ax, ay, corners_px)
         # The sun's own glare only when its light enters the lens.
-        sun_blocked = covered or (under is not None and self._hides_sun(under[4], sun_cam))
-        glare = from_sky if sun_blocked else from_sky + from_sun
-        glare = np.clip(glare, 0, 255, out=glare).astype(np.uint8)
-        cv2.add(sky, cv2.merge([glare, glare, glare]), dst=sky)
+        glare = from_sky
+        if not (covered or (under is not None and self._hides_sun(ax, ay, p0, sun_cam))):
+            glare += from_sun
+        sky += glare.reshape(-1)
+        np.minimum(sky, np.float32(255.0), out=sky)
+        np.minimum(glare, np.float32(255.0), out=glare)
+        gw, gh = self._grid
+        sky = sky.T.astype(np.uint8, order="C").reshape(gh, gw, 3)
+        glare = glare.astype(np.uint8)
         # Bilinear from the coarse grid (cv2.resize's sample positions): warpAffine's
         # axis-aligned path is ~3x faster than cv2.resize's.
         frame = cv2.warpAffine(
@@ -1571,13 +1664,12 @@ class UpCameraRenderer:
         return frame, UpTruth(corners_px, bool(visible), p0)
 
     def _underside_map(self, p0, ax, ay, corners_px):
-        """Where the underside sprite lands: (mip image, its texel maps over the image region,
-        the region (x0, y0, x1, y1), the arms' and motors' pixels (N, 2) and which are in
-        front of the lens, the plane's matrix ``[ax ay p0]``), or None if out of view."""
+        """Where the underside lands: (its sprite remapped over the image region (premultiplied
+        BGRA), the region (x0, y0, x1, y1), the arms' and motors' pixels (N, 2) and which
+        are in front of the lens), or None if out of view."""
         W, H = self._size
         E = self._extent
         # Sprite plane: P(u, v) = p0 + u ax + v ay, (u, v) metres, x right / y up on the print.
-        M = np.column_stack([ax, ay, p0])  # (u, v, 1) -> camera ray (unnormalised)
         # Mip level from the marker's projected size.
         if corners_px is not None:
             (x0, y0), (x1, y1), (x2, y2), (x3, y3) = corners_px.tolist()
@@ -1588,7 +1680,8 @@ class UpCameraRenderer:
             px_per_m = sides / 4 / self.marker_size_m
         else:
             px_per_m = self._focal / max(float(p0[2]), 1e-3)
-        img, tpm = self.sprite.pick(px_per_m)
+        level = self.sprite.level(px_per_m)
+        img, tpm = self.sprite.levels[level], self.sprite.texels_per_m[level]
         # The plate's outline (where its edge's anti-aliasing and the bilinear sampling end,
         # two texels out), and the arms and motors moved in by OpenCV's anti-aliasing spill
         # at the plate's scale.
@@ -1598,12 +1691,16 @@ class UpCameraRenderer:
         scale[:nb] = a.plate_m + 2.0 / tpm
         dist = math.sqrt(float(p0 @ p0))
         spill = min(_AA_SPILL_PX * max(dist, 1e-3) / self._focal, 0.3 * a.arm_width_m)
-        cam = (self._plane_uv * scale + spill * self._plane_dirs) @ M[:, :2].T + p0
+        cam = self._plane_uv[level] * scale
+        cam += spill * self._plane_dirs
+        cam = cam @ np.array((ax, ay))
+        cam += p0
         ok = cam[:, 2] > 1e-3
-        border_ok = bool(ok[:nb].all())
-        if bool(ok.all()):
+        if ok.all():
             px = self._project(cam)
+            border_ok = True
         else:
+            border_ok = bool(ok[:nb].all())
             px = np.zeros((len(cam), 2))
             if ok.any():
                 px[ok] = self._project(cam[ok])
@@ -1614,13 +1711,17 @@ class UpCameraRenderer:
             x1, y1 = min(W, math.ceil(max(xs)) + 3), min(H, math.ceil(max(ys)) + 3)
             if x1 <= x0 or y1 <= y0:
                 return None
-            # Camera ray (x/z, y/z) -> texel: (u, v, 1) = M^-1 ray (its rows: cross products
-            # of M's columns over its determinant), then metres -> texels.
+            # Camera ray (x/z, y/z) -> texel: (u, v, 1) = M^-1 ray for M = [ax ay p0] (the
+            # rows of M^-1: cross products of its columns over its determinant), then
+            # metres -> texels.
             r0, r1, r2 = _cross(ay, p0), _cross(p0, ax), _cross(ax, ay)
-            inv = np.array([r0, r1, r2]) / float(ax @ r0)
+            det = float(ax @ r0)
+            r0 /= det
+            r1 /= det
+            r2 /= det
             c = tpm * E / 2 - 0.5
-            Hn = np.array([tpm * inv[0] + c * inv[2], c * inv[2] - tpm * inv[1], inv[2]])
-            maps = self._roi_maps(Hn, x0, y0, x1 - x0, y1 - y0)
+            Hn = np.array((tpm * r0 + c * r2, c * r2 - tpm * r1, r2))
+            maps = self._roi_maps(Hn, x0, y0, x1 - x0, y1 - y0, img.shape[:2])
         else:
             # Part of the airframe is level with the camera: intersect each ray with the
             # plane and drop the rays that meet it behind the camera.
@@ -1637,24 +1738,48 @@ class UpCameraRenderer:
             bad = ~(lam > 0)
             col[bad] = row[bad] = -10.0
             maps = np.stack([col, row], 1).reshape(H, W, 2).astype(np.float32)
-        return img, maps, (x0, y0, x1, y1), arms, M
+        # The sprite over the region (now, while the maps are in the cache).
+        sprite = cv2.remap(
+            img, maps, None, cv2.INTER_LINEAR, dst=self._scratch.get("sp", (*maps.shape[:2], 4)),
+            borderMode=cv2.BORDER_CONSTANT, borderValue=(0, 0, 0, 0),
+        )  # fmt: skip
+        return sprite, (x0, y0, x1, y1), arms
 
-    def _roi_maps(self, Hn: np.ndarray, x0: int, y0: int, w: int, h: int) -> np.ndarray:
+    def _roi_maps(self, Hn: np.ndarray, x0: int, y0: int, w: int, h: int, shape) -> np.ndarray:
         """Texel coordinates (h, w, 2) of the pixels of the region at (x0, y0): the ray ->
         texel homography ``Hn`` applied exactly on the nodes of a lattice of every 5th (or
         3rd) pixel and bilinear between, where that is within _MAP_TOL texels of the exact
-        map; else at every pixel."""
+        map on the sprite (its ``shape``, rows and columns); else at every pixel."""
+        err = 0.0
         for step in _MAP_STEPS:
+            if err * (step / _MAP_STEPS[0]) ** 2 > 0.9 * _MAP_TOL:
+                continue  # the error scales with the square of the step
             i0, j0 = x0 // step, y0 // step
             nx = (x0 + w - 1) // step - i0 + 2  # nodes up to (at least) the last pixel
             ny = (y0 + h - 1) // step - j0 + 2
             coarse = cv2.perspectiveTransform(self._lattice[step][j0 : j0 + ny, i0 : i0 + nx], Hn)
-            # Bilinear interpolation's error: at most an eighth of the second differences.
-            if nx > 2 and ny > 2:
-                mid = coarse[1:-1, 1:-1] * 2
-                d2 = np.abs(coarse[1:-1, 2:] + coarse[1:-1, :-2] - mid)
-                d2 += np.abs(coarse[2:, 1:-1] + coarse[:-2, 1:-1] - mid)
-                if float(d2.max()) > 8 * _MAP_TOL:
+            if step == _MAP_STEPS[0] and nx > 2 and ny > 2:
+                # Bilinear interpolation's error within a cell: at most an eighth of the
+                # largest of |d2x|, |d2y| and |d2x + d2y| (second differences at a node),
+                # where the map reads the sprite (beyond it, remap reads zeros anyway).
+                mid = coarse[1:-1, 1:-1]
+                rows, cols = shape[0] + 1, shape[1] + 1
+                inside = (mid[..., 0] > -2) & (mid[..., 0] < cols)
+                inside &= (mid[..., 1] > -2) & (mid[..., 1] < rows)
+                mid = mid * 2
+                d2x = coarse[1:-1, 2:] + coarse[1:-1, :-2]
+                d2x -= mid
+                d2y = coarse[2:, 1:-1] + coarse[:-2, 1:-1]
+                d2y -= mid
+                mid = d2x + d2y
+                np.abs(mid, out=mid)
+                np.abs(d2x, out=d2x)
+                np.abs(d2y, out=d2y)
+                np.maximum(mid, d2x, out=mid)
+                np.maximum(mid, d2y, out=mid)
+                mid = mid.max(axis=2)[inside]
+                err = float(mid.max()) / 8 if mid.size else 0.0
+                if err > _MAP_TOL:
                     continue
             # cv2.resize by an odd factor puts node i at pixel step i + (step - 1) / 2.
             fine = cv2.resize(
@@ -1668,16 +1793,19 @@ class UpCameraRenderer:
             return fine[oy : oy + h, ox : ox + w]
         return cv2.perspectiveTransform(self._norm[y0 : y0 + h, x0 : x0 + w], Hn)
 
-    def _hides_sun(self, M, sun_cam) -> bool:
-        """Whether the opaque airframe (plate, arms, motors) covers the sun's disc."""
-        if sun_cam[2] <= 0:
+    def _hides_sun(self, ax, ay, p0, sun_cam) -> bool:
+        """Whether the opaque airframe (plate, arms, motors) on the plane through ``p0``
+        spanned by the unit vectors ``ax``, ``ay`` covers the sun's disc."""
+        (a0, a1, a2), (b0, b1, b2), (c0, c1, c2) = ax.tolist(), ay.tolist(), p0.tolist()
+        s0, s1, s2 = sun_cam.tolist()
+        if s2 <= 0:
             return False
-        normal = _cross(M[:, 0], M[:, 1])
-        lam = float(normal @ M[:, 2]) / float(normal @ sun_cam)
+        n0, n1, n2 = a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0
+        lam = (n0 * c0 + n1 * c1 + n2 * c2) / (n0 * s0 + n1 * s1 + n2 * s2)
         if lam <= 0:  # the sun's ray does not meet the underside's plane
             return False
-        q = lam * sun_cam - M[:, 2]
-        u, v = float(q @ M[:, 0]), float(q @ M[:, 1])  # ax, ay are unit vectors
+        q0, q1, q2 = lam * s0 - c0, lam * s1 - c1, lam * s2 - c2
+        u, v = q0 * a0 + q1 * a1 + q2 * a2, q0 * b0 + q1 * b1 + q2 * b2
         a = self.airframe
         if max(abs(u), abs(v)) <= a.plate_m:
             return True
@@ -1692,27 +1820,18 @@ class UpCameraRenderer:
 
     def _draw_underside(self, frame, under, glare: np.ndarray, exposure) -> None:
         """Composite the arms and the plate, plus the lens glare over them (``glare``: coarse)."""
-        img, maps, (x0, y0, x1, y1), arms, _ = under
-        W, H = self._size
+        sprite, (x0, y0, x1, y1), arms = under
         h, w = y1 - y0, x1 - x0
         buf = self._scratch
-        sprite = cv2.remap(
-            img, maps, None, cv2.INTER_LINEAR, dst=buf.get("sp", (h, w, 4)),
-            borderMode=cv2.BORDER_CONSTANT, borderValue=(0, 0, 0, 0),
-        )  # fmt: skip
         self._draw_arms(frame, arms, exposure)
         alpha = cv2.extractChannel(sprite, 3, dst=buf.get("a", (h, w)))
-        if cv2.countNonZero(alpha) == 0:
+        if not cv2.countNonZero(alpha):
             return
         # The sprite is grey (premultiplied); its light plus the glare on it, one channel:
         # gain * sprite + glare * alpha. The glare: bilinear from the coarse grid, as the sky.
-        gh, gw = glare.shape
-        A = np.array(
-            [
-                [gw / W, 0.0, (x0 + 0.5) * gw / W - 0.5],
-                [0.0, gh / H, (y0 + 0.5) * gh / H - 0.5],
-            ]
-        )
+        A = self._glare_roi
+        A[0, 2] = (x0 + 0.5) * A[0, 0] - 0.5
+        A[1, 2] = (y0 + 0.5) * A[1, 1] - 0.5
         light = cv2.warpAffine(
             glare, A, (w, h), dst=buf.get("gl", (h, w)),
             flags=cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP, borderMode=cv2.BORDER_REPLICATE,
@@ -1731,21 +1850,17 @@ class UpCameraRenderer:
         """The arms and motors, dark, as polygons projected through the fisheye (``arms``:
         their vertices' pixels, moved in by the anti-aliasing spill, and which are valid)."""
         px, ok = arms
-        a = self.airframe
-        q = np.round(px * 16).astype(np.int32)  # as _fill_convex(..., hull=False) rounds
-        all_ok = bool(ok.all())
-        ok = ok.tolist()
+        px *= 16
+        q = px.round().astype(np.int32)  # as _fill_convex(..., hull=False) rounds
         colour = (22.0 * self.underside_gain * exposure,) * 3
-        n_arm, n_mot = a.arms.shape[1], a.motors.shape[1]
-        for k in range(6):
-            lo, hi = k * n_arm, (k + 1) * n_arm
-            if all_ok or all(ok[lo:hi]):
-                cv2.fillConvexPoly(frame, q[lo:hi], colour, cv2.LINE_AA, 4)
-        base = 6 * n_arm
-        for k in range(6):
-            lo, hi = base + k * n_mot, base + (k + 1) * n_mot
-            if all_ok or all(ok[lo:hi]):
-                cv2.fillConvexPoly(frame, q[lo:hi], colour, cv2.LINE_AA, 4)
+        if ok.all():
+            for sl in self._arm_slices:
+                cv2.fillConvexPoly(frame, q[sl], colour, cv2.LINE_AA, 4)
+        else:
+            ok = ok.tolist()
+            for sl in self._arm_slices:
+                if all(ok[sl]):
+                    cv2.fillConvexPoly(frame, q[sl], colour, cv2.LINE_AA, 4)
 
     def _draw_occluder(self, frame, corners_px, rng) -> None:
         """Something between the camera and the marker (a leg, spray on the lens)."""
