@@ -279,19 +279,68 @@ def _poly(pts: np.ndarray, bgr) -> tuple:
 _AA_SPILL_PX = 0.65
 
 
-def _fill_convex(img: np.ndarray, pts: np.ndarray, colour, *, hull: bool = True) -> None:
-    """Anti-aliased filled convex polygon (pixels ``(N, 2)``) whose coverage matches its
-    area: with ``hull``, of the points' convex hull moved in by OpenCV's spill; otherwise
-    the caller has moved the polygon in already."""
+def _hull_xy(pts) -> list:
+    """Convex hull (Andrew's monotone chain) of a few points ``[(x, y), ...]``, in order,
+    without repeated or collinear vertices (plain floats: faster than numpy for a few)."""
+    pts = sorted(map(tuple, pts))
+    if len(pts) <= 2:
+        return pts
+
+    def chain(seq):
+        out = []
+        for p in seq:
+            while len(out) >= 2:
+                (ax, ay), (bx, by) = out[-2], out[-1]
+                if (bx - ax) * (p[1] - ay) - (by - ay) * (p[0] - ax) > 0:
+                    break
+                out.pop()
+            out.append(p)
+        return out
+
+    return chain(pts)[:-1] + chain(reversed(pts))[:-1]
+
+
+def _inset_xy(pts: list, d: float) -> list:
+    """The convex polygon ``pts`` ``[(x, y), ...]`` (in order, distinct vertices) with every
+    edge moved ``d`` inwards: :func:`_inset_convex` in plain floats."""
+    nxt = pts[1:] + pts[:1]
+    twice_area = sum(x0 * y1 - x1 * y0 for (x0, y0), (x1, y1) in zip(pts, nxt, strict=True))
+    sign = math.copysign(1.0, twice_area)
+    normals = []  # the inward unit normal of each edge
+    for (x0, y0), (x1, y1) in zip(pts, nxt, strict=True):
+        ex, ey = x1 - x0, y1 - y0
+        k = sign / max(math.hypot(ex, ey), 1e-12)
+        normals.append((-ey * k, ex * k))
+    out = []
+    for (x, y), (px, py), (nx, ny) in zip(pts, normals[-1:] + normals[:-1], normals, strict=True):
+        k = d / (1.0 + px * nx + py * ny)
+        out.append((x + (px + nx) * k, y + (py + ny) * k))
+    return out
+
+
+def _min_edge(pts: list) -> float:
+    """The shortest edge of the closed polygon ``pts`` ``[(x, y), ...]``."""
+    return min(
+        math.hypot(x1 - x0, y1 - y0)
+        for (x0, y0), (x1, y1) in zip(pts, pts[1:] + pts[:1], strict=True)
+    )
+
+
+def _fixed(pts: list) -> np.ndarray:
+    """``pts`` ``[(x, y), ...]`` in OpenCV's fixed point with 4 fractional bits (shift=4)."""
+    return np.array([(round(x * 16), round(y * 16)) for x, y in pts], np.int32)
+
+
+def _fill_convex(img: np.ndarray, pts, colour, *, hull: bool = True) -> None:
+    """Anti-aliased filled convex polygon (pixels ``(N, 2)`` or ``[(x, y), ...]``) whose
+    coverage matches its area: with ``hull``, of the points' convex hull moved in by
+    OpenCV's spill; otherwise the caller has moved the polygon in already."""
+    pts = pts.tolist() if isinstance(pts, np.ndarray) else list(pts)
     if hull:
-        pts = cv2.convexHull(pts.astype(np.float32)).reshape(-1, 2).astype(np.float64)
+        pts = _hull_xy(pts)
         if len(pts) >= 3:
-            nxt = _next(pts)
-            e = nxt - pts
-            length = np.hypot(e[:, 0], e[:, 1])
-            width = float(length.min())
-            pts = _inset_convex(pts, min(_AA_SPILL_PX, 0.3 * width), (nxt, e, length))
-    cv2.fillConvexPoly(img, np.round(pts * 16).astype(np.int32), colour, cv2.LINE_AA, 4)
+            pts = _inset_xy(pts, min(_AA_SPILL_PX, 0.3 * _min_edge(pts)))
+    cv2.fillConvexPoly(img, _fixed(pts), colour, cv2.LINE_AA, 4)
 
 
 def _noise_tile(
@@ -592,10 +641,11 @@ def _platform_design(
 
     Returns the flat parts as convex polygons in the deck frame with their BGR colours,
     in drawing order (the hull's edge, the deck inside its 5 cm gunwale, equipment fore
-    and aft, a hatch), the
-    helipad sprite (premultiplied BGRA mip-map drawn by :func:`helipad_pattern`, centred on
-    the deck, with a transparent margin) or None, the sprite's side in metres, and the
-    hull's planform.
+    and aft, a hatch), the helipad's pattern (a grey mip-map of the square drawn by
+    :func:`helipad_pattern`, centred on the deck; drawn by
+    :meth:`DownCameraRenderer._draw_helipad`) or None, the side in metres of the square
+    with a 16-texel margin (the box of the target when its top is flat), and the hull's
+    planform.
     """
     outline = hull_outline(length_m, width_m, shape)
     hull = _rgb_to_bgr(hull_rgb)
@@ -625,14 +675,10 @@ def _platform_design(
         return polys, None, 0.0, outline
     side_px = max(32, round(_SPRITE_PPM * helipad_size_m / 32) * 32)
     ppm = side_px / helipad_size_m
-    margin = 16  # transparent texels around the square, for anti-aliased edges
-    size = side_px + 2 * margin
+    margin = 16  # the extent: the square and 16 texels around it (the sprite's box)
     pad = helipad_pattern(side_px).astype(np.float32)
-    bgr = np.zeros((size, size, 3), np.float32)
-    bgr[margin:-margin, margin:-margin] = (18.0 + pad * ((238.0 - 18.0) / 255.0))[..., None]
-    alpha = np.zeros((size, size), np.uint8)
-    alpha[margin:-margin, margin:-margin] = 255
-    return polys, _Mip(_premultiply(bgr, alpha), ppm, levels=6), size / ppm, outline
+    grey = np.clip(18.0 + pad * ((238.0 - 18.0) / 255.0) + 0.5, 0, 255).astype(np.uint8)
+    return polys, _Mip(grey, ppm, levels=6), (side_px + 2 * margin) / ppm, outline
 
 
 def _buoy_sprite(radius_m: float, rgb, sun_enu: np.ndarray) -> tuple[_Mip, tuple[float, float]]:
@@ -1061,12 +1107,10 @@ class DownCameraRenderer:
         if glint is not None:  # glitter (at half resolution), then the shadows dim it too
             g, (x0, y0, x1, y1) = glint
             h, w = y1 - y0, x1 - x0
-            ground_g = (
-                (2 * g00, 2 * g01, g02 + 2 * (g00 * x0 + g01 * y0)),
-                (2 * g10, 2 * g11, g12 + 2 * (g10 * x0 + g11 * y0)),
-            )
-            facets = self._texture(
-                app.detail, 2 * px_m, ground_g, dvx * t, dvy * t, (w, h), buf.get("hd", (h, w))
+            # The wave facets at half resolution: the fine layer's Gaussian pyramid level
+            # (half pixel j is full pixel 2j).
+            facets = cv2.pyrDown(
+                detail[2 * y0 : 2 * y1, 2 * x0 : 2 * x1], dst=buf.get("hd", (h, w)), dstsize=(w, h)
             )
             sparkle = cv2.LUT(facets, app.sparkle_lut, dst=facets)
             cv2.multiply(g, sparkle, dst=sparkle, scale=2 / 64)
@@ -1151,11 +1195,11 @@ class DownCameraRenderer:
             n = points.n_out
             if n:  # the waterline and the shadow's outline; pixel 2j -> half pixel j
                 k = len(points.local)
-                hulls.append(cv2.convexHull((px[k : k + 2 * n] * 0.5).astype(np.float32)))
+                hulls.append(_hull_xy((px[k : k + 2 * n] * 0.5).tolist()))
         if not hulls:
             return
-        pts = np.concatenate(hulls).reshape(-1, 2)
-        xs, ys = pts[:, 0].tolist(), pts[:, 1].tolist()
+        xs = [x for hull in hulls for x, _ in hull]
+        ys = [y for hull in hulls for _, y in hull]
         x0, y0 = max(0, math.floor(min(xs)) - 1), max(0, math.floor(min(ys)) - 1)
         x1, y1 = min(hw, math.ceil(max(xs)) + 2), min(hh, math.ceil(max(ys)) + 2)
         if x1 <= x0 or y1 <= y0:
@@ -1163,9 +1207,8 @@ class DownCameraRenderer:
         h, w = y1 - y0, x1 - x0
         mask = self._scratch.get("sh", (h, w))
         mask[:] = 0
-        offset = np.array([x0, y0], np.float64)
         for hull in hulls:
-            q = np.round((hull.reshape(-1, 2) - offset) * 16).astype(np.int32)
+            q = _fixed([(x - x0, y - y0) for x, y in hull])
             cv2.fillConvexPoly(mask, q, self._shadow_dn, lineType=cv2.LINE_AA, shift=4)
         keep = cv2.bitwise_not(mask, dst=mask)
         keep3 = cv2.cvtColor(keep, cv2.COLOR_GRAY2BGR, dst=self._scratch.get("sh3", (h, w, 3)))
@@ -1191,7 +1234,9 @@ class DownCameraRenderer:
                 colour = tuple(min(255.0, v * light) for v in bgr)
                 cv2.fillConvexPoly(frame, q[sl], colour, cv2.LINE_AA, 4)
         corners = px[points.corners]
-        if body.sprite is not None:
+        if body.kind == "target" and body.sprite is not None:
+            self._draw_helipad(frame, body.sprite, centre, R, px[points.truth][1:], C, R_cam, light)
+        elif body.sprite is not None:
             self._draw_sprite(frame, body, centre, R, corners, C, R_cam, light)
         return _clip_box(corners if silhouette is None else silhouette, W, H)
 
@@ -1234,6 +1279,49 @@ class DownCameraRenderer:
             borderValue=(0, 0, 0, 0),
         )
         _blend_premultiplied(frame[y0:y1, x0:x1], warped, self._scratch, gain)
+
+    def _draw_helipad(self, frame, mip: _Mip, centre, R, corners, C, R_cam, gain) -> None:
+        """Draw the helipad: its pattern warped by the homography of the deck's plane, over
+        the square's exact coverage (an anti-aliased polygon moved in by OpenCV's spill:
+        ``frame (1 - coverage) + gain pattern coverage``). ``corners``: its pixels."""
+        W, H = self._size
+        k = mip.level(self._focal / (C[2] - centre[2]))
+        level = self._sprite_levels.get((id(mip), k))
+        if level is None:  # texel -> metres on the deck
+            img, tpm = mip.levels[k], mip.texels_per_m[k]
+            s = self.world.scenario.target.helipad_size_m / 2
+            T = np.array(
+                [[1 / tpm, 0.0, 0.5 / tpm - s], [0.0, -1 / tpm, s - 0.5 / tpm], [0, 0, 1.0]]
+            )
+            level = self._sprite_levels[(id(mip), k)] = (img, T, int(img[0, 0]))
+        img, T, edge_dn = level
+        poly = corners.tolist()
+        poly = _inset_xy(poly, min(_AA_SPILL_PX, 0.3 * _min_edge(poly)))
+        xs, ys = [x for x, _ in poly], [y for _, y in poly]
+        x0, y0 = max(0, math.floor(min(xs)) - 1), max(0, math.floor(min(ys)) - 1)
+        x1, y1 = min(W, math.ceil(max(xs)) + 2), min(H, math.ceil(max(ys)) + 2)
+        if x1 <= x0 or y1 <= y0:
+            return
+        h, w = y1 - y0, x1 - x0
+        q = _fixed(poly)
+        cv2.fillConvexPoly(frame, q, (0, 0, 0), cv2.LINE_AA, 4)  # frame (1 - coverage)
+        buf = self._scratch
+        cover = buf.get("pc", (h, w))
+        cover[:] = 0
+        q -= np.array([16 * x0, 16 * y0], np.int32)
+        cv2.fillConvexPoly(cover, q, 255, cv2.LINE_AA, 4)
+        plane = np.column_stack([R[:, 0], R[:, 1], centre - C])
+        Hm = self.camera.K @ R_cam @ plane @ T
+        Hm[:2] -= np.outer((x0, y0), Hm[2])  # ... to the region's pixels
+        pattern = cv2.warpPerspective(
+            img, Hm, (w, h), dst=buf.get("pw", (h, w)), flags=cv2.INTER_LINEAR,
+            borderMode=cv2.BORDER_CONSTANT, borderValue=edge_dn,
+        )  # fmt: skip
+        cv2.multiply(pattern, cover, dst=pattern, scale=gain / 255)
+        roi = frame[y0:y1, x0:x1]
+        cv2.add(
+            roi, cv2.cvtColor(pattern, cv2.COLOR_GRAY2BGR, dst=buf.get("p3", (h, w, 3))), dst=roi
+        )
 
     def _truth(self, helipad, C, R_cam, target_box, decoy_boxes, px=None) -> DownTruth:
         """The frame's :class:`DownTruth`; ``px``: the helipad's centre and corners' pixels
