@@ -64,6 +64,7 @@ _TILE = 1024
 _SPRITE_PPM = 256.0  # deck sprites: texels per metre at the finest level
 _MAX_TEXELS_PER_PX = 1.25  # mip-map choice: at most this many texels per pixel
 _NOISE_EXTRA = 0.25  # the noise tile is this much larger than a frame (random windows)
+_SKY_Z0, _SKY_DZ, _SKY_NU = -0.1, 0.02, 120  # the upward camera's sky table (_sky_table)
 _MAP_STEPS = (5, 3)  # upward camera: texel maps exact every 5th or 3rd pixel (odd: _roi_maps)
 _MAP_TOL = 0.03  # ... and bilinear between if within this many texels of exact
 
@@ -372,7 +373,7 @@ def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 def _as_vector(value, n: int, name: str) -> np.ndarray:
     arr = np.asarray(value, dtype=np.float64).ravel()
-    if arr.shape != (n,) or not np.all(np.isfinite(arr)):
+    if arr.shape != (n,) or not all(map(math.isfinite, arr.tolist())):
         raise ValueError(f"{name} must be {n} finite numbers, got {value!r}")
     return arr
 
@@ -1051,7 +1052,7 @@ class DownCameraRenderer:
         ``exposure`` scales gain and shutter time (1 = nominal)."""
         C = _as_vector(position_enu, 3, "position_enu")
         vel = np.asarray(velocity_enu, dtype=np.float64).ravel()
-        if vel.shape not in ((2,), (3,)) or not np.all(np.isfinite(vel)):
+        if vel.shape not in ((2,), (3,)) or not all(map(math.isfinite, vel.tolist())):
             raise ValueError(f"velocity_enu must be 2 or 3 finite numbers, got {velocity_enu!r}")
         if not (math.isfinite(yaw_rad)):
             raise ValueError(f"yaw_rad must be finite, got {yaw_rad!r}")
@@ -1265,10 +1266,7 @@ class DownCameraRenderer:
         x1, y1 = min(W, math.ceil(max(xs)) + 1), min(H, math.ceil(max(ys)) + 1)
         if x1 <= x0 or y1 <= y0:
             return
-        plane = np.column_stack([R[:, 0], R[:, 1], centre - C])
-        Hm = self.camera.K @ R_cam @ plane @ T
-        # ... to the region's pixels.
-        Hm[:2] -= np.outer((x0, y0), Hm[2])
+        Hm = _plane_homography(self.camera.K @ R_cam, R, centre - C, T, x0, y0)
         warped = cv2.warpPerspective(
             img,
             Hm,
@@ -1310,9 +1308,7 @@ class DownCameraRenderer:
         cover[:] = 0
         q -= np.array([16 * x0, 16 * y0], np.int32)
         cv2.fillConvexPoly(cover, q, 255, cv2.LINE_AA, 4)
-        plane = np.column_stack([R[:, 0], R[:, 1], centre - C])
-        Hm = self.camera.K @ R_cam @ plane @ T
-        Hm[:2] -= np.outer((x0, y0), Hm[2])  # ... to the region's pixels
+        Hm = _plane_homography(self.camera.K @ R_cam, R, centre - C, T, x0, y0)
         pattern = cv2.warpPerspective(
             img, Hm, (w, h), dst=buf.get("pw", (h, w)), flags=cv2.INTER_LINEAR,
             borderMode=cv2.BORDER_CONSTANT, borderValue=edge_dn,
@@ -1352,6 +1348,17 @@ class DownCameraRenderer:
             helipad_corners_px=corners,
             helipad_distance_m=float(depth),
         )
+
+
+def _plane_homography(KR: np.ndarray, R: np.ndarray, d: np.ndarray, T, x0: int, y0: int):
+    """Texel -> pixel homography of a sprite on the plane through ``d`` (camera to its centre,
+    ENU) spanned by ``R[:, 0]``, ``R[:, 1]``: ``KR [R0 R1 d] T`` (``T``: texel -> metres, as
+    ``[[a, 0, b], [0, -a, c], [0, 0, 1]]``), to the pixels of the region at (x0, y0)."""
+    a, b, c = T[0, 0], T[0, 2], T[1, 2]
+    Hm = KR @ np.array((a * R[:, 0], -a * R[:, 1], b * R[:, 0] + c * R[:, 1] + d)).T
+    Hm[0] -= x0 * Hm[2]
+    Hm[1] -= y0 * Hm[2]
+    return Hm
 
 
 def _line_kernel(extent_px: np.ndarray) -> np.ndarray:
@@ -1551,9 +1558,7 @@ class UpCameraRenderer:
         self._sun = sun
         self._sun_zenith = math.acos(min(1.0, sun[2]))
         self._sky_norm = _cie_zenith(self._sun_zenith)
-        blue = np.array([[1.0], [0.66], [0.42]], np.float32) / np.float32(0.63)  # unit luma
-        self._sky_blue, self._sky_white = blue, np.float32(1.0) - blue
-        self._sky_below = np.array([[70.0], [60.0], [45.0]], np.float32)
+        self._sky_lut = self._sky_table()
         self._rays32 = self._rays.astype(np.float32)
         self._corner_pts = np.zeros((5, 3))  # the marker's corners and the sun
         self._glare_roi = np.array([[gw / W, 0.0, 0.0], [0.0, gh / H, 0.0]])
@@ -1611,64 +1616,45 @@ class UpCameraRenderer:
         )
         return out.reshape(-1, 2)
 
-    def _sky(self, R_cw: np.ndarray, sun_cam: np.ndarray, exposure: float):
-        """Sky (BGR (3, N) float DN of the coarse rays), the lens's veiling glare from the
-        sun and from the sky around it (coarse (gh, gw) float DN), in float32."""
+    def _sky_table(self) -> np.ndarray:
+        """The sky and the glare's angular profiles over (cos z, sqrt(gamma / pi)): rows of
+        cos z from _SKY_Z0 in steps of _SKY_DZ, columns of u = sqrt(gamma / pi) in steps of
+        1 / _SKY_NU (fine near the sun). Channels: BGR sky DN (the CIE clear sky, ISO 15469
+        type 12, tinted; the sea below the horizon), the glare's halo ``100 / (100 +
+        gamma_deg^2)`` and its core ``exp(-gamma_deg / 1.2)``, at exposure 1 (float32)."""
+        rows = round((1.0 - _SKY_Z0) / _SKY_DZ) + 1
+        cos_z = (_SKY_Z0 + _SKY_DZ * np.arange(rows))[:, None]
+        gamma = np.pi * (np.arange(_SKY_NU + 1) / _SKY_NU)[None, :] ** 2
+        cos_z, gamma = np.broadcast_arrays(cos_z, gamma)
+        lum = _cie_clear_sky(np.clip(cos_z, 0.0, 1.0), gamma, self._sun_zenith, norm=self._sky_norm)
+        # Deep blue at the zenith, whiter towards the horizon and the sun (BGR, unit luma).
+        whiten = (np.clip(1.0 - cos_z, 0, 1) ** 2 * 0.6 + np.clip(lum / 6.0, 0, 1) * 0.4)[..., None]
+        blue = np.array([1.0, 0.66, 0.42]) / 0.63
+        sky = (self.zenith_dn * lum)[..., None] * (blue * (1 - whiten) + whiten)
+        sky[cos_z <= 0] = (70.0, 60.0, 45.0)  # the sea and the horizon, under a tilted deck
+        gdeg = np.degrees(gamma)
+        halo = 100.0 / (100.0 + gdeg**2)  # ~1/angle^2 beyond 10 deg
+        core = np.exp(-gdeg / 1.2)
+        return np.dstack([sky, halo, core]).astype(np.float32)
+
+    def _sky(self, R_cw: np.ndarray, sun_cam: np.ndarray) -> np.ndarray:
+        """The sky table (:meth:`_sky_table`) at the coarse grid's rays: (gh, gw, 5) float32."""
         f32 = np.float32
         rays = self._rays32  # camera frame (3, N)
         cos_z = R_cw[:, 2].astype(f32) @ rays  # the rays' world z
-        cos_g = sun_cam.astype(f32) @ rays  # cosine of the angle to the sun
-        np.minimum(cos_g, f32(1.0), out=cos_g)
-        np.maximum(cos_g, f32(-1.0), out=cos_g)
-        gamma = np.arccos(cos_g)
-        # CIE clear sky (_cie_clear_sky): indicatrix(gamma) gradation(cos z) / zenith's.
-        a, b, c, d, e = _CIE12
-        lum = gamma * f32(d)
-        np.exp(lum, out=lum)
-        lum -= f32(math.exp(d * math.pi / 2))
-        lum *= f32(c)
-        cos_g *= cos_g
-        cos_g *= f32(e)
-        lum += cos_g
-        lum += f32(1.0)
-        grad = np.maximum(cos_z, f32(1e-3))
-        np.divide(f32(b), grad, out=grad)
-        np.exp(grad, out=grad)
-        grad *= f32(a)
-        grad += f32(1.0)
-        lum *= grad
-        lum *= f32(1.0 / self._sky_norm)
-        # Deep blue at the zenith, whiter towards the horizon and the sun (BGR, unit luma).
-        horizon = f32(1.0) - cos_z
-        np.maximum(horizon, f32(0.0), out=horizon)
-        horizon *= horizon
-        horizon *= f32(0.6)
-        whiten = lum * f32(0.4 / 6.0)
-        np.minimum(whiten, f32(0.4), out=whiten)
-        whiten += horizon
-        sky = self._sky_white * whiten  # (3, N) tint: blue (1 - whiten) + whiten
-        sky += self._sky_blue
-        lum *= f32(self.zenith_dn * exposure)
-        sky *= lum
-        below = cos_z <= 0  # the sea and the horizon, under a tilted deck
-        if below.any():
-            sky[:, below] = self._sky_below * f32(exposure)
-        # Veiling glare, a lens's point-spread tail: from the sun's disc (a core, a wide
-        # halo and a uniform veil when it shines into the lens) and from the bright sky
-        # around it (which a UAV in front of the sun does not hide).
-        k = self.glare_dn * exposure
-        gamma *= f32(180.0 / math.pi)  # degrees
-        halo = gamma * gamma
-        halo += f32(100.0)
-        np.divide(f32(100.0 * k), halo, out=halo)  # ~1/angle^2 beyond 10 deg
-        gamma *= f32(-1 / 1.2)
-        from_sun = np.exp(gamma, out=gamma)
-        from_sun *= f32(6.0 * k)
-        from_sun += halo
-        from_sun += f32(0.08 * k * max(0.0, float(sun_cam[2])))
-        halo *= f32(0.35)
+        u = sun_cam.astype(f32) @ rays  # cosine of the angle to the sun
+        np.minimum(u, f32(1.0), out=u)
+        np.maximum(u, f32(-1.0), out=u)
+        np.arccos(u, out=u)
+        u *= f32(_SKY_NU**2 / math.pi)
+        np.sqrt(u, out=u)
+        cos_z -= f32(_SKY_Z0)
+        cos_z *= f32(1 / _SKY_DZ)
         gw, gh = self._grid
-        return sky, from_sun.reshape(gh, gw), halo.reshape(gh, gw)
+        return cv2.remap(
+            self._sky_lut, u.reshape(gh, gw), cos_z.reshape(gh, gw), cv2.INTER_LINEAR,
+            borderMode=cv2.BORDER_REPLICATE,
+        )  # fmt: skip
 
     def render(
         self,
@@ -1714,18 +1700,24 @@ class UpCameraRenderer:
         px = self._project(pts)
         corners_px = px[:4] if front else None
 
-        sky, from_sun, from_sky = self._sky(R_cw, sun_cam, exposure)
+        table = self._sky(R_cw, sun_cam)
         covered = p0[2] < 0.08  # sitting on the camera
         under = None if covered else self._underside_map(p0, ax, ay, corners_px)
-        # The sun's own glare only when its light enters the lens.
-        glare = from_sky
+        # Veiling glare, a lens's point-spread tail: from the bright sky around the sun
+        # (which a UAV in front of the sun does not hide) and, when its light enters the
+        # lens, from the sun's disc (a core, a wide halo and a uniform veil).
+        f32 = np.float32
+        k = self.glare_dn * exposure
+        glare = table[..., 3] * f32(0.35 * k)
         if not (covered or (under is not None and self._hides_sun(ax, ay, p0, sun_cam))):
-            glare += from_sun
-        sky += glare.reshape(-1)
-        np.minimum(sky, np.float32(255.0), out=sky)
-        np.minimum(glare, np.float32(255.0), out=glare)
-        gw, gh = self._grid
-        sky = sky.T.astype(np.uint8, order="C").reshape(gh, gw, 3)
+            glare += table[..., 3] * f32(k)
+            glare += table[..., 4] * f32(6.0 * k)
+            glare += f32(0.08 * k * max(0.0, float(sun_cam[2])))
+        sky = table[..., :3] * f32(exposure)
+        sky += glare[..., None]
+        np.minimum(sky, f32(255.0), out=sky)
+        np.minimum(glare, f32(255.0), out=glare)
+        sky = sky.astype(np.uint8)
         glare = glare.astype(np.uint8)
         # Bilinear from the coarse grid (cv2.resize's sample positions): warpAffine's
         # axis-aligned path is ~3x faster than cv2.resize's.

@@ -20,6 +20,7 @@ spreads the sun's glint, and Monahan's whitecap cover W = 3.84e-6 U^3.41.
 
 from __future__ import annotations
 
+import bisect
 import math
 from dataclasses import dataclass
 
@@ -214,6 +215,14 @@ class World:
         self._leg_len = lengths[keep]
         self._leg_s0 = np.concatenate([[0.0], np.cumsum(self._leg_len)])[:-1]
         self._leg_heading = np.arctan2(self._leg_dir[:, 1], self._leg_dir[:, 0])
+        # Plain-float copies for the lookups every frame (bisect on a few legs beats numpy).
+        self._legs_s0 = self._leg_s0.tolist()
+        self._legs_len = self._leg_len.tolist()
+        self._legs_heading = self._leg_heading.tolist()
+        self._legs_line = [
+            (float(p[0]), float(p[1]), float(d[0]), float(d[1]))
+            for p, d in zip(self._leg_start, self._leg_dir, strict=True)
+        ]
         #: Length of the target's route, metres.
         self.route_length_m = float(self._leg_len.sum())
         if target.heading_deg is not None:
@@ -255,21 +264,28 @@ class World:
             return 0.0
         return min(self.route_length_m, target.speed_mps * (t - target.depart_after_s))
 
-    def _heading_at(self, s: float) -> float:
-        """Leg heading at arc length ``s``, blended over 1 m either side of each turn."""
-        h = self._leg_heading
+    def _leg_at(self, s: float) -> int:
+        """Index of the leg holding arc length ``s`` (the first before the route, the last
+        after it)."""
+        k = bisect.bisect_right(self._legs_s0, s) - 1
+        return min(max(k, 0), len(self._legs_s0) - 1)
+
+    def _heading_at(self, s: float, k: int | None = None) -> float:
+        """Leg heading at arc length ``s`` (on leg ``k`` if the caller has it), blended over
+        1 m either side of each turn."""
+        h = self._legs_heading
         if not self._moving:
             return self._heading0
-        k = int(np.searchsorted(self._leg_s0, s, side="right") - 1)
-        k = min(max(k, 0), len(h) - 1)
-        heading = float(h[k])
+        if k is None:
+            k = self._leg_at(s)
+        heading = h[k]
         for v in (k, k + 1):  # the turns at the start and end of leg k
             if v <= 0 or v >= len(h):
                 continue
-            w = min(1.0, self._leg_len[v - 1] / 2, self._leg_len[v] / 2)
-            s_turn = self._leg_s0[v]
+            w = min(1.0, self._legs_len[v - 1] / 2, self._legs_len[v] / 2)
+            s_turn = self._legs_s0[v]
             if abs(s - s_turn) < w:
-                a, b = float(h[v - 1]), float(h[v])
+                a, b = h[v - 1], h[v]
                 diff = (b - a + math.pi) % (2 * math.pi) - math.pi
                 heading = a + diff * (s - s_turn + w) / (2 * w)
         return heading
@@ -286,10 +302,10 @@ class World:
             x, y = self._route[0]
             pose = Pose2D(float(x), float(y), self._heading0)
         else:
-            k = int(np.searchsorted(self._leg_s0, s, side="right") - 1)
-            k = min(max(k, 0), len(self._leg_len) - 1)
-            p = self._leg_start[k] + self._leg_dir[k] * (s - self._leg_s0[k])
-            pose = Pose2D(float(p[0]), float(p[1]), self._heading_at(s))
+            k = self._leg_at(s)
+            x, y, dx, dy = self._legs_line[k]
+            ds = s - self._legs_s0[k]
+            pose = Pose2D(x + dx * ds, y + dy * ds, self._heading_at(s, k))
         self._pose_last = (t, pose)
         return pose
 
