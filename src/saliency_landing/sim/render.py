@@ -19,10 +19,10 @@ Downward camera (:class:`DownCameraRenderer`), per frame:
 * platforms (the target ASV, decoy ASVs, on grass a structure) are a hull side (the
   convex hull of the waterline and the deck outline), a shadow cast along the sun, and
   the deck: its outline, gunwale and equipment as anti-aliased polygons projected
-  exactly, and the helipad, a sprite drawn by :func:`perception.helipad.helipad_pattern`
-  warped by the exact homography of the tilted, heaving deck plane. Decks are lit by
-  the sun (Lambert) as they roll and pitch. Buoys are shaded discs on a cylinder,
-  debris a flat irregular sprite;
+  exactly, and the helipad, the pattern drawn by :func:`perception.helipad.helipad_pattern`
+  warped by the exact homography of the tilted, heaving deck plane over the square's
+  exact (anti-aliased polygon) coverage. Decks are lit by the sun (Lambert) as they
+  roll and pitch. Buoys are shaded discs on a cylinder, debris a flat irregular sprite;
 * motion blur along the image velocity over the shutter time, exposure (shutter and
   gain, applied before the sensor saturates), additive Gaussian read noise.
 
@@ -30,8 +30,11 @@ Upward camera (:class:`UpCameraRenderer`): the fisheye's per-pixel rays are comp
 once; each frame maps the rays in the region of the UAV's marker plate through the
 homography of the underside's plane (the ArUco marker from
 ``cv2.aruco.generateImageMarker`` on a white quiet zone on a dark plate) with
-``cv2.remap``; the six arms and motors are polygons projected through the fisheye; all
-against a CIE standard clear sky (ISO 15469 type 12) with the sun's disc and aureole.
+``cv2.remap`` (the map exact on a lattice of every 5th or 3rd pixel and bilinear in
+between where that stays within 1/32 texel, else exact at every pixel); the six arms
+and motors are polygons projected through the fisheye; all against a CIE standard
+clear sky (ISO 15469 type 12) with the sun's disc and aureole (tabulated once, read at
+a coarse grid of rays each frame).
 Veiling glare from the lens adds light everywhere, strongly around the sun: when the
 sun is just behind the UAV the marker's contrast collapses (the paper's Sec. VII-B
 warning). A camera looking up at a UAV that sits on it sees the dark airframe only.
@@ -994,7 +997,7 @@ class DownCameraRenderer:
         coarse = self._glint_coarse(nadir_rotation(key[0] * step), exposure, sea)
         result = None
         if coarse is not None:
-            # At half resolution, where half pixel j is full pixel 2j (cv2.pyrUp): the
+            # At half resolution, where half pixel j is full pixel 2j: the
             # coarse sample k sits at full pixel (k + 0.5) W / gw - 0.5.
             hw, hh = self._half
             gw, gh = self._grid
