@@ -8,6 +8,7 @@ import pytest
 
 from saliency_landing.camera import PinholeCamera, downward_camera, nadir_rotation
 from saliency_landing.perception.helipad import RING_OUTER, helipad_pattern
+from saliency_landing.sim import render as render_module
 from saliency_landing.sim.render import (
     CAM_FROM_DECK,
     DownCameraRenderer,
@@ -412,6 +413,31 @@ def test_aruco_finds_the_marker_at_its_projected_corners(calm, offset, rpy, mark
     # corners, to the detector's precision (the rendering itself: the edge test above).
     atol = 0.5 if offset[2] <= 2.0 else 1.5
     np.testing.assert_allclose(corners[0].reshape(4, 2), truth.marker_corners_px, atol=atol)
+
+
+@pytest.mark.parametrize(
+    ("offset", "rpy"),
+    [
+        ((0.2, -0.1, 1.0), (0.03, -0.05, 0.4)),
+        ((0.0, 0.0, 0.4), (0.0, 0.0, 0.0)),  # close: the lattice is too coarse, exact maps
+        ((1.0, 0.6, 1.5), (0.2, 0.1, 0.8)),  # far off-axis: strong fisheye distortion
+        ((-0.3, 0.5, 3.0), (-0.05, 0.1, -1.2)),
+    ],
+)
+def test_marker_texel_maps_between_lattice_nodes_match_the_exact_ones(
+    calm, up, offset, rpy, monkeypatch
+):
+    # The underside's texel maps are exact on a lattice and bilinear in between (within
+    # 1/32 texel); with a negative tolerance every pixel's map is exact. 1/32 texel across
+    # the marker's black-white edge (221 DN a texel) is at most 7 DN, on a few pixels.
+    centre, _ = calm.helipad_pose(0.0)
+    uav = centre + np.array(offset)
+    fast, truth = up.render(0.0, uav, rpy, np.random.default_rng(0))
+    monkeypatch.setattr(render_module, "_MAP_TOL", -1.0)
+    exact, truth_exact = up.render(0.0, uav, rpy, np.random.default_rng(0))
+    diff = np.abs(fast.astype(int) - exact.astype(int))
+    assert diff.max() <= 8 and (diff > 2).mean() < 1e-3
+    np.testing.assert_array_equal(truth.marker_corners_px, truth_exact.marker_corners_px)
 
 
 def test_deck_motion_moves_the_upward_camera():
