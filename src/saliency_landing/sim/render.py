@@ -1269,7 +1269,7 @@ class DownCameraRenderer:
         x1, y1 = min(W, math.ceil(max(xs)) + 1), min(H, math.ceil(max(ys)) + 1)
         if x1 <= x0 or y1 <= y0:
             return
-        Hm = _plane_homography(self.camera.K @ R_cam, R, centre - C, T, x0, y0)
+        Hm = _plane_homography(self.camera.K, R_cam, R, (centre - C).tolist(), T, x0, y0)
         warped = cv2.warpPerspective(
             img,
             Hm,
@@ -1311,7 +1311,7 @@ class DownCameraRenderer:
         cover[:] = 0
         q -= np.array([16 * x0, 16 * y0], np.int32)
         cv2.fillConvexPoly(cover, q, 255, cv2.LINE_AA, 4)
-        Hm = _plane_homography(self.camera.K @ R_cam, R, centre - C, T, x0, y0)
+        Hm = _plane_homography(self.camera.K, R_cam, R, (centre - C).tolist(), T, x0, y0)
         pattern = cv2.warpPerspective(
             img, Hm, (w, h), dst=buf.get("pw", (h, w)), flags=cv2.INTER_LINEAR,
             borderMode=cv2.BORDER_CONSTANT, borderValue=edge_dn,
@@ -1353,15 +1353,29 @@ class DownCameraRenderer:
         )
 
 
-def _plane_homography(KR: np.ndarray, R: np.ndarray, d: np.ndarray, T, x0: int, y0: int):
+def _plane_homography(K: np.ndarray, R_cam: np.ndarray, R: np.ndarray, d, T, x0: int, y0: int):
     """Texel -> pixel homography of a sprite on the plane through ``d`` (camera to its centre,
-    ENU) spanned by ``R[:, 0]``, ``R[:, 1]``: ``KR [R0 R1 d] T`` (``T``: texel -> metres, as
-    ``[[a, 0, b], [0, -a, c], [0, 0, 1]]``), to the pixels of the region at (x0, y0)."""
-    a, b, c = T[0, 0], T[0, 2], T[1, 2]
-    Hm = KR @ np.array((a * R[:, 0], -a * R[:, 1], b * R[:, 0] + c * R[:, 1] + d)).T
-    Hm[0] -= x0 * Hm[2]
-    Hm[1] -= y0 * Hm[2]
-    return Hm
+    ENU) spanned by ``R[:, 0]``, ``R[:, 1]``: ``K R_cam [R0 R1 d] T`` (``T``: texel -> metres,
+    as ``[[a, 0, b], [0, -a, c], [0, 0, 1]]``), to the pixels of the region at (x0, y0).
+    (In plain floats: a few products, cheaper than numpy's.)"""
+    a, b, c = float(T[0, 0]), float(T[0, 2]), float(T[1, 2])
+    (r00, r01, _), (r10, r11, _), (r20, r21, _) = R.tolist()
+    cols = (  # [R0 R1 d] T, by columns
+        (a * r00, a * r10, a * r20),
+        (-a * r01, -a * r11, -a * r21),
+        tuple(
+            b * u + c * v + w for u, v, w in zip((r00, r10, r20), (r01, r11, r21), d, strict=True)
+        ),
+    )
+    KR = (K @ R_cam).tolist()
+    h0, h1, h2 = ([sum(r[k] * col[k] for k in range(3)) for col in cols] for r in KR)
+    return np.array(
+        [
+            [u - x0 * w for u, w in zip(h0, h2, strict=True)],
+            [v - y0 * w for v, w in zip(h1, h2, strict=True)],
+            h2,
+        ]
+    )
 
 
 def _line_kernel(extent_px: np.ndarray) -> np.ndarray:
