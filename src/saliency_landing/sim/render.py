@@ -580,16 +580,6 @@ class _Body:
             slice(e - len(p), e) for e, (p, _, _) in zip(ends, self.polys, strict=True)
         ]
 
-    def prism(self, centre: np.ndarray, R: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """The top outline (N, 3) and the waterline (N, 3, z = 0) of the body at this pose."""
-        top = centre + (R[:, :2] @ self.outline.T).T
-        heading = math.atan2(R[1, 0], R[0, 0])
-        c, s = math.cos(heading), math.sin(heading)
-        base = np.zeros_like(top)
-        base[:, 0] = centre[0] + c * self.outline[:, 0] - s * self.outline[:, 1]
-        base[:, 1] = centre[1] + s * self.outline[:, 0] + c * self.outline[:, 1]
-        return top, base
-
 
 class _BodyPoints:
     """A body's points in its top's frame (metres), projected together each frame
