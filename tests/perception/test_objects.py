@@ -89,3 +89,32 @@ def test_find_objects_rejects_bad_inputs():
         ValueError, match=r"recalled_box_px must be \(x, y, w, h\) in pixels, got 3"
     ):
         find_objects(blob_maps([]), recalled_box_px=3)
+
+
+def test_refinement_finds_the_hull_inside_its_halo_and_keeps_one_object_per_nest():
+    # A 6x6 hull (value 1) inside a 30x30 halo (0.55): one threshold at 0.5 max(S) sees only
+    # the halo, whose box is 5x the recalled hull's side.
+    maps = blob_maps([(40, 40, 30, 30, 0.55), (52, 52, 6, 6, 1.0)])
+    recalled = (0, 0, 24, 24)  # the hull's size in full-image pixels
+    single = find_objects(maps, recalled_box_px=recalled, params=ObjectParams(refine_fractions=()))
+    assert [o.box_px for o in single] == [(158, 158, 120, 120)]
+    refined = find_objects(maps, recalled_box_px=recalled)
+    assert [o.box_px for o in refined] == [(206, 206, 24, 24)]  # the halo is nested: dropped
+    assert refined[0].box_similarity == 1.0 and refined[0].mean_saliency == pytest.approx(1.0)
+    # Without a recalled box there is nothing to refine towards: one threshold.
+    assert [o.box_px for o in find_objects(maps)] == [(158, 158, 120, 120)]
+
+
+def test_the_surround_ratio_tells_an_island_from_a_streak_in_a_field():
+    island = find_objects(blob_maps([(40, 40, 8, 8, 1.0)]))[0]
+    assert island.surround_ratio == pytest.approx(0.0)
+    # The same blob inside a field of 0.45 (below the threshold, so not part of the object).
+    field = blob_maps([(20, 20, 60, 60, 0.45), (40, 40, 8, 8, 1.0)])
+    inside = find_objects(field)[0]
+    assert inside.box_px == island.box_px
+    assert inside.surround_ratio == pytest.approx(0.45)
+
+
+def test_refine_fractions_are_validated():
+    with pytest.raises(ValueError, match="refine_fractions"):
+        ObjectParams(refine_fractions=(0.6, 1.5))

@@ -2,20 +2,33 @@
 
 S is thresholded (Otsu, or a fraction of its maximum), split into 8-connected
 components, and components smaller than ``min_area_px`` (full-image pixels) are dropped.
+With a recalled box, S is also thresholded at the higher ``refine_fractions`` of its
+maximum: the coarse centre-surround scales spread a halo around a hull on calm water,
+and one threshold then returns the halo, several times the hull's size. Of components
+nested in one another across thresholds (overlapping by more than half of the smaller),
+only the best-valued one by eq. (9) is kept, so the recalled size picks the threshold.
 Each object is valued with eq. (9), using the mean saliency over its own pixels
 (METHOD_NOTES) and the box similarity of eq. (10) to the box recalled for the current
 altitude; eq. (11) ranks them best first.
+
+S is min-max normalised per frame, so eq. (9) says how an object ranks within its frame,
+not whether it stands out at all: on an empty sea the strongest wave crests or glint
+streaks still reach values like a real hull's. Each object therefore also carries its
+``surround_ratio``: the mean of S in a ring around its box (half the box's longer side
+wide, clipped to the image) over the mean of S inside the box. A hull on open water is
+an island (ratio well below 1); a streak inside a glint or whitecap field is not (~1).
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import cv2
 import numpy as np
 
 from ..config import ObjectParams
-from .saliency import SaliencyMaps, box_from_map, check_box
+from .saliency import SaliencyMaps, check_box
 
 
 def box_similarity(a, b) -> float:
@@ -38,6 +51,33 @@ class SalientObject:
     mean_saliency: float  #: s-bar of eq. (9): mean S over the component's pixels
     box_similarity: float  #: Phi of eq. (10) to the recalled box (0 without one)
     value: float  #: v(o) of eq. (9)
+    #: mean S in the ring around the box over mean S inside it (see the module docstring)
+    surround_ratio: float = 0.0
+
+
+def _box_sum(integral: np.ndarray, x0: int, y0: int, x1: int, y1: int) -> float:
+    """Sum of the map over ``[y0, y1) x [x0, x1)`` from its ``cv2.integral``."""
+    return float(integral[y1, x1] - integral[y0, x1] - integral[y1, x0] + integral[y0, x0])
+
+
+def surround_ratio(integral: np.ndarray, box_map: tuple[int, int, int, int]) -> float:
+    """Mean of the map in the ring around ``box_map`` (map pixels) over its mean inside the box.
+
+    The ring is ``max(w, h) // 2 + 1`` map pixels wide, clipped to the map; ``inf`` when
+    the box is flat zero, 0 when the ring is empty (the box fills the map).
+    """
+    u, v, w, h = box_map
+    mh, mw = integral.shape[0] - 1, integral.shape[1] - 1
+    inner = _box_sum(integral, u, v, u + w, v + h)
+    m = max(w, h) // 2 + 1
+    x0, y0, x1, y1 = max(0, u - m), max(0, v - m), min(mw, u + w + m), min(mh, v + h + m)
+    ring_area = (x1 - x0) * (y1 - y0) - w * h
+    if ring_area <= 0:
+        return 0.0
+    ring = _box_sum(integral, x0, y0, x1, y1) - inner
+    if inner <= 0:
+        return math.inf
+    return (ring / ring_area) / (inner / (w * h))
 
 
 def saliency_threshold(saliency: np.ndarray, params: ObjectParams) -> float:
@@ -65,37 +105,86 @@ def find_objects(
     s = maps.saliency
     if float(s.max()) - float(s.min()) <= 1e-6:
         return []
-    t = saliency_threshold(s, p)
+    base = saliency_threshold(s, p)
+    thresholds = [base]
+    if recalled is not None and p.refine_fractions:
+        peak = float(s.max())
+        thresholds += sorted({f * peak for f in p.refine_fractions if f * peak > base})
+    integral = cv2.integral(s, sdepth=cv2.CV_64F)
+    rows = [r for t in thresholds for r in _components(s, t, maps, recalled, p)]
+    if len(thresholds) > 1 and rows:
+        # Nested components of several thresholds: the best-valued one of each nest stands.
+        rows.sort(key=lambda r: r[5], reverse=True)
+        boxes = np.array([r[0] for r in rows], dtype=np.float64)
+        x0, y0 = boxes[:, 0], boxes[:, 1]
+        x1, y1 = x0 + boxes[:, 2], y0 + boxes[:, 3]
+        area = boxes[:, 2] * boxes[:, 3]
+        ix = np.minimum(x1[:, None], x1[None, :]) - np.maximum(x0[:, None], x0[None, :])
+        iy = np.minimum(y1[:, None], y1[None, :]) - np.maximum(y0[:, None], y0[None, :])
+        inter = np.clip(ix, 0, None) * np.clip(iy, 0, None)
+        nested = inter > 0.5 * np.minimum(area[:, None], area[None, :])
+        alive = np.ones(len(rows), bool)
+        kept = []
+        for i in range(len(rows)):
+            if alive[i]:
+                kept.append(rows[i])
+                alive &= ~nested[i]
+        rows = kept
+    objects = [
+        SalientObject(
+            box_px=box,
+            centroid_px=centroid,
+            area_px=area_px,
+            mean_saliency=mean_s,
+            box_similarity=phi,
+            value=value,
+            surround_ratio=surround_ratio(integral, box_map),
+        )
+        for box, centroid, area_px, mean_s, phi, value, box_map in rows
+    ]
+    objects.sort(key=lambda o: o.value, reverse=True)
+    return objects
+
+
+def _components(s, t, maps, recalled, p) -> list[tuple]:
+    """The objects of ``S > t`` as ``(box, centroid, area, mean S, Phi, value, map box)`` rows."""
     mask = (s > t).astype(np.uint8)
     n, labels, stats, centroids = cv2.connectedComponentsWithStats(mask, connectivity=8)
     scale = maps.scale
     H, W = maps.image_shape
     area_scale = scale * scale
+    keep = np.flatnonzero(stats[:, 4] * area_scale >= p.min_area_px)
+    keep = keep[keep > 0]
+    if keep.size == 0:
+        return []
     # Mean saliency per label in one pass.
     sums = np.bincount(labels.ravel(), weights=s.ravel().astype(np.float64), minlength=n)
-    objects: list[SalientObject] = []
-    for k in range(1, n):
-        u, v, w, h, count = (int(val) for val in stats[k])
-        area = count * area_scale
-        if area < p.min_area_px:
-            continue
-        x0, y0, bw, bh = box_from_map((u, v, w, h), scale)
-        x1, y1 = min(W, x0 + bw), min(H, y0 + bh)
-        x0, y0 = max(0, x0), max(0, y0)
-        box = (x0, y0, x1 - x0, y1 - y0)
-        mean_s = float(sums[k] / count)
-        phi = box_similarity(recalled, box) if recalled is not None else 0.0
-        value = p.alpha_s * mean_s + (1.0 - p.alpha_s) * phi
-        cx, cy = centroids[k]
-        objects.append(
-            SalientObject(
-                box_px=box,
-                centroid_px=(float(cx) * scale, float(cy) * scale),
-                area_px=int(area),
-                mean_saliency=mean_s,
-                box_similarity=float(phi),
-                value=float(value),
-            )
+    st = stats[keep].astype(np.int64)
+    half = scale // 2
+    # box_from_map, clipped to the image
+    x0 = scale * st[:, 0] - half
+    y0 = scale * st[:, 1] - half
+    x1 = np.minimum(W, x0 + scale * st[:, 2])
+    y1 = np.minimum(H, y0 + scale * st[:, 3])
+    x0, y0 = np.maximum(0, x0), np.maximum(0, y0)
+    bw, bh = x1 - x0, y1 - y0
+    mean_s = sums[keep] / st[:, 4]
+    if recalled is not None:
+        rw, rh = float(recalled[2]), float(recalled[3])
+        phi = (np.minimum(bw, rw) / np.maximum(bw, rw)) * (np.minimum(bh, rh) / np.maximum(bh, rh))
+    else:
+        phi = np.zeros(len(keep))
+    value = p.alpha_s * mean_s + (1.0 - p.alpha_s) * phi
+    cents = centroids[keep] * scale
+    return [
+        (
+            (int(x0[i]), int(y0[i]), int(bw[i]), int(bh[i])),
+            (float(cents[i, 0]), float(cents[i, 1])),
+            int(st[i, 4] * area_scale),
+            float(mean_s[i]),
+            float(phi[i]),
+            float(value[i]),
+            tuple(int(v) for v in st[i, :4]),
         )
-    objects.sort(key=lambda o: o.value, reverse=True)
-    return objects
+        for i in range(len(keep))
+    ]
