@@ -242,9 +242,20 @@ class ObjectParams:
     threshold: Literal["otsu", "fraction"] = "fraction"
     threshold_fraction: float = 0.5  #: with threshold = "fraction": fraction of max(S)
     min_area_px: int = 30  #: smallest object kept, in full-image pixels
+    #: with a recalled box: S is also thresholded at these higher fractions of max(S), and of
+    #: nested components (a hull inside the halo the coarse scales spread around it) only the
+    #: best-valued one is kept. Empty: one threshold, as in the paper
+    refine_fractions: tuple[float, ...] = (0.6, 0.7, 0.8)
 
     def __post_init__(self):
         check_unit("alpha_s", self.alpha_s)
+        check(
+            isinstance(self.refine_fractions, tuple)
+            and all(isinstance(f, int | float) and 0 < f < 1 for f in self.refine_fractions),
+            "refine_fractions",
+            self.refine_fractions,
+            "must be a list of fractions in (0, 1)",
+        )
         check(
             0 < self.threshold_fraction < 1,
             "threshold_fraction",
@@ -421,14 +432,21 @@ class MissionParams:
     """The UAV's behaviour (Sec. V-C and VI).
 
     Beyond the paper: ``confirm_baseline_m`` and ``confirm_spread_ratio`` (an object is
-    queued for inspection only when seen from UAV positions this far apart, its surface
-    positions spreading less than the ratio times that baseline), ``border_margin_px``
+    queued for inspection only when seen from UAV positions this far apart, the RMS scatter
+    of its surface positions below the ratio times that of the UAV positions, and seen in at
+    least ``confirm_min_persistence`` of the frames that had its position well in view, in
+    at least ``confirm_min_observations`` clear frames: its box off the image border and, when
+    the plan gives the sun, the view out of the sun's glint by ``glint_tilt_deg``),
+    ``border_margin_px``
     (objects touching the image border are not observed), ``min_box_similarity`` (Phi of
     eq. 10 to the recalled box), ``acquire_radius_m`` (an object re-found this close to a
     candidate is the candidate), ``phase_timeout_s`` (a close-in phase that makes no
     progress for this long is given up), ``early_reject_frames`` (phase 2 gives up when the
     moment detector found nothing in its first frames), ``reject_radius_m`` / ``reject_memory_s`` (a
-    rejected object is not inspected again this close, for this long) and
+    rejected object is not inspected again this close, for this long), ``soft_reject_memory_s``
+    (the shorter memory of a rejection that no detector decision backs: the object was not
+    re-found, or the track left it; a frame can miss a real hull), ``gone_after_s`` (a queued
+    candidate well inside the view is dropped only when no frame has shown it for this long) and
     ``en_route_detection`` (look for objects while flying at a_h, not only at vantage points).
     """
 
@@ -447,7 +465,12 @@ class MissionParams:
     min_object_value: float = 0.35  #: objects of eq. (9) below this value are ignored
     min_box_similarity: float = 0.2
     confirm_baseline_m: float = 10.0
-    confirm_spread_ratio: float = 0.3
+    confirm_spread_ratio: float = 0.5
+    confirm_min_persistence: float = 0.5
+    confirm_min_observations: int = 3
+    #: a view confirms an object only if the facet mirroring the sun into the camera from it
+    #: is tilted at least this much (out of the glint); needs the plan's sun position
+    glint_tilt_deg: float = 18.0
     border_margin_px: int = 0
     acquire_radius_m: float = 4.0
     phase_timeout_s: float = 60.0
@@ -457,6 +480,8 @@ class MissionParams:
     max_objects_per_site: int = 3  #: observe at most this many objects a frame
     reject_radius_m: float = 6.0
     reject_memory_s: float = 600.0
+    soft_reject_memory_s: float = 120.0
+    gone_after_s: float = 3.0
     en_route_detection: bool = True
 
     def __post_init__(self):
@@ -484,6 +509,19 @@ class MissionParams:
         check_unit("min_box_similarity", self.min_box_similarity)
         check_nonnegative("confirm_baseline_m", self.confirm_baseline_m)
         check_unit("confirm_spread_ratio", self.confirm_spread_ratio)
+        check_unit("confirm_min_persistence", self.confirm_min_persistence)
+        check(
+            0 <= self.glint_tilt_deg <= 90,
+            "glint_tilt_deg",
+            self.glint_tilt_deg,
+            "must be in [0, 90]",
+        )
+        check(
+            self.confirm_min_observations >= 1,
+            "confirm_min_observations",
+            self.confirm_min_observations,
+            "must be >= 1",
+        )
         check(self.border_margin_px >= 0, "border_margin_px", self.border_margin_px, "must be >= 0")
         check_positive("acquire_radius_m", self.acquire_radius_m)
         check_positive("phase_timeout_s", self.phase_timeout_s)
@@ -501,6 +539,8 @@ class MissionParams:
         )
         check_nonnegative("reject_radius_m", self.reject_radius_m)
         check_nonnegative("reject_memory_s", self.reject_memory_s)
+        check_nonnegative("soft_reject_memory_s", self.soft_reject_memory_s)
+        check_nonnegative("gone_after_s", self.gone_after_s)
 
 
 @dataclass(frozen=True)

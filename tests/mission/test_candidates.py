@@ -43,6 +43,16 @@ def test_rejected_positions_are_skipped_until_forgotten():
     assert not book.is_rejected(50.0, (40.0, 10.0))
 
 
+def test_a_soft_rejection_is_forgotten_sooner():
+    book = CandidateBook(reject_radius_m=6.0, reject_memory_s=600.0)
+    book.reject(0.0, (30.0, 10.0), memory_s=60.0)  # not re-found: maybe a missed frame
+    book.reject(0.0, (-30.0, 10.0))  # the detector's decision
+    assert book.is_rejected(59.0, (30.0, 10.0)) and not book.is_rejected(61.0, (30.0, 10.0))
+    assert book.is_rejected(599.0, (-30.0, 10.0))
+    with pytest.raises(ValueError, match="memory_s must be a finite number >= 0, got -1"):
+        book.reject(0.0, (0.0, 0.0), memory_s=-1)
+
+
 def test_queue_is_best_value_first_and_take_removes():
     book = CandidateBook()
     _fly(book, lambda uav: np.array([30.0, 10.0]), value=0.5)
@@ -60,3 +70,28 @@ def test_queue_is_best_value_first_and_take_removes():
 def test_bad_settings_name_the_argument(name, kwargs):
     with pytest.raises(ValueError, match=name):
         CandidateBook(**kwargs)
+
+
+def test_persistence_counts_frames_that_saw_a_track_over_frames_that_had_it_in_view():
+    book = CandidateBook()
+    for k in range(10):
+        book.new_frame()
+        if k % 2 == 0 or k == 1:  # seen in frames 0, 1, 2, 4, 6, 8
+            book.observe(float(k), (10.0, 0.0), 0.6, (float(k), 0.0), "site")
+            # a second object on the same track in the same frame is still one frame
+            book.observe(float(k), (10.5, 0.0), 0.6, (float(k), 0.0), "site")
+        book.mark_in_view(lambda enu: True)
+    (track,) = book.tracks
+    assert track.frames_seen == 6 and track.frames_in_view == 10
+    assert track.persistence == pytest.approx(0.6)
+    assert book.queue(10.0)[0].persistence == pytest.approx(0.6)
+
+
+def test_only_clear_views_confirm_a_track():
+    book = CandidateBook(min_observations=3, min_baseline_m=4.0)
+    for k in range(6):  # seen from 0..10 m, but always cut by the image border
+        book.observe(float(k), (10.0, 0.0), 0.6, (2.0 * k, 0.0), "site", clear=False)
+    assert book.queue(6.0) == []
+    for k in range(3):
+        book.observe(6.0 + k, (10.0, 0.0), 0.6, (10.0 - 2.0 * k, 0.0), "site")
+    assert len(book.queue(9.0)) == 1

@@ -4,10 +4,16 @@ Saliency ranks what is in one frame (eq. 9-11), but some of what stands out at 3
 tied to the camera rather than the world: sun glint sits where the sun's reflection
 angle puts it in the image, and sparkles and whitecaps come and go between frames. A
 close-in inspection costs about a minute, so an object is only queued for one when its
-surface position agrees over ``min_observations`` frames taken from UAV positions at
-least ``min_baseline_m`` apart, the spread of its surface positions staying below
-``max_spread_ratio`` times that baseline: a world-fixed object passes, a camera-fixed
-artefact moves with the UAV (spread ~ baseline) and does not.
+surface position agrees over ``min_observations`` clear views (its box off the image border,
+where a cut object's centroid is not its centre, and, when the sun's position is known, the
+surface point outside the sun's glint: wave facets there light up in world-fixed places as
+long as the glint zone, which moves with the UAV, covers them) taken from UAV positions at
+least ``min_baseline_m`` apart (the diagonal of their bounding box), and the RMS scatter
+of its surface positions about their mean stays below ``max_spread_ratio`` times the RMS
+scatter of the UAV positions: a camera-fixed artefact moves with the UAV (ratio ~ 1), a
+world-fixed object does not (ratio ~ its localisation noise over the baseline). RMS
+rather than extremes, because one frame that sees a hull half out of view, or only the
+halo beside it, must not undo twenty that saw it well.
 """
 
 from __future__ import annotations
@@ -29,19 +35,50 @@ class ObjectTrack:
     observations: int = 1
     uav_min: np.ndarray = field(default_factory=lambda: np.full(2, np.inf))
     uav_max: np.ndarray = field(default_factory=lambda: np.full(2, -np.inf))
-    seen_min: np.ndarray = field(default_factory=lambda: np.full(2, np.inf))
-    seen_max: np.ndarray = field(default_factory=lambda: np.full(2, -np.inf))
     source: str = "site"
+    #: running sums for the RMS scatters: of the observed positions and of the UAV positions
+    seen_sum: np.ndarray = field(default_factory=lambda: np.zeros(2))
+    seen_sq: float = 0.0
+    uav_sum: np.ndarray = field(default_factory=lambda: np.zeros(2))
+    uav_sq: float = 0.0
+    surround_sum: float = 0.0  #: sum of the objects' surround ratios (perception.objects)
+    frames_seen: int = 0  #: frames with at least one observation of it
+    #: observations that were clear views: the box off the image border and out of the glint
+    clear_observations: int = 0
+    frames_in_view: int = 0  #: frames in which its position was well inside the view
+    seen_frame: int = -1
+
+    @property
+    def persistence(self) -> float:
+        """Fraction of the frames that had it well in view that also saw it (1 before any)."""
+        if self.frames_in_view <= 0:
+            return 1.0
+        return min(1.0, self.frames_seen / self.frames_in_view)
+
+    @property
+    def surround_ratio(self) -> float:
+        """Mean surround ratio of its observations: ~0.5 for a hull on open water, ~1 in glint."""
+        return self.surround_sum / self.observations
 
     @property
     def baseline_m(self) -> float:
         """Diagonal of the box spanned by the UAV positions it was seen from."""
         return float(np.hypot(*(self.uav_max - self.uav_min)))
 
+    @staticmethod
+    def _rms(total: np.ndarray, sq: float, n: int) -> float:
+        mean = total / n
+        return math.sqrt(max(0.0, sq / n - float(mean @ mean)))
+
     @property
     def spread_m(self) -> float:
-        """Diagonal of the box spanned by its observed surface positions."""
-        return float(np.hypot(*(self.seen_max - self.seen_min)))
+        """RMS distance of its observed surface positions from their mean."""
+        return self._rms(self.seen_sum, self.seen_sq, self.observations)
+
+    @property
+    def uav_spread_m(self) -> float:
+        """RMS distance of the UAV positions it was seen from, from their mean."""
+        return self._rms(self.uav_sum, self.uav_sq, self.observations)
 
 
 @dataclass
@@ -53,6 +90,8 @@ class Candidate:
     seen_time_s: float
     source: str
     observations: int = 1
+    surround_ratio: float = 0.0  #: mean over its observations (ObjectTrack.surround_ratio)
+    persistence: float = 1.0  #: ObjectTrack.persistence
 
 
 class CandidateBook:
@@ -68,6 +107,7 @@ class CandidateBook:
         track_timeout_s: float = 15.0,
         reject_radius_m: float = 6.0,
         reject_memory_s: float = 600.0,
+        min_persistence: float = 0.0,
     ):
         for name, v in (
             ("merge_radius_m", merge_radius_m),
@@ -87,27 +127,60 @@ class CandidateBook:
         self.track_timeout_s = track_timeout_s
         self.reject_radius_m = reject_radius_m
         self.reject_memory_s = reject_memory_s
+        if not (0.0 <= min_persistence <= 1.0):
+            raise ValueError(f"min_persistence must be in [0, 1], got {min_persistence!r}")
+        self.min_persistence = float(min_persistence)
         self.tracks: list[ObjectTrack] = []
-        self.rejected: list[tuple[np.ndarray, float]] = []
+        #: (position, time, memory): a rejection holds for its own memory
+        self.rejected: list[tuple[np.ndarray, float, float]] = []
+        self.frame = 0  #: frame counter (:meth:`new_frame`)
 
     def is_rejected(self, time_s: float, enu_m) -> bool:
         p = np.asarray(enu_m, dtype=np.float64)
         return any(
-            time_s - when < self.reject_memory_s and math.hypot(*(p - where)) < self.reject_radius_m
-            for where, when in self.rejected
+            time_s - when < memory and math.hypot(*(p - where)) < self.reject_radius_m
+            for where, when, memory in self.rejected
         )
 
-    def reject(self, time_s: float, enu_m) -> None:
+    def reject(self, time_s: float, enu_m, *, memory_s: float | None = None) -> None:
+        """No more inspections within ``reject_radius_m`` of ``enu_m`` for ``memory_s``
+        (default ``reject_memory_s``); its tracks are dropped."""
+        memory = self.reject_memory_s if memory_s is None else float(memory_s)
+        if not (math.isfinite(memory) and memory >= 0):
+            raise ValueError(f"memory_s must be a finite number >= 0, got {memory_s!r}")
         p = np.asarray(enu_m, dtype=np.float64).copy()
-        self.rejected.append((p, time_s))
+        self.rejected.append((p, time_s, memory))
         self.tracks = [
             tr for tr in self.tracks if math.hypot(*(tr.enu_m - p)) >= self.reject_radius_m
         ]
 
+    def new_frame(self) -> None:
+        """Start a frame: the observations until the next call belong to one image."""
+        self.frame += 1
+
+    def mark_in_view(self, in_view) -> None:
+        """Count the frame for every track whose position ``in_view(enu_m)`` says is well inside it."""
+        for tr in self.tracks:
+            if in_view(tr.enu_m):
+                tr.frames_in_view += 1
+
     def observe(
-        self, time_s: float, enu_m, value: float, uav_enu_m, source: str
+        self,
+        time_s: float,
+        enu_m,
+        value: float,
+        uav_enu_m,
+        source: str,
+        *,
+        surround_ratio: float = 0.0,
+        clear: bool = True,
     ) -> ObjectTrack | None:
-        """Add one frame's object at surface position ``enu_m``; returns its track (None if rejected there)."""
+        """Add one frame's object at surface position ``enu_m``; returns its track (None if rejected there).
+
+        ``clear`` is False for a partial view (the box touches the image border) or one where
+        the sun's glint can light the sea: it counts towards its track's position, but only
+        clear views confirm it.
+        """
         p = np.asarray(enu_m, dtype=np.float64)
         if self.is_rejected(time_s, p):
             return None
@@ -129,8 +202,15 @@ class CandidateBook:
             best.last_s = time_s
         best.uav_min = np.minimum(best.uav_min, uav)
         best.uav_max = np.maximum(best.uav_max, uav)
-        best.seen_min = np.minimum(best.seen_min, p)
-        best.seen_max = np.maximum(best.seen_max, p)
+        best.surround_sum += float(surround_ratio)
+        best.clear_observations += int(bool(clear))
+        if best.seen_frame != self.frame:
+            best.seen_frame = self.frame
+            best.frames_seen += 1
+        best.seen_sum = best.seen_sum + p
+        best.seen_sq += float(p @ p)
+        best.uav_sum = best.uav_sum + uav
+        best.uav_sq += float(uav @ uav)
         return best
 
     def expire(self, time_s: float) -> None:
@@ -142,17 +222,25 @@ class CandidateBook:
         ]
 
     def confirmed(self, track: ObjectTrack) -> bool:
-        baseline = track.baseline_m
         return (
-            track.observations >= self.min_observations
-            and baseline >= self.min_baseline_m
-            and track.spread_m <= self.max_spread_ratio * baseline
+            track.clear_observations >= self.min_observations
+            and track.baseline_m >= self.min_baseline_m
+            and track.spread_m <= self.max_spread_ratio * track.uav_spread_m
+            and track.persistence >= self.min_persistence
         )
 
     def queue(self, time_s: float) -> list[Candidate]:
         """Confirmed, not rejected objects, best value first."""
         out = [
-            Candidate(tr.enu_m.copy(), tr.value, tr.last_s, tr.source, tr.observations)
+            Candidate(
+                tr.enu_m.copy(),
+                tr.value,
+                tr.last_s,
+                tr.source,
+                tr.observations,
+                tr.surround_ratio,
+                tr.persistence,
+            )
             for tr in self.tracks
             if self.confirmed(tr) and not self.is_rejected(time_s, tr.enu_m)
         ]

@@ -95,6 +95,10 @@ class MissionPlan:
     task_s: float
     budget_s: float
     cruise_speed_mps: float = 5.0
+    #: the sun's position during the mission (the planner's ephemeris for the mission's place
+    #: and time), to tell objects in its glint; None when unknown
+    sun_elevation_deg: float | None = None
+    sun_azimuth_deg: float | None = None  #: compass bearing, clockwise from north
 
     def __post_init__(self):
         for name in ("task_s", "budget_s", "cruise_speed_mps"):
@@ -103,6 +107,24 @@ class MissionPlan:
                 raise ValueError(f"{name} must be a finite number >= 0, got {v!r}")
         if self.cruise_speed_mps <= 0:
             raise ValueError(f"cruise_speed_mps must be > 0, got {self.cruise_speed_mps!r}")
+        if (self.sun_elevation_deg is None) != (self.sun_azimuth_deg is None):
+            raise ValueError(
+                "sun_elevation_deg and sun_azimuth_deg are given together or not at all"
+            )
+        if self.sun_elevation_deg is not None:
+            el, az = self.sun_elevation_deg, self.sun_azimuth_deg
+            if not (math.isfinite(el) and 0 < el <= 90):
+                raise ValueError(f"sun_elevation_deg must be in (0, 90], got {el!r}")
+            if not math.isfinite(az):
+                raise ValueError(f"sun_azimuth_deg must be finite, got {az!r}")
+
+    @property
+    def sun_enu(self) -> np.ndarray | None:
+        """Unit vector towards the sun (ENU), or None."""
+        if self.sun_elevation_deg is None:
+            return None
+        el, az = math.radians(self.sun_elevation_deg), math.radians(self.sun_azimuth_deg)
+        return np.array([math.sin(az) * math.cos(el), math.cos(az) * math.cos(el), math.sin(el)])
 
 
 @dataclass
@@ -216,6 +238,8 @@ class MissionController:
         self.book = CandidateBook(
             min_baseline_m=mp.confirm_baseline_m,
             max_spread_ratio=mp.confirm_spread_ratio,
+            min_persistence=mp.confirm_min_persistence,
+            min_observations=mp.confirm_min_observations,
             reject_radius_m=mp.reject_radius_m,
             reject_memory_s=mp.reject_memory_s,
         )
@@ -229,6 +253,7 @@ class MissionController:
         self._last_assist_s = -math.inf
         self._lost_since_s: float | None = None
         self._acquire_frames = 0
+        self._approach_unseen_s: float | None = None
         self._track_size0 = (1.0, 1.0)
         self._phase1_start_s = 0.0
         self._pending_pose: RelativePoseReport | None = None
@@ -516,10 +541,22 @@ class MissionController:
         self._last_objects = [
             (self._ground_point(state, o.centroid_px, height), o) for o in plausible
         ]
+        self.book.new_frame()
         for enu, obj in self._last_objects[: mp.max_objects_per_site]:
             if obj.value < mp.min_object_value:
                 continue
-            track = self.book.observe(t, enu, obj.value, uav, source)
+            x, y, bw, bh = obj.box_px
+            whole = x > 0 and y > 0 and x + bw < self.camera.width and y + bh < self.camera.height
+            clear = whole and self._glint_tilt_deg(state, enu) >= mp.glint_tilt_deg
+            track = self.book.observe(
+                t,
+                enu,
+                obj.value,
+                uav,
+                source,
+                surround_ratio=obj.surround_ratio,
+                clear=clear,
+            )
             if track is not None and track.observations == self.book.min_observations:
                 self._event(
                     t,
@@ -528,6 +565,8 @@ class MissionController:
                     enu_m=[round(float(v), 2) for v in track.enu_m],
                     value=round(float(track.value), 4),
                 )
+        if self.book.tracks:
+            self.book.mark_in_view(lambda enu_m: self._well_in_view(state, enu_m))
         self.book.expire(t)
 
     def _objects_in_view(
@@ -560,30 +599,67 @@ class MissionController:
             out.append(o)
         return out
 
-    def _still_there(self, t: float, state: VehicleState, c: Candidate) -> bool:
-        """Look before flying: a candidate now well inside the view must show up in the last frame.
+    def _glint_tilt_deg(self, state: VehicleState, enu_m) -> float:
+        """Tilt of the wave facet that would mirror the sun into the camera from ``enu_m``.
 
-        Returns False (and forgets the candidate) when no plausible object of the last
-        frame lies within ``acquire_radius_m`` of it; candidates out of view are kept.
+        Sun glint comes from facets tilted by about the sea's slope spread (Cox & Munk: a
+        10-20 degree standard deviation at 2-10 m/s of wind); a point that needs a steeper
+        facet is out of the glint. 90 when the sun is unknown (no glint to avoid).
         """
-        mp = self.params.mission
-        px = self.camera.ground_to_pixel(
-            c.enu_m[None, :],
-            altitude_m=float(state.position_enu_m[2]),
+        sun = self.plan.sun_enu
+        if sun is None:
+            return 90.0
+        p = np.asarray(enu_m, dtype=np.float64)
+        to_camera = np.array(
+            [
+                float(state.position_enu_m[0]) - p[0],
+                float(state.position_enu_m[1]) - p[1],
+                max(0.5, float(state.position_enu_m[2]) - float(self.pad_z0 or 0.0)),
+            ]
+        )
+        normal = to_camera / np.linalg.norm(to_camera) + sun
+        return math.degrees(math.acos(min(1.0, normal[2] / np.linalg.norm(normal))))
+
+    def _well_in_view(self, state: VehicleState, enu_m) -> bool:
+        """Whether the surface point ``enu_m`` projects at least a tenth of the image height
+        inside the frame (a hull there is wholly in view)."""
+        u, v = self.camera.ground_to_pixel(
+            np.asarray(enu_m, dtype=np.float64)[None, :2],
+            altitude_m=max(0.5, float(state.position_enu_m[2])),
             position_enu=state.position_enu_m[:2],
             yaw_rad=float(state.yaw_rad),
         )[0]
-        margin = 4 * mp.border_margin_px
-        if not (
-            margin <= px[0] < self.camera.width - margin
-            and margin <= px[1] < self.camera.height - margin
+        margin = 0.1 * self.camera.height
+        return bool(
+            margin <= u < self.camera.width - margin and margin <= v < self.camera.height - margin
+        )
+
+    def _seen_lately(self, t: float, enu_m, since_s: float) -> bool:
+        """Whether an object was observed within ``acquire_radius_m`` of ``enu_m`` after ``since_s``
+        (a track of the book, or a plausible object of the last frame)."""
+        mp = self.params.mission
+        p = np.asarray(enu_m, dtype=np.float64)
+        return any(
+            tr.last_s >= since_s and float(np.hypot(*(tr.enu_m - p))) < mp.acquire_radius_m
+            for tr in self.book.tracks
+        ) or any(float(np.hypot(*(enu - p))) < mp.acquire_radius_m for enu, _ in self._last_objects)
+
+    def _still_there(self, t: float, state: VehicleState, c: Candidate) -> bool:
+        """Look before flying: a candidate now well inside the view must have shown up lately.
+
+        Returns False (and forgets the candidate for ``soft_reject_memory_s``) when no
+        frame has observed it for ``gone_after_s`` and no plausible object of the last
+        frame lies within ``acquire_radius_m`` of it; candidates out of view are kept.
+        A single frame is not enough: the object extraction misses a real hull in some.
+        """
+        mp = self.params.mission
+        if not self._well_in_view(state, c.enu_m):
+            return True
+        if t - c.seen_time_s < mp.gone_after_s or self._seen_lately(
+            t, c.enu_m, t - mp.gone_after_s
         ):
             return True
-        if any(
-            float(np.hypot(*(enu - c.enu_m))) < mp.acquire_radius_m for enu, _ in self._last_objects
-        ):
-            return True
-        self.book.reject(t, c.enu_m)
+        self.book.reject(t, c.enu_m, memory_s=mp.soft_reject_memory_s)
         self._event(t, "gone", enu_m=[round(float(v), 2) for v in c.enu_m])
         return False
 
@@ -608,16 +684,24 @@ class MissionController:
         self._current = candidate
         self._target_xy = None
         self._acquire_frames = 0
+        self._approach_unseen_s: float | None = None
         self._go(
             t,
             Phase.CLOSE_IN,
             f"inspecting the object at ({candidate.enu_m[0]:.1f}, {candidate.enu_m[1]:.1f}) m"
             f" with value {candidate.value:.3f}",
             value=round(float(candidate.value), 4),
+            observations=candidate.observations,
+            surround_ratio=round(float(candidate.surround_ratio), 3),
+            persistence=round(float(candidate.persistence), 3),
         )
         self.sub = "goto"
 
-    def _finish_inspection(self, t, accepted: bool, reason: str, **data) -> None:
+    def _finish_inspection(
+        self, t, accepted: bool, reason: str, *, soft: bool = False, **data
+    ) -> None:
+        """End the inspection of ``self._current``; ``soft`` rejections (no detector decision
+        behind them) are remembered for ``soft_reject_memory_s`` only."""
         c = self._current
         assert c is not None
         self.inspection_log.append(
@@ -634,7 +718,10 @@ class MissionController:
             self._go(t, Phase.PREP_DESCENT, reason, **data)
             self._send_assist(t, force=True)
             return
-        self.book.reject(t, c.enu_m)
+        mp = self.params.mission
+        self.book.reject(
+            t, c.enu_m, memory_s=mp.soft_reject_memory_s if soft else mp.reject_memory_s
+        )
         self.sub = "climb"
         self._event(
             t, "rejected", reason=reason, enu_m=[round(float(v), 2) for v in c.enu_m], **data
@@ -647,9 +734,34 @@ class MissionController:
         a = self._altitude(state)
         pos = np.asarray(state.position_enu_m, dtype=np.float64)
         if self.sub == "goto":
+            # keep looking on the way: a ghost (glint lit from the last viewpoint only) that
+            # stays unseen while well in view is dropped before the UAV has flown all the way
+            # (it only looks for the candidate: new objects seen between candidates would keep
+            # the queue from ever running dry)
+            if frame is not None and mp.en_route_detection:
+                height = float(pos[2])
+                seen = any(
+                    float(np.hypot(*(self._ground_point(state, o.centroid_px, height) - c.enu_m)))
+                    < mp.acquire_radius_m
+                    for o in self._objects_in_view(frame, self._altitude(state), debug)[
+                        : mp.max_objects_per_site
+                    ]
+                )
+                if seen or not self._well_in_view(state, c.enu_m):
+                    self._approach_unseen_s = None
+                elif self._approach_unseen_s is None:
+                    self._approach_unseen_s = t
+                if (
+                    self._approach_unseen_s is not None
+                    and t - self._approach_unseen_s >= mp.gone_after_s - 1e-9
+                ):
+                    self.book.reject(t, c.enu_m, memory_s=mp.soft_reject_memory_s)
+                    self._event(t, "gone", enu_m=[round(float(v), 2) for v in c.enu_m])
+                    self._next_after_rejection(t)
+                    return self._goto(pos[:2], mp.a_h, camera=True)
             if np.hypot(*(c.enu_m - pos[:2])) < 2.0:
                 self.sub = "acquire"
-            return self._goto(c.enu_m, mp.a_h, camera=False)
+            return self._goto(c.enu_m, mp.a_h, camera=mp.en_route_detection)
         if self.sub == "climb":
             if a >= mp.a_h - 0.5:
                 self._next_after_rejection(t)
@@ -666,7 +778,9 @@ class MissionController:
         if self.sub == "acquire":
             anchor = c.enu_m if self._target_xy is None else self._target_xy
             best = None
-            for obj in self._objects_in_view(frame, a, debug):
+            # only the frame's leading objects, as in the search: sea clutter is dense enough
+            # that some weak object lies within acquire_radius_m of any point
+            for obj in self._objects_in_view(frame, a, debug)[: mp.max_objects_per_site]:
                 ground = self._ground_point(state, obj.centroid_px, a)
                 if float(np.hypot(*(ground - anchor))) < mp.acquire_radius_m and (
                     best is None or obj.value > best[0].value
@@ -689,7 +803,7 @@ class MissionController:
             else:
                 self._acquire_frames += 1
                 if self._acquire_frames >= 5:
-                    self.book.reject(t, c.enu_m)
+                    self.book.reject(t, c.enu_m, memory_s=mp.soft_reject_memory_s)
                     self._event(t, "lost_object", enu_m=[round(float(v), 2) for v in c.enu_m])
                     self.sub = "climb"
             return self._velocity(state, anchor, vz=0.0)
@@ -710,7 +824,7 @@ class MissionController:
                 if drift_m > mp.acquire_radius_m + 1.0 * (t - self._phase1_start_s):
                     # the window has left the candidate for good: re-acquiring would only chase it
                     self._finish_inspection(
-                        t, False, "the tracked object wandered off the candidate"
+                        t, False, "the tracked object wandered off the candidate", soft=True
                     )
                     return self._velocity(state, pos[:2], vz=0.0)
                 if step_m > 0.3 + 0.05 * a:
@@ -720,7 +834,10 @@ class MissionController:
                     self._target_xy = ground
             if t - self._phase1_start_s > mp.phase_timeout_s:
                 self._finish_inspection(
-                    t, False, f"phase 1 did not reach a_m within {mp.phase_timeout_s:g} s"
+                    t,
+                    False,
+                    f"phase 1 did not reach a_m within {mp.phase_timeout_s:g} s",
+                    soft=True,
                 )
                 return self._velocity(state, self._target_xy, vz=0.0)
             if a <= mp.a_m:

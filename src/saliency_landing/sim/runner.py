@@ -379,6 +379,8 @@ def mission_plan(scenario: Scenario) -> MissionPlan:
         task_s=float(scenario.uav.task_s),
         budget_s=float(scenario.duration_s),
         cruise_speed_mps=float(scenario.uav.speed_mps),
+        sun_elevation_deg=float(scenario.surface.sun_elevation_deg),
+        sun_azimuth_deg=float(scenario.surface.sun_azimuth_deg),
     )
 
 
