@@ -118,3 +118,13 @@ def test_the_surround_ratio_tells_an_island_from_a_streak_in_a_field():
 def test_refine_fractions_are_validated():
     with pytest.raises(ValueError, match="refine_fractions"):
         ObjectParams(refine_fractions=(0.6, 1.5))
+
+
+def test_disjoint_objects_never_suppress_each_other_however_their_boxes_overlap():
+    # An L-shaped patch (0.9) whose box covers a separate small blob (1.0) inside its corner.
+    maps = blob_maps([(40, 40, 40, 6, 0.9), (40, 40, 6, 40, 0.9), (60, 60, 6, 6, 1.0)])
+    recalled = (0, 0, 24, 24)
+    single = find_objects(maps, recalled_box_px=recalled, params=ObjectParams(refine_fractions=()))
+    refined = find_objects(maps, recalled_box_px=recalled)
+    assert sorted(o.box_px for o in refined) == sorted(o.box_px for o in single)
+    assert (238, 238, 24, 24) in [o.box_px for o in refined]

@@ -5,8 +5,9 @@ components, and components smaller than ``min_area_px`` (full-image pixels) are 
 With a recalled box, S is also thresholded at the higher ``refine_fractions`` of its
 maximum: the coarse centre-surround scales spread a halo around a hull on calm water,
 and one threshold then returns the halo, several times the hull's size. Of components
-nested in one another across thresholds (overlapping by more than half of the smaller),
-only the best-valued one by eq. (9) is kept, so the recalled size picks the threshold.
+nested in one another across thresholds (one inside the other, pixel for pixel), only
+the best-valued one by eq. (9) is kept, so the recalled size picks the threshold; disjoint
+components never compete, however their boxes overlap.
 Each object is valued with eq. (9), using the mean saliency over its own pixels
 (METHOD_NOTES) and the box similarity of eq. (10) to the box recalled for the current
 altitude; eq. (11) ranks them best first.
@@ -111,24 +112,25 @@ def find_objects(
         peak = float(s.max())
         thresholds += sorted({f * peak for f in p.refine_fractions if f * peak > base})
     integral = cv2.integral(s, sdepth=cv2.CV_64F)
-    rows = [r for t in thresholds for r in _components(s, t, maps, recalled, p)]
+    rows: list[tuple] = []
+    parent_labels = None
+    paths: dict[int, tuple[int, ...]] = {}
+    for t in thresholds:
+        level_rows, labels, level_paths = _components(s, t, maps, recalled, p, parent_labels, paths)
+        rows += level_rows
+        parent_labels, paths = labels, level_paths
     if len(thresholds) > 1 and rows:
-        # Nested components of several thresholds: the best-valued one of each nest stands.
+        # Components of several thresholds nest (S > t2 lies inside S > t1): of each chain of
+        # nested components only the best-valued one stands; disjoint ones never compete.
         rows.sort(key=lambda r: r[5], reverse=True)
-        boxes = np.array([r[0] for r in rows], dtype=np.float64)
-        x0, y0 = boxes[:, 0], boxes[:, 1]
-        x1, y1 = x0 + boxes[:, 2], y0 + boxes[:, 3]
-        area = boxes[:, 2] * boxes[:, 3]
-        ix = np.minimum(x1[:, None], x1[None, :]) - np.maximum(x0[:, None], x0[None, :])
-        iy = np.minimum(y1[:, None], y1[None, :]) - np.maximum(y0[:, None], y0[None, :])
-        inter = np.clip(ix, 0, None) * np.clip(iy, 0, None)
-        nested = inter > 0.5 * np.minimum(area[:, None], area[None, :])
-        alive = np.ones(len(rows), bool)
-        kept = []
-        for i in range(len(rows)):
-            if alive[i]:
-                kept.append(rows[i])
-                alive &= ~nested[i]
+        kept, kept_paths, kept_prefixes = [], set(), set()
+        for r in rows:
+            path = r[7]
+            if path in kept_prefixes or any(path[:i] in kept_paths for i in range(1, len(path))):
+                continue  # a kept component lies inside it, or it lies inside a kept one
+            kept.append(r)
+            kept_paths.add(path)
+            kept_prefixes.update(path[:i] for i in range(1, len(path) + 1))
         rows = kept
     objects = [
         SalientObject(
@@ -140,23 +142,33 @@ def find_objects(
             value=value,
             surround_ratio=surround_ratio(integral, box_map),
         )
-        for box, centroid, area_px, mean_s, phi, value, box_map in rows
+        for box, centroid, area_px, mean_s, phi, value, box_map, _ in rows
     ]
     objects.sort(key=lambda o: o.value, reverse=True)
     return objects
 
 
-def _components(s, t, maps, recalled, p) -> list[tuple]:
-    """The objects of ``S > t`` as ``(box, centroid, area, mean S, Phi, value, map box)`` rows."""
+def _components(s, t, maps, recalled, p, parent_labels, parent_paths):
+    """The objects of ``S > t`` as rows ``(box, centroid, area, mean S, Phi, value, map box,
+    path)``, with the label image and each label's path: the labels of the components that
+    hold it at the lower thresholds, then its own."""
     mask = (s > t).astype(np.uint8)
     n, labels, stats, centroids = cv2.connectedComponentsWithStats(mask, connectivity=8)
+    if parent_labels is None:
+        paths = {k: (k,) for k in range(1, n)}
+    else:
+        # every pixel of a component at a higher threshold lies in one component below it
+        parent = np.zeros(n, np.int64)
+        inside = mask.astype(bool)
+        parent[labels[inside]] = parent_labels[inside]
+        paths = {k: parent_paths[int(parent[k])] + (k,) for k in range(1, n)}
     scale = maps.scale
     H, W = maps.image_shape
     area_scale = scale * scale
     keep = np.flatnonzero(stats[:, 4] * area_scale >= p.min_area_px)
     keep = keep[keep > 0]
     if keep.size == 0:
-        return []
+        return [], labels, paths
     # Mean saliency per label in one pass.
     sums = np.bincount(labels.ravel(), weights=s.ravel().astype(np.float64), minlength=n)
     st = stats[keep].astype(np.int64)
@@ -176,7 +188,7 @@ def _components(s, t, maps, recalled, p) -> list[tuple]:
         phi = np.zeros(len(keep))
     value = p.alpha_s * mean_s + (1.0 - p.alpha_s) * phi
     cents = centroids[keep] * scale
-    return [
+    rows = [
         (
             (int(x0[i]), int(y0[i]), int(bw[i]), int(bh[i])),
             (float(cents[i, 0]), float(cents[i, 1])),
@@ -185,6 +197,8 @@ def _components(s, t, maps, recalled, p) -> list[tuple]:
             float(phi[i]),
             float(value[i]),
             tuple(int(v) for v in st[i, :4]),
+            paths[int(keep[i])],
         )
         for i in range(len(keep))
     ]
+    return rows, labels, paths
