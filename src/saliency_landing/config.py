@@ -435,8 +435,9 @@ class MissionParams:
     queued for inspection only when seen from UAV positions this far apart, the RMS scatter
     of its surface positions below the ratio times that of the UAV positions, and seen in at
     least ``confirm_min_persistence`` of the frames that had its position well in view, in
-    at least ``confirm_min_observations`` clear frames: its box off the image border and, when
-    the plan gives the sun, the view out of the sun's glint by ``glint_tilt_deg``),
+    at least ``confirm_min_observations`` clear frames: its box off the image border, or cut by
+    it but still at least ``border_min_box_similarity`` like the recalled box, and, when the
+    plan gives the sun, the view out of the sun's glint by ``glint_tilt_deg``),
     ``border_margin_px``
     (objects touching the image border are not observed), ``min_box_similarity`` (Phi of
     eq. 10 to the recalled box), ``acquire_radius_m`` (an object re-found this close to a
@@ -471,6 +472,8 @@ class MissionParams:
     #: a view confirms an object only if the facet mirroring the sun into the camera from it
     #: is tilted at least this much (out of the glint); needs the plan's sun position
     glint_tilt_deg: float = 18.0
+    #: a view cut by the image border confirms only an object at least this like the recalled box
+    border_min_box_similarity: float = 0.5
     border_margin_px: int = 0
     acquire_radius_m: float = 4.0
     phase_timeout_s: float = 60.0
@@ -510,6 +513,7 @@ class MissionParams:
         check_nonnegative("confirm_baseline_m", self.confirm_baseline_m)
         check_unit("confirm_spread_ratio", self.confirm_spread_ratio)
         check_unit("confirm_min_persistence", self.confirm_min_persistence)
+        check_unit("border_min_box_similarity", self.border_min_box_similarity)
         check(
             0 <= self.glint_tilt_deg <= 90,
             "glint_tilt_deg",

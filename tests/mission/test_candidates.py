@@ -95,3 +95,17 @@ def test_only_clear_views_confirm_a_track():
     for k in range(3):
         book.observe(6.0 + k, (10.0, 0.0), 0.6, (10.0 - 2.0 * k, 0.0), "site")
     assert len(book.queue(9.0)) == 1
+
+
+def test_a_track_seen_well_from_one_place_waits_for_a_later_baseline():
+    book = CandidateBook(min_baseline_m=10.0, track_timeout_s=15.0, track_memory_s=600.0)
+    for k in range(5):  # a hover: clear views, no baseline
+        book.observe(float(k), (10.0, 0.0), 0.6, (0.0, 0.0), "site")
+    book.observe(4.0, (40.0, 0.0), 0.6, (0.0, 0.0), "site")  # one glimpse elsewhere
+    book.expire(100.0)
+    assert [tuple(tr.enu_m) for tr in book.tracks] == [(10.0, 0.0)]
+    for k in range(3):  # the second pass, 12 m away
+        book.observe(200.0 + k, (10.0, 0.0), 0.6, (12.0, 0.0), "site")
+    assert len(book.queue(203.0)) == 1
+    book.expire(900.0)
+    assert book.tracks  # confirmed tracks stay

@@ -108,6 +108,7 @@ class CandidateBook:
         reject_radius_m: float = 6.0,
         reject_memory_s: float = 600.0,
         min_persistence: float = 0.0,
+        track_memory_s: float = 600.0,
     ):
         for name, v in (
             ("merge_radius_m", merge_radius_m),
@@ -130,6 +131,9 @@ class CandidateBook:
         if not (0.0 <= min_persistence <= 1.0):
             raise ValueError(f"min_persistence must be in [0, 1], got {min_persistence!r}")
         self.min_persistence = float(min_persistence)
+        if not (math.isfinite(track_memory_s) and track_memory_s >= 0):
+            raise ValueError(f"track_memory_s must be a finite number >= 0, got {track_memory_s!r}")
+        self.track_memory_s = float(track_memory_s)
         self.tracks: list[ObjectTrack] = []
         #: (position, time, memory): a rejection holds for its own memory
         self.rejected: list[tuple[np.ndarray, float, float]] = []
@@ -214,11 +218,18 @@ class CandidateBook:
         return best
 
     def expire(self, time_s: float) -> None:
-        """Forget unconfirmed tracks not seen for ``track_timeout_s``."""
+        """Forget unconfirmed tracks not seen for ``track_timeout_s``; a track with at least
+        ``min_observations`` clear views is kept for ``track_memory_s``, so that a later pass
+        can add the baseline one pass lacked (a hull seen well from one hover)."""
         self.tracks = [
             tr
             for tr in self.tracks
-            if time_s - tr.last_s <= self.track_timeout_s or self.confirmed(tr)
+            if time_s - tr.last_s <= self.track_timeout_s
+            or self.confirmed(tr)
+            or (
+                tr.clear_observations >= self.min_observations
+                and time_s - tr.last_s <= self.track_memory_s
+            )
         ]
 
     def confirmed(self, track: ObjectTrack) -> bool:

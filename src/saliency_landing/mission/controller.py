@@ -18,6 +18,7 @@ Phases::
 
 from __future__ import annotations
 
+import dataclasses
 import enum
 import math
 from dataclasses import dataclass, field
@@ -546,8 +547,12 @@ class MissionController:
             if obj.value < mp.min_object_value:
                 continue
             x, y, bw, bh = obj.box_px
+            # a view cut by the border is clear only when what is left of it is helipad-sized
+            # (the 30 m cells leave strips that every vantage point sees at its border)
             whole = x > 0 and y > 0 and x + bw < self.camera.width and y + bh < self.camera.height
-            clear = whole and self._glint_tilt_deg(state, enu) >= mp.glint_tilt_deg
+            clear = (
+                whole or obj.box_similarity >= mp.border_min_box_similarity
+            ) and self._glint_tilt_deg(state, enu) >= mp.glint_tilt_deg
             track = self.book.observe(
                 t,
                 enu,
@@ -570,18 +575,31 @@ class MissionController:
         self.book.expire(t)
 
     def _objects_in_view(
-        self, frame: np.ndarray, altitude_m: float, debug: PerceptionDebug
+        self,
+        frame: np.ndarray,
+        altitude_m: float,
+        debug: PerceptionDebug,
+        *,
+        unrefined: bool = False,
     ) -> list[SalientObject]:
-        """Objects of interest (eq. 9-11) with the appearance recalled for ``altitude_m``, plausible ones only."""
+        """Objects of interest (eq. 9-11) with the appearance recalled for ``altitude_m``, plausible ones only.
+
+        ``unrefined`` appends the plausible objects of the single threshold too: re-acquiring
+        a candidate takes either (the refinement can pick a piece of a halo beside a large
+        object, a few metres off it).
+        """
         maps = self._saliency(frame, altitude_m, debug)
         entry = self.memory.recall(altitude_m)
-        objects = find_objects(
-            maps,
-            recalled_box_px=None if entry is None else entry.box_px,
-            params=self.params.objects,
-        )
+        recalled = None if entry is None else entry.box_px
+        objects = find_objects(maps, recalled_box_px=recalled, params=self.params.objects)
         debug.objects = objects
-        return self._plausible(objects, entry)
+        out = self._plausible(objects, entry)
+        if unrefined and self.params.objects.refine_fractions:
+            single = dataclasses.replace(self.params.objects, refine_fractions=())
+            out += self._plausible(
+                find_objects(maps, recalled_box_px=recalled, params=single), entry
+            )
+        return out
 
     def _plausible(self, objects: list[SalientObject], entry) -> list[SalientObject]:
         """Objects whose box is like the helipad's recalled box (Phi of eq. 10 above a floor)
@@ -743,9 +761,7 @@ class MissionController:
                 seen = any(
                     float(np.hypot(*(self._ground_point(state, o.centroid_px, height) - c.enu_m)))
                     < mp.acquire_radius_m
-                    for o in self._objects_in_view(frame, self._altitude(state), debug)[
-                        : mp.max_objects_per_site
-                    ]
+                    for o in self._objects_in_view(frame, self._altitude(state), debug)
                 )
                 if seen or not self._well_in_view(state, c.enu_m):
                     self._approach_unseen_s = None
@@ -778,9 +794,7 @@ class MissionController:
         if self.sub == "acquire":
             anchor = c.enu_m if self._target_xy is None else self._target_xy
             best = None
-            # only the frame's leading objects, as in the search: sea clutter is dense enough
-            # that some weak object lies within acquire_radius_m of any point
-            for obj in self._objects_in_view(frame, a, debug)[: mp.max_objects_per_site]:
+            for obj in self._objects_in_view(frame, a, debug, unrefined=True):
                 ground = self._ground_point(state, obj.centroid_px, a)
                 if float(np.hypot(*(ground - anchor))) < mp.acquire_radius_m and (
                     best is None or obj.value > best[0].value
