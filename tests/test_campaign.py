@@ -350,7 +350,7 @@ def test_sigint_to_a_pool_campaign_keeps_whole_lines(tmp_path):
     """A real Ctrl-C (SIGINT) to a campaign running on 2 worker processes."""
     # The sleep only paces the missions; their lines do not depend on it.
     cp.run_campaign(FakeScenario(), 16, out=tmp_path / "whole", seed=5, workers=1, **RUN)
-    scenario = FakeScenario(mission_sleep_s=0.1)
+    scenario = FakeScenario(mission_sleep_s=0.3)
     cut = tmp_path / "cut"
     script = textwrap.dedent(
         f"""
@@ -358,7 +358,7 @@ def test_sigint_to_a_pool_campaign_keeps_whole_lines(tmp_path):
         from saliency_landing import campaign as cp
         from test_campaign import FakeScenario, fake_draw, fake_mission
         try:
-            cp.run_campaign(FakeScenario(mission_sleep_s=0.1), 16, out={str(cut)!r}, seed=5,
+            cp.run_campaign(FakeScenario(mission_sleep_s=0.3), 16, out={str(cut)!r}, seed=5,
                             workers=2, mission=fake_mission, draw=fake_draw, progress=False,
                             figures=False)
         except KeyboardInterrupt:

@@ -581,24 +581,25 @@ class MissionController:
         debug: PerceptionDebug,
         *,
         unrefined: bool = False,
+        top: int | None = None,
     ) -> list[SalientObject]:
         """Objects of interest (eq. 9-11) with the appearance recalled for ``altitude_m``, plausible ones only.
 
         ``unrefined`` appends the plausible objects of the single threshold too: re-acquiring
         a candidate takes either (the refinement can pick a piece of a halo beside a large
-        object, a few metres off it).
+        object, a few metres off it). ``top`` keeps only the leading objects of each list.
         """
         maps = self._saliency(frame, altitude_m, debug)
         entry = self.memory.recall(altitude_m)
         recalled = None if entry is None else entry.box_px
         objects = find_objects(maps, recalled_box_px=recalled, params=self.params.objects)
         debug.objects = objects
-        out = self._plausible(objects, entry)
+        out = self._plausible(objects, entry)[:top]
         if unrefined and self.params.objects.refine_fractions:
             single = dataclasses.replace(self.params.objects, refine_fractions=())
             out += self._plausible(
                 find_objects(maps, recalled_box_px=recalled, params=single), entry
-            )
+            )[:top]
         return out
 
     def _plausible(self, objects: list[SalientObject], entry) -> list[SalientObject]:
@@ -761,7 +762,13 @@ class MissionController:
                 seen = any(
                     float(np.hypot(*(self._ground_point(state, o.centroid_px, height) - c.enu_m)))
                     < mp.acquire_radius_m
-                    for o in self._objects_in_view(frame, self._altitude(state), debug)
+                    for o in self._objects_in_view(
+                        frame,
+                        self._altitude(state),
+                        debug,
+                        unrefined=True,
+                        top=mp.max_objects_per_site,
+                    )
                 )
                 if seen or not self._well_in_view(state, c.enu_m):
                     self._approach_unseen_s = None
@@ -794,7 +801,11 @@ class MissionController:
         if self.sub == "acquire":
             anchor = c.enu_m if self._target_xy is None else self._target_xy
             best = None
-            for obj in self._objects_in_view(frame, a, debug, unrefined=True):
+            # only the leading objects, as in the search: sea clutter is dense enough that some
+            # weak object lies within acquire_radius_m of any point
+            for obj in self._objects_in_view(
+                frame, a, debug, unrefined=True, top=mp.max_objects_per_site
+            ):
                 ground = self._ground_point(state, obj.centroid_px, a)
                 if float(np.hypot(*(ground - anchor))) < mp.acquire_radius_m and (
                     best is None or obj.value > best[0].value
