@@ -80,7 +80,7 @@ def test_persistence_counts_frames_that_saw_a_track_over_frames_that_had_it_in_v
             book.observe(float(k), (10.0, 0.0), 0.6, (float(k), 0.0), "site")
             # a second object on the same track in the same frame is still one frame
             book.observe(float(k), (10.5, 0.0), 0.6, (float(k), 0.0), "site")
-        book.mark_in_view(lambda enu: True)
+        book.mark_in_view(lambda enu: np.ones(len(enu), bool))
     (track,) = book.tracks
     assert track.frames_seen == 6 and track.frames_in_view == 10
     assert track.persistence == pytest.approx(0.6)

@@ -163,10 +163,13 @@ class CandidateBook:
         self.frame += 1
 
     def mark_in_view(self, in_view) -> None:
-        """Count the frame for every track whose position ``in_view(enu_m)`` says is well inside it."""
-        for tr in self.tracks:
-            if in_view(tr.enu_m):
-                tr.frames_in_view += 1
+        """Count the frame for every track well inside it: ``in_view`` maps the tracks'
+        positions ``(N, 2)`` to N booleans."""
+        if not self.tracks:
+            return
+        inside = np.asarray(in_view(np.array([tr.enu_m for tr in self.tracks])), dtype=bool)
+        for tr, yes in zip(self.tracks, inside, strict=True):
+            tr.frames_in_view += int(yes)
 
     def observe(
         self,

@@ -570,8 +570,7 @@ class MissionController:
                     enu_m=[round(float(v), 2) for v in track.enu_m],
                     value=round(float(track.value), 4),
                 )
-        if self.book.tracks:
-            self.book.mark_in_view(lambda enu_m: self._well_in_view(state, enu_m))
+        self.book.mark_in_view(lambda enu_m: self._well_in_view(state, enu_m))
         self.book.expire(t)
 
     def _objects_in_view(
@@ -639,19 +638,24 @@ class MissionController:
         normal = to_camera / np.linalg.norm(to_camera) + sun
         return math.degrees(math.acos(min(1.0, normal[2] / np.linalg.norm(normal))))
 
-    def _well_in_view(self, state: VehicleState, enu_m) -> bool:
-        """Whether the surface point ``enu_m`` projects at least a tenth of the image height
-        inside the frame (a hull there is wholly in view)."""
-        u, v = self.camera.ground_to_pixel(
-            np.asarray(enu_m, dtype=np.float64)[None, :2],
+    def _well_in_view(self, state: VehicleState, enu_m):
+        """Whether surface points ``enu_m`` (2,) or (N, 2) project at least a tenth of the
+        image height inside the frame (a hull there is wholly in view): a bool, or N bools."""
+        pts = np.asarray(enu_m, dtype=np.float64)
+        uv = self.camera.ground_to_pixel(
+            pts.reshape(-1, 2),
             altitude_m=max(0.5, float(state.position_enu_m[2])),
             position_enu=state.position_enu_m[:2],
             yaw_rad=float(state.yaw_rad),
-        )[0]
-        margin = 0.1 * self.camera.height
-        return bool(
-            margin <= u < self.camera.width - margin and margin <= v < self.camera.height - margin
         )
+        margin = 0.1 * self.camera.height
+        inside = (
+            (uv[:, 0] >= margin)
+            & (uv[:, 0] < self.camera.width - margin)
+            & (uv[:, 1] >= margin)
+            & (uv[:, 1] < self.camera.height - margin)
+        )
+        return inside if pts.ndim == 2 else bool(inside[0])
 
     def _seen_lately(self, t: float, enu_m, since_s: float) -> bool:
         """Whether an object was observed within ``acquire_radius_m`` of ``enu_m`` after ``since_s``
@@ -674,9 +678,8 @@ class MissionController:
         mp = self.params.mission
         if not self._well_in_view(state, c.enu_m):
             return True
-        if t - c.seen_time_s < mp.gone_after_s or self._seen_lately(
-            t, c.enu_m, t - mp.gone_after_s
-        ):
+        # the candidate's own track is in the book: its last sighting counts
+        if self._seen_lately(t, c.enu_m, t - mp.gone_after_s):
             return True
         self.book.reject(t, c.enu_m, memory_s=mp.soft_reject_memory_s)
         self._event(t, "gone", enu_m=[round(float(v), 2) for v in c.enu_m])
