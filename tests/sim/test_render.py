@@ -212,11 +212,15 @@ def test_sea_states_waves_and_whitecaps():
     stds, covers = [], []
     for state in range(6):
         world = world_of(seed=1, surface={"sea_state": state, "sun_elevation_deg": 15.0})
-        img, _ = DownCameraRenderer(world, noise=False).render(
-            0.0, [200, 100, 50], 0.3, [0, 0, 0], np.random.default_rng(0)
-        )
+        down = DownCameraRenderer(world, noise=False)
+        img, _ = down.render(0.0, [200, 100, 50], 0.3, [0, 0, 0], np.random.default_rng(0))
         stds.append(gray(img).std())
-        covers.append((img.min(axis=2) > 150).mean())
+        # whitecaps come and go: their cover averaged over a period (10 s)
+        cover = [
+            (down.render(t, [200, 100, 50], 0.3, [0, 0, 0], None)[0].min(axis=2) > 150).mean()
+            for t in np.arange(0.0, 10.0, 0.5)
+        ]
+        covers.append(float(np.mean(cover)))
     assert np.all(np.diff(stds) > 0)  # rougher sea, more texture
     assert covers[0] == covers[1] == 0.0
     expected = sea_state_params(5).whitecap_fraction
@@ -552,3 +556,35 @@ def test_save_preview_and_cli_write_pngs(tmp_path):
         assert img.shape == (480, 640, 3) and img.std() > 5
     assert main(["--scenario", "quick", "--out", str(tmp_path / "b")]) == 0
     assert (tmp_path / "b" / "up_1m.png").is_file()
+
+
+def test_whitecaps_last_seconds_and_break_elsewhere():
+    """Whitecap foam (sea state 3) holds for a second or two, is gone a period later, and
+    its time-averaged cover is Monahan's within a factor of two."""
+    world = world_of(surface={"sea_state": 3, "sun_elevation_deg": 25.0})
+    down = DownCameraRenderer(world, noise=False)
+    caps = down.appearance.whitecaps
+    assert caps
+
+    def foam(t, xy):
+        frames = []
+        for layers in (caps, []):
+            down.appearance.whitecaps = layers
+            img, _ = down.render(t, (*xy, 30.0), 0.0, (0.0, 0.0), None)
+            frames.append(img.astype(np.int16))
+        down.appearance.whitecaps = caps
+        return (frames[0] - frames[1]).max(axis=2) > 25
+
+    def iou(a, b):
+        return (a & b).sum() / max(1, (a | b).sum())
+
+    ious_short, ious_period = [], []
+    for xy in ((200.0, 100.0), (600.0, -300.0), (-100.0, 50.0)):
+        now = foam(101.0, xy)
+        assert now.mean() > 0.001
+        ious_short.append(iou(now, foam(101.3, xy)))
+        ious_period.append(iou(now, foam(111.0, xy)))
+    assert min(ious_short) > 0.8
+    assert max(ious_period) < 0.1
+    cover = np.mean([foam(100.0 + 0.5 * k, (500.0 + 3.7 * k, 300.0)).mean() for k in range(40)])
+    assert 0.5 < cover / world.sea.whitecap_fraction < 2.0

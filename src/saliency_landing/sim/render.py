@@ -66,6 +66,10 @@ _COLOUR_TEXEL_M = 0.10  # colour layer: 1024 texels = 102.4 m period
 _TILE = 1024
 _SPRITE_PPM = 256.0  # deck sprites: texels per metre at the finest level
 _MAX_TEXELS_PER_PX = 1.25  # mip-map choice: at most this many texels per pixel
+_WHITECAP_PERIOD_S = 10.0  # whitecaps: each layer breaks anew, elsewhere, this often
+_WHITECAP_LAYERS = 2  # ... in this many layers, their lives evenly out of step
+_WHITECAP_MEAN_LIFE = 0.25  # mean of _whitecap_life over a period (the cover's time average)
+_FOAM_BGR = np.array([240.0, 240.0, 235.0])  # RGB (235, 240, 240)
 _NOISE_EXTRA = 0.25  # the noise tile is this much larger than a frame (random windows)
 _SKY_Z0, _SKY_DZ, _SKY_NU = -0.1, 0.02, 120  # the upward camera's sky table (_sky_table)
 _MAP_STEPS = (5, 3)  # upward camera: texel maps exact every 5th or 3rd pixel (odd: _roi_maps)
@@ -455,22 +459,17 @@ def _sea_textures(rng: np.random.Generator, world: World, sea: SeaState):
         colour *= (1.0 + 0.02 * sea.state * _spectral_field(rng, n, _COLOUR_TEXEL_M, swell))[
             ..., None
         ]
-    foam = np.zeros((n, n), np.float32)
+    foam = np.zeros((n, n), np.float32)  # lasting foam, in the colour layer
+    caps = None
     cover = sea.whitecap_fraction
     if cover > 0:
-        # Whitecaps: compact patches, longer across the wind than along it.
-        along = wave_dir
-        across = np.array([-wave_dir[1], wave_dir[0]])
-
-        def caps(kx, ky):
-            ka = kx * along[0] + ky * along[1]
-            kc = kx * across[0] + ky * across[1]
-            return np.exp(-((ka * 0.45) ** 2) - (kc * 0.9) ** 2)
-
-        field = _spectral_field(rng, n, _COLOUR_TEXEL_M, caps)
-        thr = np.quantile(field, 1 - cover)
-        foam = np.clip((field - thr) / 0.25, 0, 1)
+        # Whitecaps live seconds (Callaghan et al. 2012: foam decays in ~2-10 s): this one
+        # is the first of the transient layers (SceneAppearance.whitecaps); its draw from
+        # ``rng`` keeps the order of the draws that follow.
+        caps = _whitecap_layer(rng, n, wave_dir, cover / (_WHITECAP_LAYERS * _WHITECAP_MEAN_LIFE))
         if sea.state >= 4:  # streaks of residual foam along the wind
+            along = wave_dir
+            across = np.array([-wave_dir[1], wave_dir[0]])
 
             def streaks(kx, ky):
                 ka = kx * along[0] + ky * along[1]
@@ -479,12 +478,37 @@ def _sea_textures(rng: np.random.Generator, world: World, sea: SeaState):
 
             s = _spectral_field(rng, n, _COLOUR_TEXEL_M, streaks)
             foam = np.maximum(foam, 0.35 * np.clip((s - 1.6) / 0.8, 0, 1))
-    white = _rgb_to_bgr((235, 240, 240))
-    colour = colour * (1 - foam[..., None]) + white[None, None, :] * foam[..., None]
+    colour = colour * (1 - foam[..., None]) + _FOAM_BGR[None, None, :] * foam[..., None]
     bgra = np.empty((n, n, 4), np.uint8)
     bgra[..., :3] = np.clip(colour + 0.5, 0, 255).astype(np.uint8)
     bgra[..., 3] = 255
-    return detail, bgra
+    return detail, bgra, caps
+
+
+def _whitecap_layer(rng: np.random.Generator, n: int, wave_dir: np.ndarray, cover: float):
+    """Whitecaps as coverage (uint8, 255 = foam) over a fraction ``cover`` of the tile:
+    compact patches, longer across the wind than along it."""
+    along = wave_dir
+    across = np.array([-wave_dir[1], wave_dir[0]])
+
+    def caps(kx, ky):
+        ka = kx * along[0] + ky * along[1]
+        kc = kx * across[0] + ky * across[1]
+        return np.exp(-((ka * 0.45) ** 2) - (kc * 0.9) ** 2)
+
+    field = _spectral_field(rng, n, _COLOUR_TEXEL_M, caps)
+    thr = np.quantile(field, 1 - min(cover, 0.5))
+    return np.clip((field - thr) / 0.25 * 255 + 0.5, 0, 255).astype(np.uint8)
+
+
+def _whitecap_life(phase: float) -> float:
+    """A whitecap's brightness over its life (``phase`` in [0, 1) of _WHITECAP_PERIOD_S): it
+    breaks in a tenth of the period, then its foam fades out over the next 0.6."""
+    if phase < 0.1:
+        return phase / 0.1
+    if phase < 0.7:
+        return (1.0 - (phase - 0.1) / 0.6) ** 2
+    return 0.0
 
 
 def _grass_textures(rng: np.random.Generator, world: World):
@@ -731,10 +755,23 @@ class SceneAppearance:
         rng = np.random.default_rng([world.appearance_seed, 0])
         scenario = world.scenario
         self.is_sea = world.is_sea
+        #: transient whitecap layers (coverage mips), or empty: see DownCameraRenderer._whitecaps
+        self.whitecaps: list[_Mip] = []
+        self._whitecap_seed = world.appearance_seed
+        self._whitecap_offsets: dict[tuple[int, int], tuple[float, float]] = {}
         if world.is_sea:
             sea = world.sea
             assert sea is not None
-            self.detail_tile, colour = _sea_textures(rng, world, sea)
+            self.detail_tile, colour, caps = _sea_textures(rng, world, sea)
+            if caps is not None:  # transient layers, each breaking anew every period
+                layers = [caps]
+                for k in range(1, _WHITECAP_LAYERS):
+                    more = np.random.default_rng([world.appearance_seed, 3, k])
+                    wd = world.wave_direction_rad
+                    wave_dir = np.array([math.cos(wd), math.sin(wd)])
+                    cover = sea.whitecap_fraction / (_WHITECAP_LAYERS * _WHITECAP_MEAN_LIFE)
+                    layers.append(_whitecap_layer(more, _TILE, wave_dir, cover))
+                self.whitecaps = [_Mip(f, 1 / _COLOUR_TEXEL_M, levels=6) for f in layers]
             wd = world.wave_direction_rad
             lam = _detail_wavelength(sea)
             c = math.sqrt(9.81 * lam / (2 * math.pi)) if sea.state > 0 else 0.2
@@ -800,6 +837,20 @@ class SceneAppearance:
         )
         sigma = (0.25, 0.7, 1.0, 1.0, 1.0, 1.0)[world.sea.state] if world.is_sea else 0.0
         self.sparkle_lut = np.clip(64.0 * np.exp(sigma * z - sigma**2 / 2), 0, 255).astype(np.uint8)
+
+
+def _whitecap_offset(app: SceneAppearance, layer: int, cycle: int) -> tuple[float, float]:
+    """Where whitecap ``layer`` breaks in its ``cycle``: a shift (m) of its tile, drawn from
+    the world's appearance seed (the same for every renderer and run)."""
+    key = (layer, cycle)
+    hit = app._whitecap_offsets.get(key)
+    if hit is None:
+        if len(app._whitecap_offsets) > 256:
+            app._whitecap_offsets.clear()
+        rng = np.random.default_rng([app._whitecap_seed, 4, layer, cycle & 0xFFFFFFFF])
+        period = _TILE * _COLOUR_TEXEL_M
+        hit = app._whitecap_offsets[key] = tuple(rng.uniform(0.0, period, 2).tolist())
+    return hit
 
 
 def scene_appearance(world: World) -> SceneAppearance:
@@ -973,6 +1024,38 @@ class DownCameraRenderer:
             )
         return hit
 
+    def _whitecaps(self, colour: np.ndarray, t: float, px_m: float, ground_h, exposure: float):
+        """Blend the transient whitecaps into the half-resolution ``colour`` (in place): each
+        layer breaks every _WHITECAP_PERIOD_S at a new place (its tile shifted), out of step
+        with the others, and drifts with the surface."""
+        app, buf = self.appearance, self._scratch
+        hw, hh = self._half
+        cvx, cvy = app.colour_velocity.tolist()
+        cover = None
+        for k, mip in enumerate(app.whitecaps):
+            life = t / _WHITECAP_PERIOD_S + k / len(app.whitecaps)
+            cycle = math.floor(life)
+            level = _whitecap_life(life - cycle)
+            if level < 0.01:
+                continue
+            ox, oy = _whitecap_offset(app, k, cycle)
+            layer = self._texture(
+                mip, 2 * px_m, ground_h, cvx * t + ox, cvy * t + oy, self._half,
+                buf.get(f"w{k}", (hh, hw)),
+            )  # fmt: skip
+            if cover is None:
+                cover = cv2.convertScaleAbs(layer, dst=buf.get("wc", (hh, hw)), alpha=level)
+            else:
+                cv2.addWeighted(cover, 1.0, layer, level, 0.0, dst=cover)
+        if cover is None or not cv2.countNonZero(cover):
+            return
+        # colour = colour (1 - cover) + foam cover
+        foam = cv2.cvtColor(cover, cv2.COLOR_GRAY2BGR, dst=buf.get("w3", (hh, hw, 3)))
+        lit = cv2.multiply(foam, tuple((_FOAM_BGR * exposure).tolist()), scale=1 / 255)
+        cv2.bitwise_not(foam, dst=foam)
+        cv2.multiply(colour, foam, dst=colour, scale=1 / 255)
+        cv2.add(colour, lit, dst=colour)
+
     def _glint(self, yaw_rad: float, exposure: float):
         """The mean glint at half resolution (uint8, DN / 2) and the region where it shows,
         or None. It depends only on the yaw (the camera is nadir): computed per 0.25 deg of
@@ -1083,6 +1166,8 @@ class DownCameraRenderer:
         colour = cv2.cvtColor(colour, cv2.COLOR_BGRA2BGR, dst=buf.get("h3", (hh, hw, 3)))
         if exposure != 1.0:
             cv2.convertScaleAbs(colour, dst=colour, alpha=exposure)
+        if app.whitecaps:
+            self._whitecaps(colour, t, px_m, ground_h, exposure)
         # The bodies in view, and their shadows on the surface (at half resolution: soft).
         helipad = world.helipad_pose(t)
         visible = []
