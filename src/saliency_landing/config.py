@@ -472,6 +472,11 @@ class MissionParams:
     #: a view confirms an object only if the facet mirroring the sun into the camera from it
     #: is tilted at least this much (out of the glint); needs the plan's sun position
     glint_tilt_deg: float = 18.0
+    #: learn the glint's radius from the frames (mission.glint), glint_tilt_deg until then
+    glint_learn: bool = True
+    glint_min_frames: int = 100  #: frames at the search altitude before the learned radius counts
+    glint_excess_dn: float = 5.0  #: mean brightness above the background that marks the glint
+    glint_margin_deg: float = 2.0  #: added to the learned radius
     #: a view cut by the image border confirms only an object at least this like the recalled box
     border_min_box_similarity: float = 0.5
     border_margin_px: int = 0
@@ -486,6 +491,9 @@ class MissionParams:
     soft_reject_memory_s: float = 120.0
     gone_after_s: float = 3.0
     en_route_detection: bool = True
+    #: the heading held after takeoff: the takeoff heading, or the nearest of the grid's axes
+    #: (north, east, south, west), so the footprint's sides run along the cells'
+    search_yaw: Literal["takeoff", "grid"] = "takeoff"
 
     def __post_init__(self):
         for name in ("a_h", "a_m", "a_l", "prep_altitude_m", "touchdown_altitude_m"):
@@ -518,6 +526,14 @@ class MissionParams:
             0 <= self.glint_tilt_deg <= 90,
             "glint_tilt_deg",
             self.glint_tilt_deg,
+            "must be in [0, 90]",
+        )
+        check(self.glint_min_frames >= 1, "glint_min_frames", self.glint_min_frames, "must be >= 1")
+        check_positive("glint_excess_dn", self.glint_excess_dn)
+        check(
+            0 <= self.glint_margin_deg <= 90,
+            "glint_margin_deg",
+            self.glint_margin_deg,
             "must be in [0, 90]",
         )
         check(

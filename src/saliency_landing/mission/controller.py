@@ -36,6 +36,7 @@ from ..perception.saliency import SaliencyMaps, SaliencyModel
 from ..perception.tracking import SaliencyTracker, TrackResult
 from ..search.patterns import make_search
 from .candidates import Candidate, CandidateBook
+from .glint import GlintZone
 from .messages import (
     AssistRequest,
     AutopilotCommand,
@@ -64,6 +65,10 @@ class Phase(enum.Enum):
 
 
 TERMINAL_PHASES = frozenset({Phase.LANDED, Phase.ABORT})
+#: phases at the search altitude whose frames teach the glint's radius (GlintZone)
+_GLINT_LEARN_PHASES = frozenset(
+    {Phase.TRANSIT, Phase.TASK, Phase.RETURN, Phase.GLOBAL_SEARCH, Phase.LOCAL_SEARCH}
+)
 
 
 @dataclass(frozen=True)
@@ -244,6 +249,14 @@ class MissionController:
             reject_radius_m=mp.reject_radius_m,
             reject_memory_s=mp.reject_memory_s,
         )
+        self.glint = GlintZone(
+            camera,
+            plan.sun_enu,
+            default_deg=mp.glint_tilt_deg,
+            margin_deg=mp.glint_margin_deg,
+            excess_dn=mp.glint_excess_dn,
+            min_frames=mp.glint_min_frames,
+        )
         self._last_objects: list[tuple[np.ndarray, SalientObject]] = []
         self._current: Candidate | None = None
         self._vantage_enu: np.ndarray | None = None
@@ -292,6 +305,19 @@ class MissionController:
         self.search.step(min(dt, 0.5 * self.params.search.tau_s), uav_enu_m=pos[:2])
         if frame is not None:
             self.frames_processed += 1
+            if (
+                self.params.mission.glint_learn
+                and self.phase in _GLINT_LEARN_PHASES
+                and pos[2] - self.pad_z0 >= 0.9 * self.params.mission.a_h
+            ):
+                self.glint.add(frame, float(state.yaw_rad))
+                if self.glint.frames == self.glint.min_frames and self.glint.learned:
+                    self._event(
+                        time_s,
+                        "glint",
+                        radius_deg=round(self.glint.radius_deg, 1),
+                        frames=self.glint.frames,
+                    )
         self._check_budget(time_s, state)
         handler = getattr(self, f"_do_{self.phase.value}")
         command = handler(time_s, state, frame, debug)
@@ -454,6 +480,9 @@ class MissionController:
             if box is not None:
                 debug.learned = self.memory.observe(maps, box, a)
         if a >= mp.a_h - 0.3:
+            if mp.search_yaw == "grid":  # turn the footprint's sides along the cells'
+                quarter = math.pi / 2
+                self.yaw_rad = math.remainder(round(self.yaw_rad / quarter) * quarter, 2 * math.pi)
             self._go(
                 t,
                 Phase.TRANSIT,
@@ -552,7 +581,7 @@ class MissionController:
             whole = x > 0 and y > 0 and x + bw < self.camera.width and y + bh < self.camera.height
             clear = (
                 whole or obj.box_similarity >= mp.border_min_box_similarity
-            ) and self._glint_tilt_deg(state, enu) >= mp.glint_tilt_deg
+            ) and self._glint_tilt_deg(state, enu) >= self.glint.radius_deg
             track = self.book.observe(
                 t,
                 enu,
@@ -618,25 +647,11 @@ class MissionController:
         return out
 
     def _glint_tilt_deg(self, state: VehicleState, enu_m) -> float:
-        """Tilt of the wave facet that would mirror the sun into the camera from ``enu_m``.
-
-        Sun glint comes from facets tilted by about the sea's slope spread (Cox & Munk: a
-        10-20 degree standard deviation at 2-10 m/s of wind); a point that needs a steeper
-        facet is out of the glint. 90 when the sun is unknown (no glint to avoid).
-        """
-        sun = self.plan.sun_enu
-        if sun is None:
-            return 90.0
-        p = np.asarray(enu_m, dtype=np.float64)
-        to_camera = np.array(
-            [
-                float(state.position_enu_m[0]) - p[0],
-                float(state.position_enu_m[1]) - p[1],
-                max(0.5, float(state.position_enu_m[2]) - float(self.pad_z0 or 0.0)),
-            ]
-        )
-        normal = to_camera / np.linalg.norm(to_camera) + sun
-        return math.degrees(math.acos(min(1.0, normal[2] / np.linalg.norm(normal))))
+        """Tilt of the wave facet that would mirror the sun into the camera from ``enu_m``
+        (:mod:`.glint`); 90 when the sun is unknown (no glint to avoid)."""
+        pos = state.position_enu_m
+        camera = (float(pos[0]), float(pos[1]), float(pos[2]) - float(self.pad_z0 or 0.0))
+        return self.glint.tilt_deg(camera, enu_m)
 
     def _well_in_view(self, state: VehicleState, enu_m):
         """Whether surface points ``enu_m`` (2,) or (N, 2) project at least a tenth of the
