@@ -1949,7 +1949,7 @@ class UpCameraRenderer:
                 np.abs(d2y, out=d2y)
                 np.maximum(mid, d2x, out=mid)
                 np.maximum(mid, d2y, out=mid)
-                mid = mid.max(axis=2)[inside]
+                mid = np.maximum(mid[..., 0], mid[..., 1])[inside]  # (max over axis 2: 5x slower)
                 err = float(mid.max()) / 8 if mid.size else 0.0
                 if err > _MAP_TOL:
                     continue
