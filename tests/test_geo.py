@@ -206,13 +206,13 @@ def test_cell_size_from_the_camera_footprint():
     camera = downward_camera()
     w, h = camera.footprint_m(30.0)
     assert (w, h) == pytest.approx((33.0, 24.7), abs=0.2)  # the paper's 33 m x 25 m
-    assert cell_size_from_camera(camera, 30.0) == 30.0
-    # Generally: the nearest multiple of 5 m to the side of the footprint's area.
+    assert cell_size_from_camera(camera, 30.0) == 25.0  # the footprint's short side
+    # Generally: the nearest multiple of 5 m to the footprint's short side.
     for altitude in (10.0, 20.0, 45.0, 60.0, 100.0):
-        side = math.sqrt(math.prod(camera.footprint_m(altitude)))
+        side = min(camera.footprint_m(altitude))
         cell = cell_size_from_camera(camera, altitude)
         assert cell % 5 == 0 and abs(cell - side) <= 2.5
-    assert grid_from_params(SearchParams()) == GridSpec(30, 30, 30.0)
+    assert grid_from_params(SearchParams()) == GridSpec(30, 30, 25.0)
     assert grid_from_params(SearchParams(grid_n=8, grid_m=6, cell_m=12.5)) == GridSpec(8, 6, 12.5)
     assert grid_from_params(SearchParams(), altitude_m=60.0).cell_m == cell_size_from_camera(
         camera, 60.0

@@ -493,7 +493,7 @@ class MissionParams:
     en_route_detection: bool = True
     #: the heading held after takeoff: the takeoff heading, or the nearest of the grid's axes
     #: (north, east, south, west), so the footprint's sides run along the cells'
-    search_yaw: Literal["takeoff", "grid"] = "takeoff"
+    search_yaw: Literal["takeoff", "grid"] = "grid"
 
     def __post_init__(self):
         for name in ("a_h", "a_m", "a_l", "prep_altitude_m", "touchdown_altitude_m"):

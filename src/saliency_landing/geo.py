@@ -147,12 +147,15 @@ class LocalFrame:
 def cell_size_from_camera(camera: PinholeCamera, altitude_m: float) -> float:
     """Cell side (metres) from the nadir camera's footprint at the search altitude.
 
-    The paper's cells (900 m^2) are "about the footprint" (33 m x 25 m at 30 m): the cell
-    side is the side of a square of the footprint's area, sqrt(w h), rounded to the
-    nearest 5 m (30 m for the paper's camera at a_h = 30 m), and never below 5 m.
+    The paper's cells (900 m^2) are "about the footprint" (33 m x 25 m at 30 m). Cells that
+    large leave strips between vantage points that no hover sees (5 m between rows of 30 m
+    cells under a 25 m footprint), and a 3 m ASV parked in one is never wholly in view.
+    The cell side is therefore the footprint's short side, rounded to the nearest 5 m
+    (25 m for the paper's camera at a_h = 30 m), and never below 5 m; with the UAV's yaw
+    along a grid axis (``MissionParams.search_yaw``) consecutive views then touch.
     """
     w, h = camera.footprint_m(altitude_m)
-    return float(max(5.0, 5.0 * round(math.sqrt(w * h) / 5.0)))
+    return float(max(5.0, 5.0 * round(min(w, h) / 5.0)))
 
 
 @dataclass(frozen=True)
@@ -234,8 +237,8 @@ def grid_from_params(
 
     ``params.cell_m = 0`` derives the cell side from ``camera``'s footprint at the search
     altitude ``altitude_m`` (a_h, metres) with :func:`cell_size_from_camera`; the default
-    camera is :func:`~saliency_landing.camera.downward_camera`, which gives the paper's
-    30 m cells at 30 m.
+    camera is :func:`~saliency_landing.camera.downward_camera`, which gives 25 m cells at
+    30 m.
     """
     cell_m = float(params.cell_m)
     if cell_m == 0.0:

@@ -577,7 +577,7 @@ class MissionController:
                 continue
             x, y, bw, bh = obj.box_px
             # a view cut by the border is clear only when what is left of it is helipad-sized
-            # (the 30 m cells leave strips that every vantage point sees at its border)
+            # (a hull between two vantage points is cut by the border of both)
             whole = x > 0 and y > 0 and x + bw < self.camera.width and y + bh < self.camera.height
             clear = (
                 whole or obj.box_similarity >= mp.border_min_box_similarity
