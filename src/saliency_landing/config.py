@@ -491,6 +491,8 @@ class MissionParams:
     soft_reject_memory_s: float = 120.0
     gone_after_s: float = 3.0
     en_route_detection: bool = True
+    #: on the return, look for objects within this distance of the last known position
+    return_look_m: float = 90.0
     #: the heading held after takeoff: the takeoff heading, or the nearest of the grid's axes
     #: (north, east, south, west), so the footprint's sides run along the cells'
     search_yaw: Literal["takeoff", "grid"] = "grid"
@@ -544,6 +546,7 @@ class MissionParams:
         )
         check(self.border_margin_px >= 0, "border_margin_px", self.border_margin_px, "must be >= 0")
         check_positive("acquire_radius_m", self.acquire_radius_m)
+        check_nonnegative("return_look_m", self.return_look_m)
         check_positive("phase_timeout_s", self.phase_timeout_s)
         check(
             self.early_reject_frames >= 0,

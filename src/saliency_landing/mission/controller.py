@@ -516,7 +516,7 @@ class MissionController:
         mp = self.params.mission
         dest = self.last_known_enu
         dist = float(np.hypot(*(dest - state.position_enu_m[:2])))
-        look = mp.en_route_detection and dist < 3 * self.grid.cell_m
+        look = mp.en_route_detection and dist < mp.return_look_m
         if frame is not None and look:
             self._look_for_objects(t, state, frame, debug, source="en-route")
         if dist < 2.5:
