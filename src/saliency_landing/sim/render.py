@@ -68,7 +68,8 @@ _SPRITE_PPM = 256.0  # deck sprites: texels per metre at the finest level
 _MAX_TEXELS_PER_PX = 1.25  # mip-map choice: at most this many texels per pixel
 _WHITECAP_PERIOD_S = 10.0  # whitecaps: each layer breaks anew, elsewhere, this often
 _WHITECAP_LAYERS = 2  # ... in this many layers, their lives evenly out of step
-_WHITECAP_MEAN_LIFE = 0.25  # mean of _whitecap_life over a period (the cover's time average)
+_WHITECAP_MEAN_LIFE = 0.25
+_WHITECAP_BLOCK = 32  # texels a side of the blocks whose foam is looked up before a warp  # mean of _whitecap_life over a period (the cover's time average)
 _FOAM_BGR = np.array([240.0, 240.0, 235.0])  # RGB (235, 240, 240)
 _NOISE_EXTRA = 0.25  # the noise tile is this much larger than a frame (random windows)
 _SKY_Z0, _SKY_DZ, _SKY_NU = -0.1, 0.02, 120  # the upward camera's sky table (_sky_table)
@@ -757,6 +758,7 @@ class SceneAppearance:
         self.is_sea = world.is_sea
         #: transient whitecap layers (coverage mips), or empty: see DownCameraRenderer._whitecaps
         self.whitecaps: list[_Mip] = []
+        self.whitecap_blocks: list[np.ndarray] = []
         self._whitecap_seed = world.appearance_seed
         self._whitecap_offsets: dict[tuple[int, int], tuple[float, float]] = {}
         if world.is_sea:
@@ -772,6 +774,11 @@ class SceneAppearance:
                     cover = sea.whitecap_fraction / (_WHITECAP_LAYERS * _WHITECAP_MEAN_LIFE)
                     layers.append(_whitecap_layer(more, _TILE, wave_dir, cover))
                 self.whitecaps = [_Mip(f, 1 / _COLOUR_TEXEL_M, levels=6) for f in layers]
+                b = _WHITECAP_BLOCK
+                #: per layer, which blocks of b x b texels hold foam (views without skip it)
+                self.whitecap_blocks = [
+                    f.reshape(_TILE // b, b, _TILE // b, b).max(axis=(1, 3)) > 0 for f in layers
+                ]
             wd = world.wave_direction_rad
             lam = _detail_wavelength(sea)
             c = math.sqrt(9.81 * lam / (2 * math.pi)) if sea.state > 0 else 0.2
@@ -1027,11 +1034,11 @@ class DownCameraRenderer:
     def _whitecaps(self, colour: np.ndarray, t: float, px_m: float, ground_h, exposure: float):
         """Blend the transient whitecaps into the half-resolution ``colour`` (in place): each
         layer breaks every _WHITECAP_PERIOD_S at a new place (its tile shifted), out of step
-        with the others, and drifts with the surface."""
+        with the others, and drifts with the surface. Only the region of the view under the
+        layers' foam blocks is warped and blended."""
         app, buf = self.appearance, self._scratch
-        hw, hh = self._half
         cvx, cvy = app.colour_velocity.tolist()
-        cover = None
+        live, box = [], None
         for k, mip in enumerate(app.whitecaps):
             life = t / _WHITECAP_PERIOD_S + k / len(app.whitecaps)
             cycle = math.floor(life)
@@ -1039,22 +1046,93 @@ class DownCameraRenderer:
             if level < 0.01:
                 continue
             ox, oy = _whitecap_offset(app, k, cycle)
-            layer = self._texture(
-                mip, 2 * px_m, ground_h, cvx * t + ox, cvy * t + oy, self._half,
-                buf.get(f"w{k}", (hh, hw)),
+            shift = (cvx * t + ox, cvy * t + oy)
+            region = self._foam_region(app.whitecap_blocks[k], ground_h, *shift)
+            if region is None:
+                continue
+            live.append((mip, level, shift))
+            box = region if box is None else (
+                min(box[0], region[0]), min(box[1], region[1]),
+                max(box[2], region[2]), max(box[3], region[3]),
             )  # fmt: skip
+        if box is None:
+            return
+        # The layers at quarter resolution (foam patches are metres across), over the box
+        # rounded out to even half pixels; quarter pixel j sits at half pixel 2 j + 0.5,
+        # where cv2.resize by 2 puts it.
+        x0, y0 = box[0] // 2 * 2, box[1] // 2 * 2
+        wq, hq = (box[2] - x0 + 1) // 2, (box[3] - y0 + 1) // 2
+        (g00, g01, g02), (g10, g11, g12) = ground_h
+        ox, oy = x0 + 0.5, y0 + 0.5
+        ground_q = (
+            (2 * g00, 2 * g01, g00 * ox + g01 * oy + g02),
+            (2 * g10, 2 * g11, g10 * ox + g11 * oy + g12),
+        )
+        cover = None
+        for k, (mip, level, (sx, sy)) in enumerate(live):
+            layer = self._texture(
+                mip, 4 * px_m, ground_q, sx, sy, (wq, hq), buf.get(f"w{k}", (hq, wq))
+            )
             if cover is None:
-                cover = cv2.convertScaleAbs(layer, dst=buf.get("wc", (hh, hw)), alpha=level)
+                cover = cv2.convertScaleAbs(layer, dst=buf.get("wq", (hq, wq)), alpha=level)
             else:
                 cv2.addWeighted(cover, 1.0, layer, level, 0.0, dst=cover)
-        if cover is None or not cv2.countNonZero(cover):
+        if not cv2.countNonZero(cover):
             return
+        hw, hh = self._half
+        w, h = min(2 * wq, hw - x0), min(2 * hq, hh - y0)
+        cover = cv2.resize(cover, (2 * wq, 2 * hq), dst=buf.get("wc", (2 * hq, 2 * wq)),
+                           interpolation=cv2.INTER_LINEAR)[:h, :w]  # fmt: skip
+        x, y, w, h = cv2.boundingRect(cover)  # tighter still: where the foam is
+        if w == 0:
+            return
+        cover = cover[y : y + h, x : x + w]
+        roi = colour[y0 + y : y0 + y + h, x0 + x : x0 + x + w]
         # colour = colour (1 - cover) + foam cover
-        foam = cv2.cvtColor(cover, cv2.COLOR_GRAY2BGR, dst=buf.get("w3", (hh, hw, 3)))
+        foam = cv2.cvtColor(cover, cv2.COLOR_GRAY2BGR, dst=buf.get("w3", (h, w, 3)))
         lit = cv2.multiply(foam, tuple((_FOAM_BGR * exposure).tolist()), scale=1 / 255)
         cv2.bitwise_not(foam, dst=foam)
-        cv2.multiply(colour, foam, dst=colour, scale=1 / 255)
-        cv2.add(colour, lit, dst=colour)
+        cv2.multiply(roi, foam, dst=roi, scale=1 / 255)
+        cv2.add(roi, lit, dst=roi)
+
+    def _foam_region(self, blocks: np.ndarray, ground_h, sx: float, sy: float):
+        """The half-resolution region (x0, y0, x1, y1) under the foam blocks of a whitecap
+        layer (its tile shifted by (sx, sy) metres) in the view whose pixel -> ENU affine is
+        ``ground_h``, or None when no foam block meets the view."""
+        (g00, g01, g02), (g10, g11, g12) = ground_h
+        hw, hh = self._half
+        tpm = 1.0 / _COLOUR_TEXEL_M
+        # pixel (u, v) -> texel (col, row) = A (u, v) + c, as _texture maps it
+        a00, a01, a10, a11 = tpm * g00, tpm * g01, -tpm * g10, -tpm * g11
+        c0, r0 = (g02 - sx) * tpm - 0.5, -(g12 - sy) * tpm - 0.5
+        corners = ((0, 0), (hw, 0), (0, hh), (hw, hh))
+        cols = [a00 * u + a01 * v + c0 for u, v in corners]
+        rows = [a10 * u + a11 * v + r0 for u, v in corners]
+        b, n = _WHITECAP_BLOCK, blocks.shape[0]
+        # blocks touched, one more each side (the bilinear footprint), unwrapped
+        bc0, bc1 = math.floor(min(cols) / b) - 1, math.floor(max(cols) / b) + 1
+        br0, br1 = math.floor(min(rows) / b) - 1, math.floor(max(rows) / b) + 1
+        if bc1 - bc0 + 1 >= n or br1 - br0 + 1 >= n:
+            return (0, 0, hw, hh)
+        ci = np.arange(bc0, bc1 + 1)
+        ri = np.arange(br0, br1 + 1)
+        rr, cc = np.nonzero(blocks[np.ix_(ri % n, ci % n)])
+        if not len(rr):
+            return None
+        # the occupied blocks' texel box, back to pixels (its corners, inverse affine)
+        tc0, tc1 = ci[cc.min()] * b - 1.0, (ci[cc.max()] + 1) * b + 1.0
+        tr0, tr1 = ri[rr.min()] * b - 1.0, (ri[rr.max()] + 1) * b + 1.0
+        det = a00 * a11 - a01 * a10
+        us, vs = [], []
+        for col, row in ((tc0, tr0), (tc1, tr0), (tc0, tr1), (tc1, tr1)):
+            dc, dr = col - c0, row - r0
+            us.append((a11 * dc - a01 * dr) / det)
+            vs.append((-a10 * dc + a00 * dr) / det)
+        x0, x1 = max(0, math.floor(min(us)) - 1), min(hw, math.ceil(max(us)) + 2)
+        y0, y1 = max(0, math.floor(min(vs)) - 1), min(hh, math.ceil(max(vs)) + 2)
+        if x1 <= x0 or y1 <= y0:
+            return None
+        return (x0, y0, x1, y1)
 
     def _glint(self, yaw_rad: float, exposure: float):
         """The mean glint at half resolution (uint8, DN / 2) and the region where it shows,
