@@ -469,6 +469,10 @@ class MissionParams:
     confirm_spread_ratio: float = 0.5
     confirm_min_persistence: float = 0.5
     confirm_min_observations: int = 3
+    #: a track seen in this many frames, clear or not, with persistence >= 0.9 confirms
+    #: without clear views (0: off; an experiment for sea state 3, where the glint's
+    #: radius covers the nadir and hovers see nothing clear near the frame's centre)
+    confirm_strong_observations: int = 0
     #: a view confirms an object only if the facet mirroring the sun into the camera from it
     #: is tilted at least this much (out of the glint); needs the plan's sun position
     glint_tilt_deg: float = 18.0
@@ -529,6 +533,12 @@ class MissionParams:
             "glint_tilt_deg",
             self.glint_tilt_deg,
             "must be in [0, 90]",
+        )
+        check(
+            self.confirm_strong_observations >= 0,
+            "confirm_strong_observations",
+            self.confirm_strong_observations,
+            "must be >= 0",
         )
         check(self.glint_min_frames >= 1, "glint_min_frames", self.glint_min_frames, "must be >= 1")
         check_positive("glint_excess_dn", self.glint_excess_dn)

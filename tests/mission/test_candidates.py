@@ -109,3 +109,24 @@ def test_a_track_seen_well_from_one_place_waits_for_a_later_baseline():
     assert len(book.queue(203.0)) == 1
     book.expire(900.0)
     assert book.tracks  # confirmed tracks stay
+
+
+def test_a_strong_track_confirms_without_clear_views_only_when_asked_and_persistent():
+    def seen(book, frames, every=1):
+        for k in range(frames):
+            book.new_frame()
+            if k % every == 0:
+                book.observe(0.1 * k, (10.0, 0.0), 0.6, (0.5 * k, 0.0), "site", clear=False)
+            book.mark_in_view(lambda enu: np.ones(len(enu), bool))
+
+    off = CandidateBook(min_observations=3, min_baseline_m=4.0)
+    seen(off, 40)
+    assert off.queue(4.0) == []  # the default: no clear view, no candidate
+    strong = CandidateBook(min_observations=3, min_baseline_m=4.0, strong_observations=30)
+    seen(strong, 29)
+    assert strong.queue(3.0) == []  # not yet enough frames
+    seen(strong, 2)
+    assert len(strong.queue(3.2)) == 1
+    flicker = CandidateBook(min_observations=3, min_baseline_m=4.0, strong_observations=30)
+    seen(flicker, 120, every=2)  # 60 frames, but in only half of those with it in view
+    assert flicker.queue(12.0) == []

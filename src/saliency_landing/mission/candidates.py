@@ -109,6 +109,8 @@ class CandidateBook:
         reject_memory_s: float = 600.0,
         min_persistence: float = 0.0,
         track_memory_s: float = 600.0,
+        strong_observations: int = 0,
+        strong_persistence: float = 0.9,
     ):
         for name, v in (
             ("merge_radius_m", merge_radius_m),
@@ -134,6 +136,14 @@ class CandidateBook:
         if not (math.isfinite(track_memory_s) and track_memory_s >= 0):
             raise ValueError(f"track_memory_s must be a finite number >= 0, got {track_memory_s!r}")
         self.track_memory_s = float(track_memory_s)
+        if strong_observations < 0:
+            raise ValueError(f"strong_observations must be >= 0, got {strong_observations!r}")
+        if not (0.0 <= strong_persistence <= 1.0):
+            raise ValueError(f"strong_persistence must be in [0, 1], got {strong_persistence!r}")
+        #: a track seen in this many frames (clear or not) with at least strong_persistence
+        #: needs no clear view (0: off)
+        self.strong_observations = int(strong_observations)
+        self.strong_persistence = float(strong_persistence)
         self.tracks: list[ObjectTrack] = []
         #: (position, time, memory): a rejection holds for its own memory
         self.rejected: list[tuple[np.ndarray, float, float]] = []
@@ -236,8 +246,12 @@ class CandidateBook:
         ]
 
     def confirmed(self, track: ObjectTrack) -> bool:
+        strong = (
+            0 < self.strong_observations <= track.observations
+            and track.persistence >= self.strong_persistence
+        )
         return (
-            track.clear_observations >= self.min_observations
+            (track.clear_observations >= self.min_observations or strong)
             and track.baseline_m >= self.min_baseline_m
             and track.spread_m <= self.max_spread_ratio * track.uav_spread_m
             and track.persistence >= self.min_persistence

@@ -246,6 +246,7 @@ class MissionController:
             max_spread_ratio=mp.confirm_spread_ratio,
             min_persistence=mp.confirm_min_persistence,
             min_observations=mp.confirm_min_observations,
+            strong_observations=mp.confirm_strong_observations,
             reject_radius_m=mp.reject_radius_m,
             reject_memory_s=mp.reject_memory_s,
         )
