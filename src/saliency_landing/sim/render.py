@@ -68,8 +68,8 @@ _SPRITE_PPM = 256.0  # deck sprites: texels per metre at the finest level
 _MAX_TEXELS_PER_PX = 1.25  # mip-map choice: at most this many texels per pixel
 _WHITECAP_PERIOD_S = 10.0  # whitecaps: each layer breaks anew, elsewhere, this often
 _WHITECAP_LAYERS = 2  # ... in this many layers, their lives evenly out of step
-_WHITECAP_MEAN_LIFE = 0.25
-_WHITECAP_BLOCK = 32  # texels a side of the blocks whose foam is looked up before a warp  # mean of _whitecap_life over a period (the cover's time average)
+_WHITECAP_MEAN_LIFE = 0.25  # mean of _whitecap_life over a period (the cover's time average)
+_WHITECAP_BLOCK = 32  # texels a side of the blocks whose foam is looked up before a warp
 _FOAM_BGR = np.array([240.0, 240.0, 235.0])  # RGB (235, 240, 240)
 _NOISE_EXTRA = 0.25  # the noise tile is this much larger than a frame (random windows)
 _SKY_Z0, _SKY_DZ, _SKY_NU = -0.1, 0.02, 120  # the upward camera's sky table (_sky_table)
@@ -767,11 +767,11 @@ class SceneAppearance:
             self.detail_tile, colour, caps = _sea_textures(rng, world, sea)
             if caps is not None:  # transient layers, each breaking anew every period
                 layers = [caps]
+                wd = world.wave_direction_rad
+                wave_dir = np.array([math.cos(wd), math.sin(wd)])
+                cover = sea.whitecap_fraction / (_WHITECAP_LAYERS * _WHITECAP_MEAN_LIFE)
                 for k in range(1, _WHITECAP_LAYERS):
                     more = np.random.default_rng([world.appearance_seed, 3, k])
-                    wd = world.wave_direction_rad
-                    wave_dir = np.array([math.cos(wd), math.sin(wd)])
-                    cover = sea.whitecap_fraction / (_WHITECAP_LAYERS * _WHITECAP_MEAN_LIFE)
                     layers.append(_whitecap_layer(more, _TILE, wave_dir, cover))
                 self.whitecaps = [_Mip(f, 1 / _COLOUR_TEXEL_M, levels=6) for f in layers]
                 b = _WHITECAP_BLOCK
