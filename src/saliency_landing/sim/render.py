@@ -469,14 +469,7 @@ def _sea_textures(rng: np.random.Generator, world: World, sea: SeaState):
         # ``rng`` keeps the order of the draws that follow.
         caps = _whitecap_layer(rng, n, wave_dir, cover / (_WHITECAP_LAYERS * _WHITECAP_MEAN_LIFE))
         if sea.state >= 4:  # streaks of residual foam along the wind
-            along = wave_dir
-            across = np.array([-wave_dir[1], wave_dir[0]])
-
-            def streaks(kx, ky):
-                ka = kx * along[0] + ky * along[1]
-                kc = kx * across[0] + ky * across[1]
-                return np.exp(-((ka * 3.0) ** 2) - (kc * 0.25) ** 2)
-
+            streaks = _wind_aligned(wave_dir, 3.0, 0.25)
             s = _spectral_field(rng, n, _COLOUR_TEXEL_M, streaks)
             foam = np.maximum(foam, 0.35 * np.clip((s - 1.6) / 0.8, 0, 1))
     colour = colour * (1 - foam[..., None]) + _FOAM_BGR[None, None, :] * foam[..., None]
@@ -486,18 +479,24 @@ def _sea_textures(rng: np.random.Generator, world: World, sea: SeaState):
     return detail, bgra, caps
 
 
-def _whitecap_layer(rng: np.random.Generator, n: int, wave_dir: np.ndarray, cover: float):
-    """Whitecaps as coverage (uint8, 255 = foam) over a fraction ``cover`` of the tile:
-    compact patches, longer across the wind than along it."""
+def _wind_aligned(wave_dir: np.ndarray, along_m: float, across_m: float):
+    """A Gaussian spectrum exp(-(k_along a)^2 - (k_across c)^2) in the wind's axes: patches
+    about 1/a long along the wind (``wave_dir``) and 1/c across it."""
     along = wave_dir
     across = np.array([-wave_dir[1], wave_dir[0]])
 
-    def caps(kx, ky):
+    def amplitude(kx, ky):
         ka = kx * along[0] + ky * along[1]
         kc = kx * across[0] + ky * across[1]
-        return np.exp(-((ka * 0.45) ** 2) - (kc * 0.9) ** 2)
+        return np.exp(-((ka * along_m) ** 2) - (kc * across_m) ** 2)
 
-    field = _spectral_field(rng, n, _COLOUR_TEXEL_M, caps)
+    return amplitude
+
+
+def _whitecap_layer(rng: np.random.Generator, n: int, wave_dir: np.ndarray, cover: float):
+    """Whitecaps as coverage (uint8, 255 = foam) over a fraction ``cover`` of the tile:
+    compact patches, longer across the wind than along it."""
+    field = _spectral_field(rng, n, _COLOUR_TEXEL_M, _wind_aligned(wave_dir, 0.45, 0.9))
     thr = np.quantile(field, 1 - min(cover, 0.5))
     return np.clip((field - thr) / 0.25 * 255 + 0.5, 0, 255).astype(np.uint8)
 
