@@ -528,12 +528,9 @@ class MissionParams:
         check_unit("confirm_spread_ratio", self.confirm_spread_ratio)
         check_unit("confirm_min_persistence", self.confirm_min_persistence)
         check_unit("border_min_box_similarity", self.border_min_box_similarity)
-        check(
-            0 <= self.glint_tilt_deg <= 90,
-            "glint_tilt_deg",
-            self.glint_tilt_deg,
-            "must be in [0, 90]",
-        )
+        for name in ("glint_tilt_deg", "glint_margin_deg"):
+            value = getattr(self, name)
+            check(0 <= value <= 90, name, value, "must be in [0, 90]")
         check(
             self.confirm_strong_observations >= 0,
             "confirm_strong_observations",
@@ -542,12 +539,6 @@ class MissionParams:
         )
         check(self.glint_min_frames >= 1, "glint_min_frames", self.glint_min_frames, "must be >= 1")
         check_positive("glint_excess_dn", self.glint_excess_dn)
-        check(
-            0 <= self.glint_margin_deg <= 90,
-            "glint_margin_deg",
-            self.glint_margin_deg,
-            "must be in [0, 90]",
-        )
         check(
             self.confirm_min_observations >= 1,
             "confirm_min_observations",

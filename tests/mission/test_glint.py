@@ -76,8 +76,8 @@ def test_without_sun_nothing_is_in_glint():
     zone = GlintZone(CAM, None, default_deg=18.0, min_frames=1)
     zone.add(np.full((CAM.height, CAM.width), 200, np.uint8), 0.0)
     assert not zone.learned
-    assert zone.tilt_deg((0.0, 0.0, 30.0), (0.0, 0.0)) == 90.0
-    assert not zone.in_glint((0.0, 0.0, 30.0), (0.0, 0.0))
+    assert zone.tilt_deg((0.0, 0.0, 30.0), (0.0, 0.0)) == 90.0  # above any radius
+    assert zone.radius_deg == 18.0
 
 
 def test_rendered_sea_rougher_sea_wider_glint():

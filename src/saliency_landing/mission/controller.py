@@ -312,7 +312,7 @@ class MissionController:
                 and pos[2] - self.pad_z0 >= 0.9 * self.params.mission.a_h
             ):
                 self.glint.add(frame, float(state.yaw_rad))
-                if self.glint.frames == self.glint.min_frames and self.glint.learned:
+                if self.glint.frames == self.glint.min_frames:  # just learned
                     self._event(
                         time_s,
                         "glint",

@@ -140,7 +140,3 @@ class GlintZone:
         if self.sun_enu is None:
             return 90.0
         return float(facet_tilt_deg(self.sun_enu, point_enu, camera_enu)[0])
-
-    def in_glint(self, camera_enu, point_enu) -> bool:
-        """Whether a view of ``point_enu`` from ``camera_enu`` is inside the glint."""
-        return self.tilt_deg(camera_enu, point_enu) < self.radius_deg
