@@ -199,6 +199,24 @@ def test_motion_blur_along_the_image_velocity(calm):
     np.testing.assert_array_equal(a, b)
 
 
+def test_motion_blur_by_layers_matches_blurring_the_whole_frame(calm):
+    # The surface is blurred layer by layer (the fine layer, the colour layer at half
+    # resolution by half the streak) and the bodies around them only: the frame is the
+    # still frame blurred along the streak, within a DN, and exactly that on the bodies.
+    down = DownCameraRenderer(calm, noise=False)
+    C, yaw, v = np.array([6.0, 2.0, 6.0]), 0.3, np.array([12.0, 5.0])  # above the disc
+    rng = np.random.default_rng(0)
+    still, _ = down.render(0.0, C, yaw, [0, 0, 0], rng)
+    moving, truth = down.render(0.0, C, yaw, v, rng)
+    streak = down._streak(v, math.sin(yaw), math.cos(yaw), C[2], 1.0)
+    assert np.hypot(*streak) == pytest.approx(13.0 * down.shutter_s * down.camera.focal_px / 6.0)
+    ref = cv2.filter2D(still, -1, render_module._line_kernel(streak))
+    d = np.abs(moving.astype(int) - ref)
+    assert d.max() <= 1 and d.mean() < 0.05
+    x, y, w, h = truth.decoy_boxes_px[0]
+    np.testing.assert_array_equal(moving[y : y + h, x : x + w], ref[y : y + h, x : x + w])
+
+
 def test_exposure_scales_brightness_before_saturation(calm, calm_down):
     C = [30.0, 30.0, 30.0]
     a, _ = calm_down.render(0.0, C, 0.0, [0, 0, 0], np.random.default_rng(0))

@@ -1274,6 +1274,23 @@ class DownCameraRenderer:
             cv2.add(roi, cv2.cvtColor(sparkle, cv2.COLOR_GRAY2BGR, dst=buf.get("g3", (h, w, 3))),
                     dst=roi)  # fmt: skip
         self._shadows(colour, visible)
+        # Motion blur over the shutter time, along the image velocity of the ground (None
+        # below half a pixel).
+        streak = self._streak(vel, sin_yaw, cos_yaw, cz, exposure)
+        sharp = None
+        if streak is not None:
+            # The surface is blurred layer by layer, before the layers are multiplied: the
+            # fine layer at full resolution, the colour layer at half resolution by half the
+            # streak (together a third of the values of the BGR frame). blur(colour detail)
+            # = blur(colour) blur(detail) where the colour is even along the streak, as the
+            # smooth half-resolution layer is. The bodies are drawn on the sharp surface and
+            # blurred with it, around them only (_blur_bodies).
+            kernel = _line_kernel(streak)
+            sharp = (colour, detail)
+            detail = cv2.filter2D(detail, -1, kernel, dst=buf.get("db", (H, W)))
+            colour = cv2.filter2D(
+                colour, -1, _line_kernel(streak / 2), dst=buf.get("hb", (hh, hw, 3))
+            )
         colour = cv2.warpAffine(
             colour, self._up2, (W, H), dst=buf.get("c3", (H, W, 3)),
             flags=cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP, borderMode=cv2.BORDER_REPLICATE,
@@ -1282,32 +1299,94 @@ class DownCameraRenderer:
         frame = np.empty((H, W, 3), np.uint8)
         cv2.multiply(colour, detail3, dst=frame, scale=1 / 128)
 
-        # Bodies: hull side, then the top.
+        # Bodies: hull side, then the top (with motion blur: on the sharp surface around them,
+        # then blurred into the frame).
+        canvas, region = frame, None
+        if sharp is not None and visible:
+            canvas, region = self._sharp_canvas(sharp, visible, kernel.shape[0] // 2)
         target_box = None
         truth_px = None
         decoy_boxes: list = [None] * len(world.scenario.decoys)
         for body, pose, points, px in visible:
-            box = self._draw_body(frame, body, *pose, points, px, C, R_cam, exposure)
+            box = self._draw_body(canvas, body, *pose, points, px, C, R_cam, exposure)
             if body.kind == "target":
                 target_box = box
                 truth_px = px[points.truth]
             else:
                 decoy_boxes[body.index] = box
-
-        # Motion blur over the shutter time, along the image velocity of the ground.
-        shutter = self.shutter_s * exposure
-        vx, vy = vel[:2].tolist()
-        if vx or vy:
-            # -(R_cam[:2, :2] @ v) f / z: the ground's image velocity.
-            v_img = np.array([-(sin_yaw * vx - cos_yaw * vy), cos_yaw * vx + sin_yaw * vy]) * f / cz
-            blur_px = math.hypot(*v_img.tolist()) * shutter
-            if blur_px >= 0.5:
-                frame = cv2.filter2D(frame, -1, _line_kernel(v_img * shutter))
+        if region is not None:
+            self._blur_bodies(frame, canvas, region, kernel)
         if self._distortion_map is not None:
             frame = cv2.remap(frame, *self._distortion_map, cv2.INTER_LINEAR)
         if self.noise:
             _add_noise(frame, self._noise, rng)
         return frame, self._truth(helipad, C, R_cam, target_box, decoy_boxes, truth_px)
+
+    def _streak(self, vel: np.ndarray, s: float, c: float, cz: float, exposure: float):
+        """The motion blur's streak in the image (x, y pixels) over the shutter time, moving
+        at ``vel`` (ENU m/s) ``cz`` metres above the datum with the yaw's sine and cosine
+        ``s``, ``c``; None when it is shorter than half a pixel (or the UAV is still)."""
+        vx, vy = vel[:2].tolist()
+        if not (vx or vy):
+            return None
+        # -(R_cam[:2, :2] @ v) f / z: the ground's image velocity.
+        shutter = self.shutter_s * exposure
+        v_img = np.array([-(s * vx - c * vy), c * vx + s * vy]) * (self._focal / cz)
+        if math.hypot(*v_img.tolist()) * shutter < 0.5:
+            return None
+        return v_img * shutter
+
+    def _sharp_canvas(self, sharp, visible, half: int):
+        """With motion blur: the sharp surface (``sharp``: the half-resolution colour and the
+        fine layer, unblurred) in a full-frame buffer, over the region that a blur kernel of
+        ``half`` pixels a side reads around the visible bodies; the buffer and the regions
+        (x0, y0, x1, y1) that the bodies' blur writes (the bodies' box grown by ``half``) and
+        reads (grown by ``half`` again), clipped to the image. Elsewhere the buffer is stale:
+        the bodies are drawn inside their box only."""
+        W, H = self._size
+        xs, ys = [], []
+        for _, _, points, px in visible:
+            drawn = px[: len(points.local) + points.n_out]  # all but the shadow's outline
+            xs += (float(drawn[:, 0].min()), float(drawn[:, 0].max()))
+            ys += (float(drawn[:, 1].min()), float(drawn[:, 1].max()))
+        # Two pixels out: the anti-aliased edges (and the sprites' warps) stay inside.
+        bx0, by0 = math.floor(min(xs)) - 2, math.floor(min(ys)) - 2
+        bx1, by1 = math.ceil(max(xs)) + 3, math.ceil(max(ys)) + 3
+        out = (max(0, bx0 - half), max(0, by0 - half), min(W, bx1 + half), min(H, by1 + half))
+        x0, y0 = max(0, bx0 - 2 * half), max(0, by0 - 2 * half)
+        x1, y1 = min(W, bx1 + 2 * half), min(H, by1 + 2 * half)
+        canvas = self._scratch.get("sharp", (H, W, 3))
+        if x1 <= x0 or y1 <= y0 or out[2] <= out[0] or out[3] <= out[1]:
+            return canvas, None
+        # The same surface as the unblurred frame's there: the colour layer upsampled (half
+        # pixel j is full pixel 2j, by the same exact affine as the whole frame's) times the
+        # fine layer.
+        colour, detail = sharp
+        buf = self._scratch
+        h, w = y1 - y0, x1 - x0
+        up = np.array([[0.5, 0.0, 0.5 * x0], [0.0, 0.5, 0.5 * y0]])
+        colour = cv2.warpAffine(
+            colour, up, (w, h), dst=buf.get("sc3", (h, w, 3)),
+            flags=cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP, borderMode=cv2.BORDER_REPLICATE,
+        )  # fmt: skip
+        detail3 = cv2.cvtColor(
+            detail[y0:y1, x0:x1], cv2.COLOR_GRAY2BGR, dst=buf.get("sd3", (h, w, 3))
+        )
+        cv2.multiply(colour, detail3, dst=canvas[y0:y1, x0:x1], scale=1 / 128)
+        return canvas, (out, (x0, y0, x1, y1))
+
+    def _blur_bodies(self, frame, canvas, region, kernel) -> None:
+        """Blur the bodies drawn on the sharp ``canvas`` into ``frame``: ``region``, the
+        regions that the blur writes and reads (:meth:`_sharp_canvas`). The read region's
+        edges are reflected (as the image's are for the whole frame): inside the image,
+        that reaches only pixels beyond the written region, within the kernel's half."""
+        (ox0, oy0, ox1, oy1), (x0, y0, x1, y1) = region
+        h, w = y1 - y0, x1 - x0
+        blurred = cv2.filter2D(
+            canvas[y0:y1, x0:x1], -1, kernel, dst=self._scratch.get("sb", (h, w, 3)),
+            borderType=cv2.BORDER_REFLECT_101 | cv2.BORDER_ISOLATED,
+        )  # fmt: skip
+        frame[oy0:oy1, ox0:ox1] = blurred[oy0 - y0 : oy1 - y0, ox0 - x0 : ox1 - x0]
 
     def _in_view(self, body: _Body, centre, cx, cy, cz, s, c) -> bool:
         """Whether the body, below the camera at (cx, cy, cz) (yaw's sine and cosine
@@ -1531,21 +1610,29 @@ def _plane_homography(K: np.ndarray, R_cam: np.ndarray, R: np.ndarray, d, T, x0:
 
 
 def _line_kernel(extent_px: np.ndarray) -> np.ndarray:
-    """A normalised, anti-aliased line kernel spanning the vector ``extent_px`` (motion blur)."""
-    length = float(np.hypot(*extent_px))
+    """A normalised, anti-aliased line kernel spanning the vector ``extent_px`` (motion blur):
+    the mean of bilinear splats at evenly spaced points along it, at least four a pixel.
+    (In plain floats: a few dozen splats, every blurred frame; numpy's per-element
+    overhead would cost more than the blur's own arithmetic.)"""
+    ex, ey = (float(v) for v in extent_px)
+    length = math.hypot(ex, ey)
     half = math.ceil(length / 2) + 1
     size = 2 * half + 1
-    k = np.zeros((size, size), np.float32)
     n = max(2, math.ceil(length * 4))
-    for a in np.linspace(-0.5, 0.5, n):
-        x, y = half + a * extent_px[0], half + a * extent_px[1]
+    k = [0.0] * (size * size)  # row-major
+    step = 1.0 / (n - 1)
+    for i in range(n):
+        a = i * step - 0.5 if i < n - 1 else 0.5  # np.linspace(-0.5, 0.5, n)
+        x, y = half + a * ex, half + a * ey
         x0, y0 = math.floor(x), math.floor(y)
         fx, fy = x - x0, y - y0
-        k[y0, x0] += (1 - fx) * (1 - fy)
-        k[y0, x0 + 1] += fx * (1 - fy)
-        k[y0 + 1, x0] += (1 - fx) * fy
-        k[y0 + 1, x0 + 1] += fx * fy
-    return k / k.sum()
+        j = y0 * size + x0
+        k[j] += (1 - fx) * (1 - fy)
+        k[j + 1] += fx * (1 - fy)
+        k[j + size] += (1 - fx) * fy
+        k[j + size + 1] += fx * fy
+    total = sum(k)
+    return np.array([v / total for v in k], np.float32).reshape(size, size)
 
 
 # ============================================================================ upward
