@@ -371,6 +371,15 @@ def _add_noise(frame: np.ndarray, tiles, rng: np.random.Generator) -> None:
     cv2.subtract(frame, neg[start : start + size].reshape(frame.shape), dst=frame)
 
 
+def _below_f32(bound: float) -> float:
+    """The largest float32 below ``bound`` (> 0): ``x < bound`` as cv2.inRange's inclusive
+    upper bound for float32 ``x``."""
+    return float(np.nextafter(np.float32(bound), np.float32(0)))
+
+
+_ABOVE_MINUS_2 = (-_below_f32(2.0),) * 2  # x > -2 as cv2.inRange's inclusive lower bound
+
+
 def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """``np.cross`` of two 3-vectors (the same products and differences), without its
     overhead."""
@@ -1805,18 +1814,17 @@ class UpCameraRenderer:
             )
             n = cam.undistort_points(np.stack([lx.ravel(), ly.ravel()], 1))
             self._lattice[step] = n.reshape(*lx.shape, 2).astype(np.float32)
-        self._zero3 = np.zeros(3)
         self.airframe = _airframe(self.marker_size_m, self.marker_id, self.dictionary)
         self.sprite, self._extent = self.airframe.sprite, self.airframe.extent_m
         self._noise = _noise_tile(np.random.default_rng([world.appearance_seed, 2]), 2.0, W * H * 3)
         self._scratch = _Scratch()
+        self._inside_hi: dict = {}  # per sprite shape: _roi_maps' bounds of its texels
         sun = world.sun_direction_enu
         self._sun = sun
         self._sun_zenith = math.acos(min(1.0, sun[2]))
         self._sky_norm = _cie_zenith(self._sun_zenith)
         self._sky_lut = self._sky_table()
         self._rays32 = self._rays.astype(np.float32)
-        self._corner_pts = np.zeros((5, 3))  # the marker's corners and the sun
         self._glare_roi = np.array([[gw / W, 0.0, 0.0], [0.0, gh / H, 0.0]])
         # Points of the underside in its plane (u, v), projected together each frame: the
         # outline of a unit square (9 points a side; scaled to the plate's), then the arms
@@ -1854,6 +1862,12 @@ class UpCameraRenderer:
             self._plane_uv.append(uv)
         self._plane_dirs = np.concatenate([np.zeros_like(border), a.inset])  # inset directions
         self._border_scale = np.ones((len(self._plane_uv[0]), 1))
+        # The farthest any part reaches from the centre (and a hair more: rounding).
+        self._reach_m = 1.001 * max(
+            a.arm_length_m + a.motor_radius_m,
+            math.hypot(a.arm_length_m, a.arm_width_m / 2),
+            math.sqrt(2) * a.plate_m,
+        )
         self._arm_trig = [
             (math.cos(math.pi / 6 + k * math.pi / 3), math.sin(math.pi / 6 + k * math.pi / 3))
             for k in range(6)
@@ -1865,12 +1879,13 @@ class UpCameraRenderer:
 
     def _project(self, pts: np.ndarray) -> np.ndarray:
         """Pixels (N, 2) of camera-frame points (N, 3) with z > 0: what ``camera.project``
-        computes (cv2.fisheye.projectPoints), without its argument checks."""
+        computes (cv2.fisheye.projectPoints), without its argument checks. With no rotation
+        and no translation projectPoints distorts (x/z, y/z), as cv2.fisheye.distortPoints
+        does with the same arithmetic (the same pixels, to the bit), without the Jacobian
+        that projectPoints always computes from Python (half the time)."""
         cam = self.camera
-        out, _ = cv2.fisheye.projectPoints(
-            pts.reshape(-1, 1, 3), self._zero3, self._zero3, cam.K, cam.D
-        )
-        return out.reshape(-1, 2)
+        xy = pts[:, :2] / pts[:, 2:3]
+        return cv2.fisheye.distortPoints(xy.reshape(-1, 1, 2), cam.K, cam.D).reshape(-1, 2)
 
     def _sky_table(self) -> np.ndarray:
         """The sky and the glare's angular profiles over (cos z, sqrt(gamma / pi)): rows of
@@ -1940,20 +1955,23 @@ class UpCameraRenderer:
         p0 = R_cw @ (p - cam_pos)
         # The marker's corners (TL, TR, BR, BL) and the sun, projected together (where in
         # front of the lens).
-        pts = self._corner_pts
+        # (In plain floats: p0 -+ s ax +- s ay, the same sums as numpy's for a few points.)
         s = self.marker_size_m / 2
-        pts[:4] = p0
-        pts[[0, 3]] -= s * ax
-        pts[[1, 2]] += s * ax
-        pts[:2] += s * ay
-        pts[2:4] -= s * ay
+        (c0, c1, c2), (x0, x1, x2), (y0, y1, y2) = p0.tolist(), (s * ax).tolist(), (s * ay).tolist()
+        left, right = (c0 - x0, c1 - x1, c2 - x2), (c0 + x0, c1 + x1, c2 + x2)
+        pts = [
+            (left[0] + y0, left[1] + y1, left[2] + y2),
+            (right[0] + y0, right[1] + y1, right[2] + y2),
+            (right[0] - y0, right[1] - y1, right[2] - y2),
+            (left[0] - y0, left[1] - y1, left[2] - y2),
+        ]
         sun_cam = R_cw @ self._sun
-        front = pts[:4, 2].min() > 1e-3
+        front = min(p[2] for p in pts) > 1e-3
         sun_up = sun_cam[2] > 0.05
         if not front:
-            pts[:4] = (0.0, 0.0, 1.0)
-        pts[4] = sun_cam if sun_up else (0.0, 0.0, 1.0)
-        px = self._project(pts)
+            pts = [(0.0, 0.0, 1.0)] * 4
+        pts.append(tuple(sun_cam.tolist()) if sun_up else (0.0, 0.0, 1.0))
+        px = self._project(np.array(pts))
         corners_px = px[:4] if front else None
 
         table = self._sky(R_cw, sun_cam)
@@ -2098,10 +2116,16 @@ class UpCameraRenderer:
                 # Bilinear interpolation's error within a cell: at most an eighth of the
                 # largest of |d2x|, |d2y| and |d2x + d2y| (second differences at a node),
                 # where the map reads the sprite (beyond it, remap reads zeros anyway).
+                # Where it reads the sprite: -2 < col < columns + 1, -2 < row < rows + 1
+                # (cv2.inRange's bounds are inclusive: the nearest float32 values inside).
                 mid = coarse[1:-1, 1:-1]
-                rows, cols = shape[0] + 1, shape[1] + 1
-                inside = (mid[..., 0] > -2) & (mid[..., 0] < cols)
-                inside &= (mid[..., 1] > -2) & (mid[..., 1] < rows)
+                hi = self._inside_hi.get(shape)
+                if hi is None:
+                    hi = self._inside_hi[shape] = (
+                        _below_f32(shape[1] + 1),
+                        _below_f32(shape[0] + 1),
+                    )
+                inside = cv2.inRange(mid, _ABOVE_MINUS_2, hi)
                 mid = mid * 2
                 d2x = coarse[1:-1, 2:] + coarse[1:-1, :-2]
                 d2x -= mid
@@ -2113,8 +2137,8 @@ class UpCameraRenderer:
                 np.abs(d2y, out=d2y)
                 np.maximum(mid, d2x, out=mid)
                 np.maximum(mid, d2y, out=mid)
-                mid = np.maximum(mid[..., 0], mid[..., 1])[inside]  # (max over axis 2: 5x slower)
-                err = float(mid.max()) / 8 if mid.size else 0.0
+                mid = np.maximum(mid[..., 0], mid[..., 1])  # (max over axis 2: 5x slower)
+                err = cv2.minMaxLoc(mid, mask=inside)[1] / 8  # 0 if nothing is inside
                 if err > _MAP_TOL:
                     continue
             # cv2.resize by an odd factor puts node i at pixel step i + (step - 1) / 2.
@@ -2142,6 +2166,8 @@ class UpCameraRenderer:
             return False
         q0, q1, q2 = lam * s0 - c0, lam * s1 - c1, lam * s2 - c2
         u, v = q0 * a0 + q1 * a1 + q2 * a2, q0 * b0 + q1 * b1 + q2 * b2
+        if math.hypot(u, v) > self._reach_m:
+            return False  # beyond every part (the usual case: a quick answer)
         a = self.airframe
         if max(abs(u), abs(v)) <= a.plate_m:
             return True
