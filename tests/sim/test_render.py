@@ -199,22 +199,38 @@ def test_motion_blur_along_the_image_velocity(calm):
     np.testing.assert_array_equal(a, b)
 
 
-def test_motion_blur_by_layers_matches_blurring_the_whole_frame(calm):
+@pytest.mark.parametrize("where", ["above the disc", "open water", "low over the deck"])
+def test_motion_blur_by_layers_matches_blurring_the_whole_frame(calm, where):
     # The surface is blurred layer by layer (the fine layer, the colour layer at half
     # resolution by half the streak) and the bodies around them only: the frame is the
-    # still frame blurred along the streak, within a DN, and exactly that on the bodies.
+    # still frame blurred once along the streak, within a DN, and exactly that on the
+    # bodies. With the bodies over more than a quarter of the frame the whole frame is
+    # blurred at once: exactly the blurred still frame.
     down = DownCameraRenderer(calm, noise=False)
-    C, yaw, v = np.array([6.0, 2.0, 6.0]), 0.3, np.array([12.0, 5.0])  # above the disc
+    centre, _ = calm.helipad_pose(0.0)
+    C = {
+        "above the disc": np.array([6.0, 2.0, 6.0]),
+        "open water": np.array([30.0, -30.0, 6.0]),
+        "low over the deck": centre + np.array([0.3, 0.2, 4.0]),
+    }[where]
+    yaw, v = 0.3, np.array([12.0, 5.0])
     rng = np.random.default_rng(0)
     still, _ = down.render(0.0, C, yaw, [0, 0, 0], rng)
     moving, truth = down.render(0.0, C, yaw, v, rng)
     streak = down._streak(v, math.sin(yaw), math.cos(yaw), C[2], 1.0)
-    assert np.hypot(*streak) == pytest.approx(13.0 * down.shutter_s * down.camera.focal_px / 6.0)
+    assert np.hypot(*streak) == pytest.approx(13.0 * down.shutter_s * down.camera.focal_px / C[2])
     ref = cv2.filter2D(still, -1, render_module._line_kernel(streak))
+    if where == "low over the deck":
+        assert truth.target_box_px[2] * truth.target_box_px[3] > still.shape[0] * still.shape[1] / 4
+        np.testing.assert_array_equal(moving, ref)
+        return
     d = np.abs(moving.astype(int) - ref)
     assert d.max() <= 1 and d.mean() < 0.05
-    x, y, w, h = truth.decoy_boxes_px[0]
-    np.testing.assert_array_equal(moving[y : y + h, x : x + w], ref[y : y + h, x : x + w])
+    if where == "above the disc":
+        x, y, w, h = truth.decoy_boxes_px[0]
+        np.testing.assert_array_equal(moving[y : y + h, x : x + w], ref[y : y + h, x : x + w])
+    else:
+        assert truth.target_box_px is None and truth.decoy_boxes_px == (None, None)
 
 
 def test_exposure_scales_brightness_before_saturation(calm, calm_down):

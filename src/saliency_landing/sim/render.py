@@ -1286,15 +1286,23 @@ class DownCameraRenderer:
         # Motion blur over the shutter time, along the image velocity of the ground (None
         # below half a pixel).
         streak = self._streak(vel, sin_yaw, cos_yaw, cz, exposure)
-        sharp = None
+        kernel = region = None
+        by_layers = False
         if streak is not None:
+            kernel = _line_kernel(streak)
+            region = self._body_region(visible, kernel.shape[0] // 2)
+            # Bodies over more than a quarter of the frame (low over a deck): the whole frame
+            # is blurred at once, cheaper then than the layers and the bodies' region.
+            rx0, ry0, rx1, ry1 = region[1] if region is not None else (0, 0, 0, 0)
+            by_layers = (rx1 - rx0) * (ry1 - ry0) <= W * H // 4
+        sharp = None
+        if by_layers:
             # The surface is blurred layer by layer, before the layers are multiplied: the
             # fine layer at full resolution, the colour layer at half resolution by half the
             # streak (together a third of the values of the BGR frame). blur(colour detail)
             # = blur(colour) blur(detail) where the colour is even along the streak, as the
             # smooth half-resolution layer is. The bodies are drawn on the sharp surface and
             # blurred with it, around them only (_blur_bodies).
-            kernel = _line_kernel(streak)
             sharp = (colour, detail)
             detail = cv2.filter2D(detail, -1, kernel, dst=buf.get("db", (H, W)))
             colour = cv2.filter2D(
@@ -1308,11 +1316,11 @@ class DownCameraRenderer:
         frame = np.empty((H, W, 3), np.uint8)
         cv2.multiply(colour, detail3, dst=frame, scale=1 / 128)
 
-        # Bodies: hull side, then the top (with motion blur: on the sharp surface around them,
-        # then blurred into the frame).
-        canvas, region = frame, None
-        if sharp is not None and visible:
-            canvas, region = self._sharp_canvas(sharp, visible, kernel.shape[0] // 2)
+        # Bodies: hull side, then the top (blurred by layers: drawn on the sharp surface around
+        # them, then blurred into the frame).
+        canvas = frame
+        if by_layers and region is not None:
+            canvas = self._sharp_canvas(sharp, region)
         target_box = None
         truth_px = None
         decoy_boxes: list = [None] * len(world.scenario.decoys)
@@ -1323,8 +1331,11 @@ class DownCameraRenderer:
                 truth_px = px[points.truth]
             else:
                 decoy_boxes[body.index] = box
-        if region is not None:
-            self._blur_bodies(frame, canvas, region, kernel)
+        if by_layers:
+            if region is not None:
+                self._blur_bodies(frame, canvas, region, kernel)
+        elif kernel is not None:  # the whole frame at once
+            frame = cv2.filter2D(frame, -1, kernel)
         if self._distortion_map is not None:
             frame = cv2.remap(frame, *self._distortion_map, cv2.INTER_LINEAR)
         if self.noise:
@@ -1345,13 +1356,12 @@ class DownCameraRenderer:
             return None
         return v_img * shutter
 
-    def _sharp_canvas(self, sharp, visible, half: int):
-        """With motion blur: the sharp surface (``sharp``: the half-resolution colour and the
-        fine layer, unblurred) in a full-frame buffer, over the region that a blur kernel of
-        ``half`` pixels a side reads around the visible bodies; the buffer and the regions
-        (x0, y0, x1, y1) that the bodies' blur writes (the bodies' box grown by ``half``) and
-        reads (grown by ``half`` again), clipped to the image. Elsewhere the buffer is stale:
-        the bodies are drawn inside their box only."""
+    def _body_region(self, visible, half: int):
+        """With motion blur by a kernel of ``half`` pixels a side: the regions (x0, y0, x1, y1)
+        that the blur of the visible bodies writes (their box grown by ``half``) and reads
+        (grown by ``half`` again), clipped to the image; None if no body is drawn in it."""
+        if not visible:
+            return None
         W, H = self._size
         xs, ys = [], []
         for _, _, points, px in visible:
@@ -1362,17 +1372,23 @@ class DownCameraRenderer:
         bx0, by0 = math.floor(min(xs)) - 2, math.floor(min(ys)) - 2
         bx1, by1 = math.ceil(max(xs)) + 3, math.ceil(max(ys)) + 3
         out = (max(0, bx0 - half), max(0, by0 - half), min(W, bx1 + half), min(H, by1 + half))
-        x0, y0 = max(0, bx0 - 2 * half), max(0, by0 - 2 * half)
-        x1, y1 = min(W, bx1 + 2 * half), min(H, by1 + 2 * half)
-        canvas = self._scratch.get("sharp", (H, W, 3))
-        if x1 <= x0 or y1 <= y0 or out[2] <= out[0] or out[3] <= out[1]:
-            return canvas, None
-        # The same surface as the unblurred frame's there: the colour layer upsampled (half
-        # pixel j is full pixel 2j, by the same exact affine as the whole frame's) times the
-        # fine layer.
+        if out[2] <= out[0] or out[3] <= out[1]:
+            return None
+        grown = (bx0 - 2 * half, by0 - 2 * half, bx1 + 2 * half, by1 + 2 * half)
+        return out, (max(0, grown[0]), max(0, grown[1]), min(W, grown[2]), min(H, grown[3]))
+
+    def _sharp_canvas(self, sharp, region) -> np.ndarray:
+        """A full-frame buffer holding the sharp surface (``sharp``: the half-resolution
+        colour and the fine layer, unblurred) over the read region of ``region``
+        (:meth:`_body_region`), the same as the unblurred frame's there. Elsewhere it is
+        stale: the bodies are drawn inside their box only."""
+        W, H = self._size
+        x0, y0, x1, y1 = region[1]
         colour, detail = sharp
         buf = self._scratch
         h, w = y1 - y0, x1 - x0
+        # The colour layer upsampled (half pixel j is full pixel 2j, by the same exact affine
+        # as the whole frame's) times the fine layer.
         up = np.array([[0.5, 0.0, 0.5 * x0], [0.0, 0.5, 0.5 * y0]])
         colour = cv2.warpAffine(
             colour, up, (w, h), dst=buf.get("sc3", (h, w, 3)),
@@ -1381,12 +1397,13 @@ class DownCameraRenderer:
         detail3 = cv2.cvtColor(
             detail[y0:y1, x0:x1], cv2.COLOR_GRAY2BGR, dst=buf.get("sd3", (h, w, 3))
         )
+        canvas = buf.get("sharp", (H, W, 3))
         cv2.multiply(colour, detail3, dst=canvas[y0:y1, x0:x1], scale=1 / 128)
-        return canvas, (out, (x0, y0, x1, y1))
+        return canvas
 
     def _blur_bodies(self, frame, canvas, region, kernel) -> None:
         """Blur the bodies drawn on the sharp ``canvas`` into ``frame``: ``region``, the
-        regions that the blur writes and reads (:meth:`_sharp_canvas`). The read region's
+        regions that the blur writes and reads (:meth:`_body_region`). The read region's
         edges are reflected (as the image's are for the whole frame): inside the image,
         that reaches only pixels beyond the written region, within the kernel's half."""
         (ox0, oy0, ox1, oy1), (x0, y0, x1, y1) = region
