@@ -23,8 +23,11 @@ Downward camera (:class:`DownCameraRenderer`), per frame:
   warped by the exact homography of the tilted, heaving deck plane over the square's
   exact (anti-aliased polygon) coverage. Decks are lit by the sun (Lambert) as they
   roll and pitch. Buoys are shaded discs on a cylinder, debris a flat irregular sprite;
-* motion blur along the image velocity over the shutter time, exposure (shutter and
-  gain, applied before the sensor saturates), additive Gaussian read noise.
+* motion blur along the image velocity over the shutter time (the two surface layers
+  blurred before they are multiplied, the colour layer by half the streak at its half
+  resolution, and the bodies around them; the whole frame at once when bodies cover
+  much of it), exposure (shutter and gain, applied before the sensor saturates),
+  additive Gaussian read noise.
 
 Upward camera (:class:`UpCameraRenderer`): the fisheye's per-pixel rays are computed
 once; each frame maps the rays in the region of the UAV's marker plate through the
