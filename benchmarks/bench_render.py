@@ -9,7 +9,11 @@ single-channel bilinear ``cv2.warpAffine``) right before each frame and prints t
 of the per-frame ratios too. Mission time advances 1/30 s a frame (as in a simulation: the
 deck moves, the waves drift, and nothing cached per time stamp is reused).
 
-    python benchmarks/bench_render.py [--frames 200]
+``--landings SEED ...`` also flies those ``paper-moving-asv`` missions and times every
+upward frame they render (the station's camera from the approach to touchdown): the median
+over the frames a landing really renders, where the fixed heights above are single poses.
+
+    python benchmarks/bench_render.py [--frames 200] [--landings 1 2 3]
 """
 
 from __future__ import annotations
@@ -60,6 +64,10 @@ def timed(fn, frames: int) -> tuple[float, float, float]:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--frames", type=int, default=200)
+    parser.add_argument(
+        "--landings", type=int, nargs="*", default=[], metavar="SEED",
+        help="also time the upward frames of these paper-moving-asv missions",
+    )  # fmt: skip
     args = parser.parse_args()
     frames = max(50, args.frames)
     cv2.setNumThreads(1)
@@ -110,6 +118,35 @@ def main() -> None:
 
         ms, ref, ratio = timed(fn, frames)
         print(f"{name:<34}{ms:>10.3f}{ref:>8.3f}{ratio:>8.2f}")
+    if args.landings:
+        landing_frames(args.landings)
+
+
+def landing_frames(seeds) -> None:
+    """Time every upward frame that the ``paper-moving-asv`` missions ``seeds`` render."""
+    from saliency_landing.sim.runner import run_mission
+
+    times: list[float] = []
+    render = UpCameraRenderer.render
+
+    def timed_render(self, *args, **kwargs):
+        t0 = time.perf_counter()
+        out = render(self, *args, **kwargs)
+        times.append(time.perf_counter() - t0)
+        return out
+
+    UpCameraRenderer.render = timed_render
+    try:
+        for seed in seeds:
+            run_mission(load_scenario("paper-moving-asv"), seed=seed, snapshots=False)
+    finally:
+        UpCameraRenderer.render = render
+    ms = 1e3 * np.array(times)
+    ref = timed(REFERENCE, 50)[1]
+    print(
+        f"up, every frame of {len(seeds)} landing(s): {len(ms)} frames, median "
+        f"{np.median(ms):.3f} ms, p90 {np.percentile(ms, 90):.3f} ms (reference {ref:.3f} ms)"
+    )
 
 
 if __name__ == "__main__":
