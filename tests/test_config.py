@@ -49,6 +49,11 @@ def test_toml_round_trip(tmp_path):
         ),
         ({"mission": {"a_l": 20.0}}, "mission.a_h, a_m, a_l = (30.0, 15.0, 20.0): must decrease"),
         ({"saliency": {"levels": 2.5}}, "saliency.levels = 2.5: must be an integer"),
+        ({"mission": {"acquire_frames": 0}}, "mission.acquire_frames = 0: must be >= 1"),
+        (
+            {"mission": {"glint_hover_deg": 91.0}},
+            "mission.glint_hover_deg = 91.0: must be a finite number <= 90 (negative: off)",
+        ),
         ({"nonsense": {}}, "nonsense: unknown key"),
         ({"objects": {"min_area": 3}}, "objects.min_area: unknown key"),
     ],

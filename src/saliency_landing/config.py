@@ -481,10 +481,17 @@ class MissionParams:
     glint_min_frames: int = 100  #: frames at the search altitude before the learned radius counts
     glint_excess_dn: float = 5.0  #: mean brightness above the background that marks the glint
     glint_margin_deg: float = 2.0  #: added to the learned radius
+    #: when the glint covers the nadir at a_h, hover this many degrees beyond its edge on the
+    #: sun's side of a vantage point, so the vantage point is seen out of the glint (the
+    #: offset is at most 0.45 of a cell; a negative value turns this off)
+    glint_hover_deg: float = 6.0
     #: a view cut by the image border confirms only an object at least this like the recalled box
     border_min_box_similarity: float = 0.5
     border_margin_px: int = 0
     acquire_radius_m: float = 4.0
+    #: frames without the candidate among the leading objects before it is given up as lost
+    #: (sea state 3's clutter outranks a hull in some frames)
+    acquire_frames: int = 20
     phase_timeout_s: float = 60.0
     early_reject_frames: int = (
         25  #: reject when phase 2 has no detection after this many frames (0: off)
@@ -532,6 +539,12 @@ class MissionParams:
             value = getattr(self, name)
             check(0 <= value <= 90, name, value, "must be in [0, 90]")
         check(
+            math.isfinite(self.glint_hover_deg) and self.glint_hover_deg <= 90,
+            "glint_hover_deg",
+            self.glint_hover_deg,
+            "must be a finite number <= 90 (negative: off)",
+        )
+        check(
             self.confirm_strong_observations >= 0,
             "confirm_strong_observations",
             self.confirm_strong_observations,
@@ -547,6 +560,7 @@ class MissionParams:
         )
         check(self.border_margin_px >= 0, "border_margin_px", self.border_margin_px, "must be >= 0")
         check_positive("acquire_radius_m", self.acquire_radius_m)
+        check(self.acquire_frames >= 1, "acquire_frames", self.acquire_frames, "must be >= 1")
         check_nonnegative("return_look_m", self.return_look_m)
         check_positive("phase_timeout_s", self.phase_timeout_s)
         check(

@@ -544,13 +544,14 @@ class MissionController:
         mp = self.params.mission
         if self._vantage_enu is None:
             vp = self.search.next_vantage_point()
-            self._vantage_enu = np.asarray(vp.enu_m, dtype=np.float64)
+            self._vantage_enu = np.asarray(vp.enu_m, dtype=np.float64) + self._sunward_offset()
             utility = float(vp.utility)
             self._event(
                 t,
                 "vantage_point",
                 cell=list(vp.cell),
                 enu_m=[round(float(v), 2) for v in vp.enu_m],
+                hover_enu_m=[round(float(v), 2) for v in self._vantage_enu],
                 utility=round(utility, 5) if math.isfinite(utility) else None,
             )
         dest = self._vantage_enu
@@ -646,6 +647,31 @@ class MissionController:
                 continue
             out.append(o)
         return out
+
+    def _sunward_offset(self, altitude_m: float | None = None) -> np.ndarray:
+        """Where to hover, ``altitude_m`` above it (None: a_h), relative to a vantage point or
+        a candidate, so that it is seen out of the glint.
+
+        Seen from straight above, the facet that mirrors the sun into the camera is tilted by
+        half the sun's zenith angle Z. A point a view angle theta away from the nadir on the
+        side away from the sun needs a facet tilted by (Z + theta) / 2. When the glint's radius
+        R covers the nadir, a hover theta = 2 R - Z + glint_hover_deg towards the sun sees the
+        vantage point clear (at most 0.45 of a cell away, so the hover stays in its cell). The
+        angles do not depend on the height: lower down, the offset shrinks with it.
+        """
+        mp = self.params.mission
+        sun = self.plan.sun_enu
+        zero = np.zeros(2)
+        if mp.glint_hover_deg < 0 or sun is None or math.hypot(sun[0], sun[1]) < 1e-6:
+            return zero
+        zenith = math.degrees(math.acos(min(1.0, float(sun[2]))))
+        radius = self.glint.radius_deg
+        if 2.0 * radius <= zenith:  # the nadir is out of the glint
+            return zero
+        theta = min(80.0, 2.0 * radius - zenith + mp.glint_hover_deg)
+        height = mp.a_h if altitude_m is None else altitude_m
+        d = min(height * math.tan(math.radians(theta)), 0.45 * self.grid.cell_m)
+        return d * np.asarray(sun[:2], dtype=np.float64) / math.hypot(sun[0], sun[1])
 
     def _glint_tilt_deg(self, state: VehicleState, enu_m) -> float:
         """Tilt of the wave facet that would mirror the sun into the camera from ``enu_m``
@@ -801,9 +827,10 @@ class MissionController:
                     self._event(t, "gone", enu_m=[round(float(v), 2) for v in c.enu_m])
                     self._next_after_rejection(t)
                     return self._goto(pos[:2], mp.a_h, camera=True)
-            if np.hypot(*(c.enu_m - pos[:2])) < 2.0:
+            dest = c.enu_m + self._sunward_offset()  # see it out of the glint
+            if np.hypot(*(dest - pos[:2])) < 2.0:
                 self.sub = "acquire"
-            return self._goto(c.enu_m, mp.a_h, camera=mp.en_route_detection)
+            return self._goto(dest, mp.a_h, camera=mp.en_route_detection)
         if self.sub == "climb":
             if a >= mp.a_h - 0.5:
                 self._next_after_rejection(t)
@@ -846,11 +873,11 @@ class MissionController:
                 self._event(t, "acquired", box_px=[int(v) for v in obj.box_px])
             else:
                 self._acquire_frames += 1
-                if self._acquire_frames >= 5:
+                if self._acquire_frames >= mp.acquire_frames:
                     self.book.reject(t, c.enu_m, memory_s=mp.soft_reject_memory_s)
                     self._event(t, "lost_object", enu_m=[round(float(v), 2) for v in c.enu_m])
                     self.sub = "climb"
-            return self._velocity(state, anchor, vz=0.0)
+            return self._velocity(state, anchor + self._sunward_offset(a), vz=0.0)
         if self.sub == "phase1":
             maps = self._saliency(frame, a, debug)
             # the object's expected size at this altitude bounds CamShift's window (clutter beside it)
@@ -888,9 +915,11 @@ class MissionController:
                 self.decision.reset()
                 self.sub = "phase2"
                 self._event(t, "phase2", altitude_m=round(a, 2))
-            err = float(np.hypot(*(self._target_xy - pos[:2])))
+            # descend beside the object, on the sun's side, keeping it out of the glint
+            hold = self._target_xy + self._sunward_offset(a)
+            err = float(np.hypot(*(hold - pos[:2])))
             vz = -2 * mp.descent_speed_mps if err < 0.25 * a else 0.0
-            return self._velocity(state, self._target_xy, vz=vz, vmax=3.0)
+            return self._velocity(state, hold, vz=vz, vmax=3.0)
         # phase 2: the moment detector guides the descent to a_l (Sec. V-C)
         debug.detector_ran = True
         det = self.detector.detect(frame, a)
