@@ -481,9 +481,9 @@ class MissionParams:
     glint_min_frames: int = 100  #: frames at the search altitude before the learned radius counts
     glint_excess_dn: float = 5.0  #: mean brightness above the background that marks the glint
     glint_margin_deg: float = 2.0  #: added to the learned radius
-    #: when the glint covers the nadir at a_h, hover this many degrees beyond its edge on the
-    #: sun's side of a vantage point, so the vantage point is seen out of the glint (the
-    #: offset is at most 0.45 of a cell; a negative value turns this off)
+    #: when the glint reaches more than this past the nadir, hover this many degrees beyond
+    #: its edge on the sun's side of a vantage point or candidate, so that it is seen out of
+    #: the glint (the offset is at most 0.45 of a cell; a negative value turns this off)
     glint_hover_deg: float = 6.0
     #: a view cut by the image border confirms only an object at least this like the recalled box
     border_min_box_similarity: float = 0.5

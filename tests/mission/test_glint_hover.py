@@ -24,7 +24,7 @@ def controller(radius_deg: float, *, sun=(50.0, 135.0), hover_deg: float = 6.0):
     return MissionController(plan, params, camera=downward_camera(), rng=np.random.default_rng(0))
 
 
-@pytest.mark.parametrize("radius_deg", [22.0, 26.0])
+@pytest.mark.parametrize("radius_deg", [26.0, 27.0])
 def test_the_hover_is_sunward_and_sees_the_vantage_point_out_of_the_glint(radius_deg):
     ctrl = controller(radius_deg)
     offset = ctrl._sunward_offset()
@@ -38,8 +38,10 @@ def test_the_hover_is_sunward_and_sees_the_vantage_point_out_of_the_glint(radius
     assert np.linalg.norm(offset) <= 0.45 * ctrl.grid.cell_m
 
 
-def test_no_offset_when_the_nadir_is_clear_the_sun_unknown_or_it_is_off():
+def test_no_offset_when_the_nadir_is_clear_or_nearly_the_sun_unknown_or_it_is_off():
     assert not np.any(controller(18.0)._sunward_offset())  # 2 x 18 < 40 deg of zenith angle
+    assert not np.any(controller(22.0)._sunward_offset())  # 4 deg past the nadir: a sliver
+    assert np.any(controller(23.5)._sunward_offset())  # 7 deg past it
     assert not np.any(controller(26.0, sun=None)._sunward_offset())
     assert not np.any(controller(26.0, hover_deg=-1.0)._sunward_offset())
     assert not np.any(controller(26.0, sun=(90.0, 0.0))._sunward_offset())  # overhead

@@ -654,9 +654,11 @@ class MissionController:
 
         Seen from straight above, the facet that mirrors the sun into the camera is tilted by
         half the sun's zenith angle Z. A point a view angle theta away from the nadir on the
-        side away from the sun needs a facet tilted by (Z + theta) / 2. When the glint's radius
-        R covers the nadir, a hover theta = 2 R - Z + glint_hover_deg towards the sun sees the
-        vantage point clear (at most 0.45 of a cell away, so the hover stays in its cell). The
+        side away from the sun needs a facet tilted by (Z + theta) / 2, so a glint of radius R
+        reaches 2 R - Z past the nadir. When that is more than glint_hover_deg (a sliver of
+        glint there covers a few metres: hovering over the point costs less than seeing its
+        cell off-centre), a hover theta = 2 R - Z + glint_hover_deg towards the sun sees the
+        point clear (at most 0.45 of a cell away, so the hover stays in its cell). The
         angles do not depend on the height: lower down, the offset shrinks with it.
         """
         mp = self.params.mission
@@ -665,10 +667,10 @@ class MissionController:
         if mp.glint_hover_deg < 0 or sun is None or math.hypot(sun[0], sun[1]) < 1e-6:
             return zero
         zenith = math.degrees(math.acos(min(1.0, float(sun[2]))))
-        radius = self.glint.radius_deg
-        if 2.0 * radius <= zenith:  # the nadir is out of the glint
+        past_nadir = 2.0 * self.glint.radius_deg - zenith  # the glint's reach beyond the nadir
+        if past_nadir <= mp.glint_hover_deg:  # out of the glint, or a sliver of it: stay over it
             return zero
-        theta = min(80.0, 2.0 * radius - zenith + mp.glint_hover_deg)
+        theta = min(80.0, past_nadir + mp.glint_hover_deg)
         height = mp.a_h if altitude_m is None else altitude_m
         d = min(height * math.tan(math.radians(theta)), 0.45 * self.grid.cell_m)
         return d * np.asarray(sun[:2], dtype=np.float64) / math.hypot(sun[0], sun[1])
