@@ -258,6 +258,13 @@ class MissionController:
             excess_dn=mp.glint_excess_dn,
             min_frames=mp.glint_min_frames,
         )
+        # The sun is fixed for the mission: its zenith angle and horizontal direction for the
+        # sunward hover (_sunward_offset), once; None when unknown or overhead.
+        sun = plan.sun_enu
+        self._sun_xy: tuple[float, np.ndarray, float] | None = None
+        if sun is not None and math.hypot(sun[0], sun[1]) >= 1e-6:
+            zenith = math.degrees(math.acos(min(1.0, float(sun[2]))))
+            self._sun_xy = (zenith, np.asarray(sun[:2], dtype=np.float64), math.hypot(*sun[:2]))
         self._last_objects: list[tuple[np.ndarray, SalientObject]] = []
         self._current: Candidate | None = None
         self._vantage_enu: np.ndarray | None = None
@@ -662,18 +669,16 @@ class MissionController:
         angles do not depend on the height: lower down, the offset shrinks with it.
         """
         mp = self.params.mission
-        sun = self.plan.sun_enu
-        zero = np.zeros(2)
-        if mp.glint_hover_deg < 0 or sun is None or math.hypot(sun[0], sun[1]) < 1e-6:
-            return zero
-        zenith = math.degrees(math.acos(min(1.0, float(sun[2]))))
+        if mp.glint_hover_deg < 0 or self._sun_xy is None:
+            return np.zeros(2)
+        zenith, sun_xy, sun_h = self._sun_xy
         past_nadir = 2.0 * self.glint.radius_deg - zenith  # the glint's reach beyond the nadir
         if past_nadir <= mp.glint_hover_deg:  # out of the glint, or a sliver of it: stay over it
-            return zero
+            return np.zeros(2)
         theta = min(80.0, past_nadir + mp.glint_hover_deg)
         height = mp.a_h if altitude_m is None else altitude_m
         d = min(height * math.tan(math.radians(theta)), 0.45 * self.grid.cell_m)
-        return d * np.asarray(sun[:2], dtype=np.float64) / math.hypot(sun[0], sun[1])
+        return d * sun_xy / sun_h
 
     def _glint_tilt_deg(self, state: VehicleState, enu_m) -> float:
         """Tilt of the wave facet that would mirror the sun into the camera from ``enu_m``
