@@ -42,6 +42,32 @@ def test_wilson_interval_reference_values():
         report.wilson_interval(5, 3)
 
 
+def test_wilson_interval_always_holds_the_rate():
+    # 6/6, 21/21, 0/11 ...: rounding once put a bound 1e-16 past the rate, and the
+    # success-rate figure's error bars (rate - low, high - rate) then failed to draw.
+    for n in range(1, 120):
+        for k in range(n + 1):
+            lo, hi = report.wilson_interval(k, n)
+            assert 0.0 <= lo <= k / n <= hi <= 1.0
+    assert report.wilson_interval(6, 6)[1] == 1.0 and report.wilson_interval(0, 11)[0] == 0.0
+
+
+def test_success_rate_figure_with_bins_all_won_or_all_lost(tmp_path):
+    lines = [
+        {"variation": {"sea_state": s}, "outcome": "landed", "landed_on": "target"}
+        for s in [0] * 6 + [1] * 21
+    ]
+    lines += [{"variation": {"sea_state": 2}, "outcome": "aborted", "landed_on": None}] * 11
+    path = report.success_rate_figure(
+        lines,
+        tmp_path / "s.png",
+        key=lambda ln: ln["variation"]["sea_state"],
+        xlabel="sea state",
+        bins=None,
+    )
+    assert path is not None and path.stat().st_size > 0
+
+
 def test_success_by_bin_counts_each_mission_once():
     values = [10.0, 35.0, 40.0, 60.0, 119.9, 120.0, 150.0]
     ok = [True, False, True, True, False, True, True]
