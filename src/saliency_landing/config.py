@@ -395,9 +395,13 @@ class SearchParams:
     grid_m: int = 30  #: cells north-south
     cell_m: float = 0.0  #: cell side in metres; 0 derives it from the camera footprint at a_h
     sigma_v: float = 6.0  #: width of the proximity and report kernels, in cells
+    #: width of the proximity kernel G_v alone, in cells (0: sigma_v, as in eq. 3)
+    proximity_sigma: float = 0.0
     tau_s: float = 720.0  #: time constant of eq. (4)-(5), seconds
     dt_s: float = 0.1  #: Euler step (the 10 Hz control tick), seconds
     pulse: Literal["impulse", "euler"] = "impulse"  #: how the instants kappa = 1 and phi = 1 act
+    #: kernel width, in cells, of an unconfirmed sighting's kappa = 1 in G_p (0: ignore them)
+    sighting_sigma: float = 1.0
     #: which search flies: the paper's utility grid or a baseline (search.make_search)
     strategy: Literal["utility", "lawnmower", "expanding-square", "hover"] = "utility"
     w_v: float = 0.1
@@ -411,6 +415,8 @@ class SearchParams:
         check_nonnegative("cell_m", self.cell_m)
         check_positive("sigma_v", self.sigma_v)
         check_positive("tau_s", self.tau_s)
+        check_nonnegative("sighting_sigma", self.sighting_sigma)
+        check_nonnegative("proximity_sigma", self.proximity_sigma)
         check_positive("dt_s", self.dt_s)
         check(
             self.dt_s < self.tau_s,
@@ -504,6 +510,13 @@ class MissionParams:
     en_route_detection: bool = True
     #: on the return, look for objects within this distance of the last known position
     return_look_m: float = 90.0
+    #: objects seen clear but not confirmed are passed to the global search as sightings
+    #: (eq. 4) only while there have been fewer than 2 + sighting_rate x vantage points of
+    #: them: where the sea makes many (whitecaps), one says little
+    sighting_rate: float = 0.25
+    #: a cell flown over at a_h with the camera on, this close to its centre, counts as
+    #: searched (eq. 5; search.overfly); 0: only vantage points do
+    overfly_radius_m: float = 6.0
     #: the heading held after takeoff: the takeoff heading, or the nearest of the grid's axes
     #: (north, east, south, west), so the footprint's sides run along the cells'
     search_yaw: Literal["takeoff", "grid"] = "grid"
@@ -562,6 +575,8 @@ class MissionParams:
         check_positive("acquire_radius_m", self.acquire_radius_m)
         check(self.acquire_frames >= 1, "acquire_frames", self.acquire_frames, "must be >= 1")
         check_nonnegative("return_look_m", self.return_look_m)
+        check_nonnegative("overfly_radius_m", self.overfly_radius_m)
+        check_nonnegative("sighting_rate", self.sighting_rate)
         check_positive("phase_timeout_s", self.phase_timeout_s)
         check(
             self.early_reject_frames >= 0,

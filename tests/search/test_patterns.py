@@ -144,6 +144,18 @@ def test_a_visit_of_the_current_cell_advances_the_pattern():
     assert s.visit((0.0, 5000.0)) is False
 
 
+@pytest.mark.parametrize("strategy", ["lawnmower", "expanding-square", "hover"])
+def test_flying_over_cells_or_sightings_do_not_change_a_pattern(strategy):
+    s = make_search(strategy, GRID, rng=np.random.default_rng(0))
+    first = s.next_vantage_point().cell
+    for cell in [first, *map(tuple, s.pattern[1:4])]:
+        assert s.overfly(GRID.cell_to_enu(*cell)) is True
+        assert s.sighting(GRID.cell_to_enu(*cell)) is False
+    assert s.next_vantage_point().cell == first and s.visits == 0
+    assert s.last_known_cell == GRID.home_cell
+    assert s.overfly((0.0, 5000.0)) is False
+
+
 def test_a_finished_pattern_starts_a_new_lap_and_never_leaves_the_grid():
     grid = GridSpec(4, 3, 30.0)
     s = LawnmowerSearch(grid, rng=np.random.default_rng(0))

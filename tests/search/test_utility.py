@@ -52,6 +52,21 @@ def test_proximity_is_a_gaussian_around_the_uav():
     assert gv[20, 10] == pytest.approx(math.exp(-(3.5**2 + 4**2) / two_s2), rel=1e-12)
 
 
+def test_the_proximity_kernel_can_be_narrower_than_the_report_kernel():
+    s = _search(SearchParams(proximity_sigma=2.0))
+    s.report(_enu(HOME))
+    s.step(0.1, uav_enu_m=_enu((18, 15)))
+    gv, gp = s.maps["G_v"], s.maps["G_p"]
+    assert gv[18, 17] == pytest.approx(math.exp(-4 / (2 * 2.0**2)), rel=1e-12)
+    assert gv[19, 16] == pytest.approx(math.exp(-2 / (2 * 2.0**2)), rel=1e-12)
+    r = 0.1 / 720.0
+    assert gp[15, 17] == pytest.approx((1 - r) * math.exp(-4 / (2 * 6.0**2)), rel=1e-12)
+    # 0 means sigma_v, as in eq. (3)
+    t = _search(SearchParams(proximity_sigma=0.0))
+    t.step(0.1, uav_enu_m=_enu((18, 15)))
+    assert t.maps["G_v"][18, 17] == pytest.approx(math.exp(-4 / (2 * 6.0**2)), rel=1e-12)
+
+
 @pytest.mark.parametrize("pulse", ["impulse", "euler"])
 def test_position_memory_decays_with_tau(pulse):
     tau, dt = (720.0, 0.1) if pulse == "impulse" else (0.2, 0.002)
@@ -75,6 +90,60 @@ def test_position_memory_decays_with_tau(pulse):
     for _ in range(k - 10):
         s.step(dt, uav_enu_m=uav)
     assert s.maps["G_p"][d] / peak == pytest.approx(math.exp(-1), rel=0.01)
+
+
+def test_a_sighting_raises_g_p_with_its_own_narrow_kernel_and_keeps_the_last_known_cell():
+    s = _search(SearchParams(sighting_sigma=1.5))
+    assert s.report(_enu(HOME)) is True
+    d = (18, 11)
+    assert s.sighting(_enu(d)) is True
+    gp = s.maps["G_p"]
+    assert gp[d] == 1.0
+    # Two cells off the sighting: the max of its kernel (sigma 1.5) and home's (sigma_v 6).
+    near = math.exp(-4 / (2 * 1.5**2))
+    home = math.exp(-((18 - 15) ** 2 + (13 - 15) ** 2) / (2 * 6.0**2))
+    assert gp[18, 13] == pytest.approx(max(near, home), rel=1e-12)
+    assert s.last_known_cell == HOME and s.sightings_applied == 1 and s.reports_applied == 1
+    # Five minutes later, over home's neighbour (17, 15): the sighting two cells north of
+    # it is the next vantage point, though cells nearer home and the UAV are unsearched.
+    t = _search(SearchParams(sighting_sigma=1.0), seed=4)
+    t.report(_enu(HOME))
+    uav = _enu((17, 15))
+    for _ in range(3000):
+        t.step(0.1, uav_enu_m=uav)
+    t.visit(_enu(HOME))
+    t.visit(uav)
+    assert t.next_vantage_point().cell != (17, 17)
+    t.sighting(_enu((17, 17)))
+    assert t.next_vantage_point().cell == (17, 17)
+    # Once searched, it drops like any visited cell.
+    t.visit(_enu((17, 17)))
+    assert t.next_vantage_point().cell != (17, 17)
+
+
+def test_sightings_off_or_outside_the_grid_leave_the_maps_alone():
+    off = _search(SearchParams(sighting_sigma=0.0))
+    before = off.maps["G_p"].copy()
+    assert off.sighting(_enu((3, 4))) is False
+    np.testing.assert_array_equal(off.maps["G_p"], before)
+    on = _search()
+    assert on.sighting((0.0, 5000.0)) is False and on.sightings_applied == 0
+    with pytest.raises(ConfigError, match="sighting_sigma"):
+        SearchParams(sighting_sigma=-1.0)
+
+
+def test_an_overflown_cell_drops_like_a_visited_one_and_is_counted_apart():
+    a, b = _search(seed=3), _search(seed=3)
+    c = (12, 19)
+    assert a.overfly(_enu(c)) is True and b.visit(_enu(c)) is True
+    assert a.maps["G_l"][c] == 0.0
+    for _ in range(50):
+        a.step(0.1, uav_enu_m=_enu(c))
+        b.step(0.1, uav_enu_m=_enu(c))
+    np.testing.assert_array_equal(a.maps["G_l"], b.maps["G_l"])
+    assert a.next_vantage_point().cell == b.next_vantage_point().cell
+    assert (a.overflights, a.visits) == (1, 0) and (b.overflights, b.visits) == (0, 1)
+    assert a.overfly((0.0, -466.0)) is False and a.overflights == 1  # outside the grid
 
 
 @pytest.mark.parametrize("pulse", ["impulse", "euler"])

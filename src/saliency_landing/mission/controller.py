@@ -233,6 +233,8 @@ class MissionController:
         self.last_report_s: float | None = None
 
         self.sites_visited = 0
+        self._overflown_cell: tuple[int, int] | None = None  #: the latest cell overflown
+        self.sightings = 0  #: objects seen clear but unconfirmed (:meth:`_sighting`)
         self.inspections = 0
         self.frames_processed = 0
         self.time_found_s: float | None = None
@@ -527,6 +529,7 @@ class MissionController:
         look = mp.en_route_detection and dist < mp.return_look_m
         if frame is not None and look:
             self._look_for_objects(t, state, frame, debug, source="en-route")
+            self._overfly(state)
         if dist < 2.5:
             self._arrive_at_site(t, dest, "reached the last known helipad position")
         return self._goto(dest, mp.a_h, camera=look)
@@ -564,12 +567,33 @@ class MissionController:
         dest = self._vantage_enu
         if frame is not None and mp.en_route_detection:
             self._look_for_objects(t, state, frame, debug, source="en-route")
+            self._overfly(state)
         if (
             np.hypot(*(dest - state.position_enu_m[:2])) < 2.5
             and np.hypot(*state.velocity_enu_mps[:2]) < 1.5
         ):
             self._arrive_at_site(t, dest, f"reached vantage point {self.sites_visited + 1}")
         return self._goto(dest, mp.a_h, camera=mp.en_route_detection)
+
+    def _overfly(self, state) -> None:
+        """Tell the search about a cell whose centre the UAV is passing over at a_h, once a pass.
+
+        Not when the sun's glint covers the nadir (the UAV hovers beside vantage points
+        then, :meth:`_sunward_offset`): the cell's centre was not seen clear.
+        """
+        radius = self.params.mission.overfly_radius_m
+        if radius <= 0 or abs(self._altitude(state) - self.params.mission.a_h) > 3.0:
+            return
+        if self._sunward_offset().any():
+            return
+        x, y = float(state.position_enu_m[0]), float(state.position_enu_m[1])
+        cell = self.grid.enu_to_cell(x, y)
+        if cell is None or cell == self._overflown_cell:
+            return
+        cx, cy = self.grid.cell_to_enu(*cell)
+        if math.hypot(x - float(cx), y - float(cy)) <= radius:
+            self.search.overfly((x, y))
+            self._overflown_cell = cell
 
     def _look_for_objects(self, t, state, frame, debug, *, source: str) -> None:
         """Rank the objects in view (eq. 9-11) and add them, geo-located, to the candidate book."""
@@ -600,7 +624,9 @@ class MissionController:
                 surround_ratio=obj.surround_ratio,
                 clear=clear,
             )
-            if track is not None and track.observations == self.book.min_observations:
+            if track is None:
+                continue
+            if track.observations == self.book.min_observations:
                 self._event(
                     t,
                     "object",
@@ -608,8 +634,23 @@ class MissionController:
                     enu_m=[round(float(v), 2) for v in track.enu_m],
                     value=round(float(track.value), 4),
                 )
+            if (
+                clear
+                and track.clear_observations == self.book.min_observations
+                and not self.book.confirmed(track)
+            ):
+                self._sighting(t, track.enu_m)
         self.book.mark_in_view(lambda enu_m: self._well_in_view(state, enu_m))
         self.book.expire(t)
+
+    def _sighting(self, t: float, enu_m: np.ndarray) -> None:
+        """An object seen clear often enough to be world-fixed, not yet confirmed (a pass
+        too short for the baseline): positive information for the global search (eq. 4),
+        unless such sightings have been common (``mission.sighting_rate``)."""
+        self.sightings += 1
+        allowed = 2.0 + self.params.mission.sighting_rate * self.sites_visited
+        if self.sightings <= allowed and self.search.sighting(enu_m):
+            self._event(t, "sighting", enu_m=[round(float(v), 2) for v in enu_m])
 
     def _objects_in_view(
         self,

@@ -161,6 +161,18 @@ class _PatternSearch:
                 self.laps += 1
         return True
 
+    def overfly(self, enu_m) -> bool:
+        """The UAV passed over a cell in flight: a fixed pattern takes no notice.
+
+        Returns ``False`` when the point is outside the grid.
+        """
+        return self.grid.enu_to_cell(*enu_xy("enu_m", enu_m)) is not None
+
+    def sighting(self, enu_m) -> bool:
+        """An unconfirmed sighting at ENU ``enu_m`` (m): a fixed pattern has no use for it (False)."""
+        enu_xy("enu_m", enu_m)
+        return False
+
     def step(self, dt_s: float, *, uav_enu_m) -> None:
         """Record the time step ``dt_s`` (s, > 0) and the UAV's position; the pattern is fixed."""
         dt = check_dt(dt_s)

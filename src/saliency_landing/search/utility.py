@@ -5,7 +5,9 @@ j north, values in [0, 1]) are fused into the utility Psi (eq. 1), whose argmax 
 is the next vantage point:
 
 * ``G_v`` (eq. 3): a Gaussian of width sigma_v cells around the UAV's position;
-* ``G_p`` (eq. 4): memory of the helipad's reported positions, decaying with tau;
+* ``G_p`` (eq. 4): memory of the helipad's reported positions, decaying with tau; also
+  raised, with a narrower kernel of ``sighting_sigma`` cells, where the UAV's camera saw
+  a helipad-like object it could not yet confirm (:meth:`GlobalSearch.sighting`);
 * ``G_l`` (eq. 5): 1 for unvisited cells; a visit drops the cell, which then recovers
   towards 1 with tau (forgetting; the sign of phi fixed as in METHOD_NOTES);
 * ``G_a`` (eq. 6): uniform noise drawn afresh at every step from the seeded Generator.
@@ -68,6 +70,10 @@ class SearchStrategy(Protocol):
     def report(self, enu_m) -> bool: ...
 
     def visit(self, enu_m) -> bool: ...
+
+    def sighting(self, enu_m) -> bool: ...
+
+    def overfly(self, enu_m) -> bool: ...
 
     def step(self, dt_s: float, *, uav_enu_m) -> None: ...
 
@@ -205,6 +211,8 @@ class GlobalSearch:
         self._i = np.arange(n, dtype=np.float64)
         self._j = np.arange(m, dtype=np.float64)
         self._inv_2s2 = 1.0 / (2.0 * p.sigma_v**2)
+        sigma_gv = p.proximity_sigma or p.sigma_v
+        self._inv_2s2_v = 1.0 / (2.0 * sigma_gv**2)
         # Criteria maps stacked so eq. (1) is one matrix-vector product.
         self._stack = np.empty((4, n * m))
         self._bind_views()
@@ -222,7 +230,9 @@ class GlobalSearch:
         self.elapsed_s = 0.0  #: sum of the dt_s of all steps, seconds
         self.reports_applied = 0  #: position reports inside the grid
         self.reports_ignored = 0  #: position reports outside the grid
+        self.sightings_applied = 0  #: sightings inside the grid (sighting_sigma > 0)
         self.visits = 0  #: visits inside the grid
+        self.overflights = 0  #: cells flown over inside the grid (:meth:`overfly`)
 
     # ----------------------------------------------------------------- inputs
 
@@ -250,6 +260,31 @@ class GlobalSearch:
         self._psi_fresh = False
         return True
 
+    def sighting(self, enu_m) -> bool:
+        """The camera saw, at ENU ``enu_m`` (m), an object like the helipad that it has not
+        confirmed: positive information on the helipad's presence there, kappa = 1 (eq. 4).
+
+        Unlike a position report it does not move the last known cell, and its kernel is
+        ``sighting_sigma`` cells wide (a sighting says "here", not "around here"): the next
+        vantage point is the sighting's cell unless that was searched. Returns ``False``
+        when sightings are off (``sighting_sigma = 0``) or the position is outside the grid.
+        """
+        xy = enu_xy("enu_m", enu_m)
+        sigma = self.params.sighting_sigma
+        cell = self.grid.enu_to_cell(*xy)
+        if sigma <= 0 or cell is None:
+            return False
+        kernel = self.kernel(cell, sigma)
+        if self.params.pulse == "impulse":
+            np.maximum(self._gp, kernel, out=self._gp)
+        elif self._pending_kernel is None:
+            self._pending_kernel = kernel
+        else:
+            np.maximum(self._pending_kernel, kernel, out=self._pending_kernel)
+        self.sightings_applied += 1
+        self._psi_fresh = False
+        return True
+
     def visit(self, enu_m) -> bool:
         """The UAV reached the vantage point at ENU ``enu_m`` (m) and searched it: phi = 1 there (eq. 5).
 
@@ -265,6 +300,26 @@ class GlobalSearch:
         else:
             self._pending_visits.add(cell)
         self.visits += 1
+        self._psi_fresh = False
+        return True
+
+    def overfly(self, enu_m) -> bool:
+        """The UAV passed over the centre of the cell at ENU ``enu_m`` (m) at search height, looking.
+
+        Eq. (5)'s phi = 1 "in the instant the UAV reaches cell (i, j)": a cell flown over
+        with the camera on was searched as well as one hovered over, so it drops the same
+        way as after :meth:`visit` (counted in ``overflights``, not ``visits``). Returns
+        ``False`` when the point is outside the grid.
+        """
+        xy = enu_xy("enu_m", enu_m)
+        cell = self.grid.enu_to_cell(*xy)
+        if cell is None:
+            return False
+        if self.params.pulse == "impulse":
+            self._gl[cell] = 0.0
+        else:
+            self._pending_visits.add(cell)
+        self.overflights += 1
         self._psi_fresh = False
         return True
 
@@ -328,12 +383,14 @@ class GlobalSearch:
         """The UAV's position p(t) of the latest step, in continuous cell coordinates."""
         return self._uav_cell
 
-    def kernel(self, cell: tuple[float, float]) -> np.ndarray:
-        """``exp(-|(i, j) - cell|^2 / 2 sigma_v^2)`` over the grid, ``(n, m)`` float64 (eq. 3-4)."""
+    def kernel(self, cell: tuple[float, float], sigma: float | None = None) -> np.ndarray:
+        """``exp(-|(i, j) - cell|^2 / 2 sigma^2)`` over the grid, ``(n, m)`` float64 (eq. 3-4);
+        ``sigma`` in cells, sigma_v when None."""
         ci, cj = float(cell[0]), float(cell[1])
+        inv = self._inv_2s2 if sigma is None else 1.0 / (2.0 * float(sigma) ** 2)
         return np.multiply.outer(
-            np.exp(-((self._i - ci) ** 2) * self._inv_2s2),
-            np.exp(-((self._j - cj) ** 2) * self._inv_2s2),
+            np.exp(-((self._i - ci) ** 2) * inv),
+            np.exp(-((self._j - cj) ** 2) * inv),
         )
 
     # ----------------------------------------------------------------- internals
@@ -356,8 +413,8 @@ class GlobalSearch:
     def _proximity(self, ci: float, cj: float) -> None:
         # The Gaussian is separable: two 1-D exponentials and one outer product.
         np.multiply.outer(
-            np.exp(-((self._i - ci) ** 2) * self._inv_2s2),
-            np.exp(-((self._j - cj) ** 2) * self._inv_2s2),
+            np.exp(-((self._i - ci) ** 2) * self._inv_2s2_v),
+            np.exp(-((self._j - cj) ** 2) * self._inv_2s2_v),
             out=self._gv,
         )
 

@@ -1,0 +1,103 @@
+"""What the mission tells the global search beyond vantage points: cells flown over, and
+helipad-like objects seen but not confirmed (positive information, eq. 4)."""
+
+import dataclasses
+
+import numpy as np
+
+from saliency_landing.camera import downward_camera
+from saliency_landing.config import Params
+from saliency_landing.mission.controller import MissionController, MissionPlan, PerceptionDebug
+from saliency_landing.mission.messages import VehicleState
+from saliency_landing.perception.objects import SalientObject
+
+
+def controller(radius_deg: float = 18.0, **mission):
+    """A controller over a sea whose glint radius is ``radius_deg`` (sun at elevation 50):
+    18 deg leaves the nadir clear, 26 deg covers it (the UAV then hovers beside points)."""
+    plan = MissionPlan(0.0, 0.0, (300.0, 0.0), 10.0, 1800.0, 5.0, 50.0, 135.0)
+    base = Params()
+    mp = dataclasses.replace(base.mission, glint_learn=False, glint_tilt_deg=radius_deg, **mission)
+    ctrl = MissionController(
+        plan,
+        dataclasses.replace(base, mission=mp),
+        camera=downward_camera(),
+        rng=np.random.default_rng(0),
+    )
+    ctrl.pad_z0 = 0.0
+    return ctrl
+
+
+def state(x: float, y: float, z: float = 30.0) -> VehicleState:
+    return VehicleState(
+        time_s=0.0,
+        position_enu_m=np.array([x, y, z]),
+        velocity_enu_mps=np.array([5.0, 0.0, 0.0]),
+        yaw_rad=0.0,
+        lat_deg=0.0,
+        lon_deg=0.0,
+        altitude_agl_m=z,
+    )
+
+
+def test_a_cell_centre_passed_over_at_search_height_counts_as_searched_once():
+    ctrl = controller()
+    cx, cy = ctrl.grid.cell_to_enu(17, 15)  # two cells east of home
+    ctrl._overfly(state(cx - 8.0, cy))  # too far from the centre
+    assert ctrl.search.overflights == 0
+    ctrl._overfly(state(cx - 4.0, cy + 3.0))
+    ctrl._overfly(state(cx, cy))  # the same pass: once
+    assert ctrl.search.overflights == 1
+    assert ctrl.search.maps["G_l"][17, 15] == 0.0 and ctrl.search.visits == 0
+    ctrl._overfly(state(cx, cy, z=15.0))  # below search height (an inspection)
+    nx, ny = ctrl.grid.cell_to_enu(18, 15)
+    ctrl._overfly(state(nx, ny, z=15.0))
+    assert ctrl.search.overflights == 1
+
+
+def test_no_overflight_when_the_glint_covers_the_nadir_or_it_is_off():
+    for ctrl in (controller(26.0), controller(overfly_radius_m=0.0)):
+        ctrl._overfly(state(*ctrl.grid.cell_to_enu(17, 15)))
+        assert ctrl.search.overflights == 0
+
+
+def _see(ctrl, monkeypatch, views, object_enu=(60.0, 40.0), box=(300, 220, 40, 40), phi=0.9):
+    """Let the controller look once from each UAV position of ``views``, seeing one
+    helipad-like object at ``object_enu`` (its box ``box`` in the image, ``phi`` like the
+    recalled box)."""
+    obj = SalientObject(box, (320.0, 240.0), 1600, 0.8, phi, 0.8, 0.5)
+    monkeypatch.setattr(ctrl, "_objects_in_view", lambda frame, alt, debug: [obj])
+    monkeypatch.setattr(ctrl, "_ground_point", lambda st, px, h: np.array(object_enu))
+    frame = np.zeros((480, 640, 3), np.uint8)
+    for k, xy in enumerate(views):
+        ctrl._look_for_objects(float(k), state(*xy), frame, PerceptionDebug(), source="en-route")
+    return [e for e in ctrl._events if e.get("event") == "sighting"]
+
+
+def test_an_object_seen_clear_but_on_a_short_pass_is_a_sighting_for_the_search(monkeypatch):
+    ctrl = controller()
+    sightings = _see(ctrl, monkeypatch, [(55.0 + k, 40.0) for k in range(5)])  # 4 m baseline
+    assert len(sightings) == 1 and sightings[0]["enu_m"] == [60.0, 40.0]
+    assert ctrl.search.sightings_applied == 1
+    assert not ctrl.book.queue(10.0)  # not confirmed: no inspection from here
+    cell = ctrl.grid.enu_to_cell(60.0, 40.0)
+    assert ctrl.search.maps["G_p"][cell] == 1.0
+
+
+def test_no_sighting_for_a_confirmed_object_an_unclear_one_or_with_sightings_off(monkeypatch):
+    confirmed = controller()
+    long_pass = [(64.0, 30.0 + 5 * k) for k in range(5)]  # 20 m: confirmed at once
+    assert not _see(confirmed, monkeypatch, long_pass) and confirmed.book.queue(10.0)
+    cut = controller()  # a box on the image border, unlike the helipad's: never clear
+    assert not _see(
+        cut, monkeypatch, [(55.0 + k, 40.0) for k in range(5)], box=(0, 220, 40, 40), phi=0.3
+    )
+    off = controller()
+    off.search.params = dataclasses.replace(off.search.params, sighting_sigma=0.0)
+    assert not _see(off, monkeypatch, [(55.0 + k, 40.0) for k in range(5)])
+    assert off.search.sightings_applied == 0
+
+
+def test_no_sighting_in_the_glint(monkeypatch):
+    ctrl = controller(26.0)  # the object right under the UAV: in the glint
+    assert not _see(ctrl, monkeypatch, [(60.0 + 0.5 * k, 40.0) for k in range(5)])
