@@ -397,6 +397,13 @@ class SearchParams:
     sigma_v: float = 6.0  #: width of the proximity and report kernels, in cells
     #: width of the proximity kernel G_v alone, in cells (0: sigma_v, as in eq. 3)
     proximity_sigma: float = 0.0
+    #: while the mission reports its views reliable (the sun's glint clear of the nadir),
+    #: G_a weighs min(calm_w_a, w_a) (the rest of w_a goes to w_l), G_v calm_proximity_sigma
+    #: cells wide (0: proximity_sigma): an orderly spiral of 1-cell hops. Where views are
+    #: unreliable (rough sea) the paper's noise keeps the search revisiting. calm_w_a = w_a
+    #: and calm_proximity_sigma = proximity_sigma keep the paper's search throughout.
+    calm_w_a: float = 0.0001
+    calm_proximity_sigma: float = 2.0
     tau_s: float = 720.0  #: time constant of eq. (4)-(5), seconds
     dt_s: float = 0.1  #: Euler step (the 10 Hz control tick), seconds
     pulse: Literal["impulse", "euler"] = "impulse"  #: how the instants kappa = 1 and phi = 1 act
@@ -426,6 +433,8 @@ class SearchParams:
         )
         for name in ("w_v", "w_p", "w_l", "w_a"):
             check_unit(name, getattr(self, name))
+        check_nonnegative("calm_proximity_sigma", self.calm_proximity_sigma)
+        check_unit("calm_w_a", self.calm_w_a)
         total = self.w_v + self.w_p + self.w_l + self.w_a
         check(abs(total - 1.0) <= 1e-6, "w_v + w_p + w_l + w_a", round(total, 9), "must sum to 1")
 

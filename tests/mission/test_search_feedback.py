@@ -4,6 +4,7 @@ helipad-like objects seen but not confirmed (positive information, eq. 4)."""
 import dataclasses
 
 import numpy as np
+import pytest
 
 from saliency_landing.camera import downward_camera
 from saliency_landing.config import Params
@@ -101,3 +102,14 @@ def test_no_sighting_for_a_confirmed_object_an_unclear_one_or_with_sightings_off
 def test_no_sighting_in_the_glint(monkeypatch):
     ctrl = controller(26.0)  # the object right under the UAV: in the glint
     assert not _see(ctrl, monkeypatch, [(60.0 + 0.5 * k, 40.0) for k in range(5)])
+
+
+def test_the_search_is_told_its_views_are_reliable_unless_the_glint_covers_the_nadir():
+    for radius_deg, reliable in ((18.0, True), (22.0, True), (26.0, False)):
+        ctrl = controller(radius_deg)
+        assert ctrl._nadir_in_glint() is (not reliable)
+        ctrl._do_global_search(0.0, state(0.0, 0.0), None, PerceptionDebug())
+        assert ctrl.search.reliable_views is reliable
+        w_a = ctrl.search._weights[3] * 4
+        p = ctrl.params.search
+        assert w_a == pytest.approx(p.calm_w_a if reliable else p.w_a)

@@ -67,6 +67,40 @@ def test_the_proximity_kernel_can_be_narrower_than_the_report_kernel():
     assert t.maps["G_v"][18, 17] == pytest.approx(math.exp(-4 / (2 * 6.0**2)), rel=1e-12)
 
 
+def test_reliable_views_switch_to_the_calm_weights_and_back():
+    p = SearchParams()  # the paper's weights; calm: w_a 1e-4, G_v 2 cells wide
+    s = _search(p, seed=2)
+    s.step(0.1, uav_enu_m=_enu((18, 15)))
+    paper = s.maps
+    assert paper["G_v"][18, 17] == pytest.approx(math.exp(-4 / (2 * 6.0**2)), rel=1e-12)
+    s.set_reliable_views(True)
+    calm = s.maps
+    assert calm["G_v"][18, 17] == pytest.approx(math.exp(-4 / (2 * 2.0**2)), rel=1e-12)
+    w = np.array([p.w_v, p.w_p, p.w_l + p.w_a - p.calm_w_a, p.calm_w_a]) / 4
+    expect = sum(wk * calm[k] for wk, k in zip(w, ("G_v", "G_p", "G_l", "G_a"), strict=True))
+    np.testing.assert_allclose(calm["Psi"], expect, rtol=0, atol=1e-15)
+    np.testing.assert_array_equal(calm["G_a"], paper["G_a"])  # the same draws
+    s.set_reliable_views(False)
+    np.testing.assert_array_equal(s.maps["Psi"], paper["Psi"])
+    # calm_w_a above w_a is capped at w_a; calm = configured keeps the paper's search
+    same = _search(SearchParams(calm_w_a=0.03, calm_proximity_sigma=0.0), seed=2)
+    same.step(0.1, uav_enu_m=_enu((18, 15)))
+    same.set_reliable_views(True)
+    np.testing.assert_array_equal(same.maps["Psi"], paper["Psi"])
+
+
+def test_calm_search_spirals_out_in_one_cell_hops_without_holes():
+    s = _search(SearchParams(), seed=1)
+    s.set_reliable_views(True)
+    s.report((0.0, 0.0))
+    run = rollout(s, start_enu_m=(0.0, 0.0), n_sites=25, dwell_s=2.0)
+    cells = run.cells
+    steps = [math.dist(a, b) for a, b in itertools.pairwise(cells)]
+    assert np.mean(steps) < 1.2 and max(steps) <= 2.0  # mostly 1-cell hops, never a jump
+    assert _near_home(2.0) <= set(cells)  # the 13 cells within 2 of home, and no repeats
+    assert len(set(cells)) == len(cells)
+
+
 @pytest.mark.parametrize("pulse", ["impulse", "euler"])
 def test_position_memory_decays_with_tau(pulse):
     tau, dt = (720.0, 0.1) if pulse == "impulse" else (0.2, 0.002)

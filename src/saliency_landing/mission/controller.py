@@ -553,6 +553,7 @@ class MissionController:
     def _do_global_search(self, t, state, frame, debug):
         mp = self.params.mission
         if self._vantage_enu is None:
+            self.search.set_reliable_views(not self._nadir_in_glint())
             vp = self.search.next_vantage_point()
             self._vantage_enu = np.asarray(vp.enu_m, dtype=np.float64) + self._sunward_offset()
             utility = float(vp.utility)
@@ -584,7 +585,7 @@ class MissionController:
         radius = self.params.mission.overfly_radius_m
         if radius <= 0 or abs(self._altitude(state) - self.params.mission.a_h) > 3.0:
             return
-        if self._sunward_offset().any():
+        if self._nadir_in_glint():
             return
         x, y = float(state.position_enu_m[0]), float(state.position_enu_m[1])
         cell = self.grid.enu_to_cell(x, y)
@@ -710,16 +711,24 @@ class MissionController:
         angles do not depend on the height: lower down, the offset shrinks with it.
         """
         mp = self.params.mission
-        if mp.glint_hover_deg < 0 or self._sun_xy is None:
+        if mp.glint_hover_deg < 0 or not self._nadir_in_glint():
             return np.zeros(2)
         zenith, sun_xy, sun_h = self._sun_xy
         past_nadir = 2.0 * self.glint.radius_deg - zenith  # the glint's reach beyond the nadir
-        if past_nadir <= mp.glint_hover_deg:  # out of the glint, or a sliver of it: stay over it
-            return np.zeros(2)
         theta = min(80.0, past_nadir + mp.glint_hover_deg)
         height = mp.a_h if altitude_m is None else altitude_m
         d = min(height * math.tan(math.radians(theta)), 0.45 * self.grid.cell_m)
         return d * sun_xy / sun_h
+
+    def _nadir_in_glint(self) -> bool:
+        """Whether the learned glint reaches more than ``|glint_hover_deg|`` past the nadir
+        (sea state 3 on the simulator's sea): straight down, the sea can hide the helipad,
+        and so most of a hover's footprint. False when the sun is unknown."""
+        if self._sun_xy is None:
+            return False
+        zenith = self._sun_xy[0]
+        past_nadir = 2.0 * self.glint.radius_deg - zenith  # the glint's reach beyond the nadir
+        return past_nadir > abs(self.params.mission.glint_hover_deg)
 
     def _glint_tilt_deg(self, state: VehicleState, enu_m) -> float:
         """Tilt of the wave facet that would mirror the sun into the camera from ``enu_m``

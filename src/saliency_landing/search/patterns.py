@@ -161,6 +161,9 @@ class _PatternSearch:
                 self.laps += 1
         return True
 
+    def set_reliable_views(self, reliable: bool) -> None:
+        """Whether the views can be trusted: a fixed pattern flies the same either way."""
+
     def overfly(self, enu_m) -> bool:
         """The UAV passed over a cell in flight: a fixed pattern takes no notice.
 

@@ -73,6 +73,8 @@ class SearchStrategy(Protocol):
 
     def sighting(self, enu_m) -> bool: ...
 
+    def set_reliable_views(self, reliable: bool) -> None: ...
+
     def overfly(self, enu_m) -> bool: ...
 
     def step(self, dt_s: float, *, uav_enu_m) -> None: ...
@@ -211,12 +213,11 @@ class GlobalSearch:
         self._i = np.arange(n, dtype=np.float64)
         self._j = np.arange(m, dtype=np.float64)
         self._inv_2s2 = 1.0 / (2.0 * p.sigma_v**2)
-        sigma_gv = p.proximity_sigma or p.sigma_v
-        self._inv_2s2_v = 1.0 / (2.0 * sigma_gv**2)
         # Criteria maps stacked so eq. (1) is one matrix-vector product.
         self._stack = np.empty((4, n * m))
         self._bind_views()
-        self._weights = np.array([p.w_v, p.w_p, p.w_l, p.w_a]) / 4.0  # 1/|K|, |K| = 4
+        self.reliable_views = False  #: the mission's word (:meth:`set_reliable_views`)
+        self._set_weights()
         self._psi = np.empty(n * m)
         self._psi_fresh = False
         self._gp.fill(0.0)
@@ -323,6 +324,20 @@ class GlobalSearch:
         self._psi_fresh = False
         return True
 
+    def set_reliable_views(self, reliable: bool) -> None:
+        """Whether the camera's views can be trusted to show the helipad when it is in them.
+
+        When they can (a calm-looking sea: the mission says so when the sun's glint is clear
+        of the nadir), G_a weighs ``min(calm_w_a, w_a)`` (the rest going to G_l) and G_v is
+        ``calm_proximity_sigma`` cells wide; otherwise the configured weights hold. Takes effect at the next argmax.
+        """
+        reliable = bool(reliable)
+        if reliable != self.reliable_views:
+            self.reliable_views = reliable
+            self._set_weights()
+            self._proximity(*self._uav_cell)
+            self._psi_fresh = False
+
     def step(self, dt_s: float, *, uav_enu_m) -> None:
         """Advance eq. (4)-(5) by one Euler step of ``dt_s`` seconds (``0 < dt_s < tau_s``).
 
@@ -409,6 +424,15 @@ class GlobalSearch:
     def __setstate__(self, state: dict) -> None:
         self.__dict__.update(state)
         self._bind_views()
+
+    def _set_weights(self) -> None:
+        p = self.params
+        w_a, sigma = p.w_a, p.proximity_sigma
+        if self.reliable_views:
+            w_a, sigma = min(p.calm_w_a, p.w_a), p.calm_proximity_sigma or p.proximity_sigma
+        w_l = p.w_l + (p.w_a - w_a)  # the weights still sum to 1
+        self._weights = np.array([p.w_v, p.w_p, w_l, w_a]) / 4.0  # 1/|K|, |K| = 4
+        self._inv_2s2_v = 1.0 / (2.0 * (sigma or p.sigma_v) ** 2)
 
     def _proximity(self, ci: float, cj: float) -> None:
         # The Gaussian is separable: two 1-D exponentials and one outer product.
