@@ -400,15 +400,17 @@ class SearchParams:
     #: while the mission reports its views reliable (the sun's glint clear of the nadir),
     #: G_a weighs min(calm_w_a, w_a) (the rest of w_a goes to w_l), G_v calm_proximity_sigma
     #: cells wide (0: proximity_sigma): an orderly spiral of 1-cell hops. Where views are
-    #: unreliable (rough sea) the paper's noise keeps the search revisiting. calm_w_a = w_a
-    #: and calm_proximity_sigma = proximity_sigma keep the paper's search throughout.
-    calm_w_a: float = 0.0001
-    calm_proximity_sigma: float = 2.0
+    #: unreliable (rough sea) the paper's noise keeps the search revisiting. The defaults
+    #: (calm_w_a = w_a, calm_proximity_sigma = 0) keep the paper's search throughout; the
+    #: measured lead is calm_w_a = 0.0001, calm_proximity_sigma = 2 (README).
+    calm_w_a: float = 0.03
+    calm_proximity_sigma: float = 0.0
     tau_s: float = 720.0  #: time constant of eq. (4)-(5), seconds
     dt_s: float = 0.1  #: Euler step (the 10 Hz control tick), seconds
     pulse: Literal["impulse", "euler"] = "impulse"  #: how the instants kappa = 1 and phi = 1 act
-    #: kernel width, in cells, of an unconfirmed sighting's kappa = 1 in G_p (0: ignore them)
-    sighting_sigma: float = 1.0
+    #: kernel width, in cells, of an unconfirmed sighting's kappa = 1 in G_p (0: ignore them;
+    #: the measured lead is 1, README)
+    sighting_sigma: float = 0.0
     #: which search flies: the paper's utility grid or a baseline (search.make_search)
     strategy: Literal["utility", "lawnmower", "expanding-square", "hover"] = "utility"
     w_v: float = 0.1
@@ -524,8 +526,8 @@ class MissionParams:
     #: them: where the sea makes many (whitecaps), one says little
     sighting_rate: float = 0.25
     #: a cell flown over at a_h with the camera on, this close to its centre, counts as
-    #: searched (eq. 5; search.overfly); 0: only vantage points do
-    overfly_radius_m: float = 6.0
+    #: searched (eq. 5; search.overfly); 0: only vantage points do (the measured lead is 6)
+    overfly_radius_m: float = 0.0
     #: the heading held after takeoff: the takeoff heading, or the nearest of the grid's axes
     #: (north, east, south, west), so the footprint's sides run along the cells'
     search_yaw: Literal["takeoff", "grid"] = "grid"

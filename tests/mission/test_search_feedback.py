@@ -15,13 +15,16 @@ from saliency_landing.perception.objects import SalientObject
 
 def controller(radius_deg: float = 18.0, **mission):
     """A controller over a sea whose glint radius is ``radius_deg`` (sun at elevation 50):
-    18 deg leaves the nadir clear, 26 deg covers it (the UAV then hovers beside points)."""
+    18 deg leaves the nadir clear, 26 deg covers it (the UAV then hovers beside points).
+    Sightings and overflights are on (they are off by default)."""
     plan = MissionPlan(0.0, 0.0, (300.0, 0.0), 10.0, 1800.0, 5.0, 50.0, 135.0)
     base = Params()
+    mission = {"overfly_radius_m": 6.0, **mission}
     mp = dataclasses.replace(base.mission, glint_learn=False, glint_tilt_deg=radius_deg, **mission)
+    search = dataclasses.replace(base.search, sighting_sigma=1.0)  # the measured leads, on
     ctrl = MissionController(
         plan,
-        dataclasses.replace(base, mission=mp),
+        dataclasses.replace(base, mission=mp, search=search),
         camera=downward_camera(),
         rng=np.random.default_rng(0),
     )
@@ -107,6 +110,9 @@ def test_no_sighting_in_the_glint(monkeypatch):
 def test_the_search_is_told_its_views_are_reliable_unless_the_glint_covers_the_nadir():
     for radius_deg, reliable in ((18.0, True), (22.0, True), (26.0, False)):
         ctrl = controller(radius_deg)
+        calm = dataclasses.replace(ctrl.params.search, calm_w_a=0.0001)
+        ctrl.params = dataclasses.replace(ctrl.params, search=calm)
+        ctrl.search.params = calm
         assert ctrl._nadir_in_glint() is (not reliable)
         ctrl._do_global_search(0.0, state(0.0, 0.0), None, PerceptionDebug())
         assert ctrl.search.reliable_views is reliable

@@ -14,6 +14,7 @@ from saliency_landing.search import GlobalSearch, VantagePoint, rollout
 GRID = GridSpec()  # the paper's 30 x 30 cells of 30 m, home at cell (15, 15)
 HOME = GRID.home_cell
 LITERAL = SearchParams(tau_s=0.2, pulse="euler")  # tau = 0.2 s, kappa/phi for one Euler step
+CALM = SearchParams(calm_w_a=0.0001, calm_proximity_sigma=2.0)  # the calm-sea lead
 
 
 def _search(params=None, seed=0, grid=GRID, frame=None):
@@ -68,7 +69,7 @@ def test_the_proximity_kernel_can_be_narrower_than_the_report_kernel():
 
 
 def test_reliable_views_switch_to_the_calm_weights_and_back():
-    p = SearchParams()  # the paper's weights; calm: w_a 1e-4, G_v 2 cells wide
+    p = CALM  # the paper's weights; calm: w_a 1e-4, G_v 2 cells wide
     s = _search(p, seed=2)
     s.step(0.1, uav_enu_m=_enu((18, 15)))
     paper = s.maps
@@ -83,14 +84,14 @@ def test_reliable_views_switch_to_the_calm_weights_and_back():
     s.set_reliable_views(False)
     np.testing.assert_array_equal(s.maps["Psi"], paper["Psi"])
     # calm_w_a above w_a is capped at w_a; calm = configured keeps the paper's search
-    same = _search(SearchParams(calm_w_a=0.03, calm_proximity_sigma=0.0), seed=2)
+    same = _search(SearchParams(), seed=2)  # the defaults
     same.step(0.1, uav_enu_m=_enu((18, 15)))
     same.set_reliable_views(True)
     np.testing.assert_array_equal(same.maps["Psi"], paper["Psi"])
 
 
 def test_calm_search_spirals_out_in_one_cell_hops_without_holes():
-    s = _search(SearchParams(), seed=1)
+    s = _search(CALM, seed=1)
     s.set_reliable_views(True)
     s.report((0.0, 0.0))
     run = rollout(s, start_enu_m=(0.0, 0.0), n_sites=25, dwell_s=2.0)
@@ -160,8 +161,9 @@ def test_sightings_off_or_outside_the_grid_leave_the_maps_alone():
     before = off.maps["G_p"].copy()
     assert off.sighting(_enu((3, 4))) is False
     np.testing.assert_array_equal(off.maps["G_p"], before)
-    on = _search()
+    on = _search(SearchParams(sighting_sigma=1.0))
     assert on.sighting((0.0, 5000.0)) is False and on.sightings_applied == 0
+    assert _search().sighting(_enu((3, 4))) is False  # off by default
     with pytest.raises(ConfigError, match="sighting_sigma"):
         SearchParams(sighting_sigma=-1.0)
 
