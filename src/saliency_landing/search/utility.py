@@ -249,13 +249,7 @@ class GlobalSearch:
         if cell is None:
             self.reports_ignored += 1
             return False
-        kernel = self.kernel(cell)
-        if self.params.pulse == "impulse":
-            np.maximum(self._gp, kernel, out=self._gp)
-        elif self._pending_kernel is None:
-            self._pending_kernel = kernel
-        else:
-            np.maximum(self._pending_kernel, kernel, out=self._pending_kernel)
+        self._kappa(self.kernel(cell))
         self._last_known_cell = cell
         self.reports_applied += 1
         self._psi_fresh = False
@@ -275,13 +269,7 @@ class GlobalSearch:
         cell = self.grid.enu_to_cell(*xy)
         if sigma <= 0 or cell is None:
             return False
-        kernel = self.kernel(cell, sigma)
-        if self.params.pulse == "impulse":
-            np.maximum(self._gp, kernel, out=self._gp)
-        elif self._pending_kernel is None:
-            self._pending_kernel = kernel
-        else:
-            np.maximum(self._pending_kernel, kernel, out=self._pending_kernel)
+        self._kappa(self.kernel(cell, sigma))
         self.sightings_applied += 1
         self._psi_fresh = False
         return True
@@ -292,16 +280,9 @@ class GlobalSearch:
         Returns ``False`` when the point is outside the grid (nothing to mark). With
         ``pulse = "euler"`` the visit acts during the next :meth:`step`.
         """
-        xy = enu_xy("enu_m", enu_m)
-        cell = self.grid.enu_to_cell(*xy)
-        if cell is None:
+        if not self._phi(enu_m):
             return False
-        if self.params.pulse == "impulse":
-            self._gl[cell] = 0.0
-        else:
-            self._pending_visits.add(cell)
         self.visits += 1
-        self._psi_fresh = False
         return True
 
     def overfly(self, enu_m) -> bool:
@@ -312,16 +293,9 @@ class GlobalSearch:
         way as after :meth:`visit` (counted in ``overflights``, not ``visits``). Returns
         ``False`` when the point is outside the grid.
         """
-        xy = enu_xy("enu_m", enu_m)
-        cell = self.grid.enu_to_cell(*xy)
-        if cell is None:
+        if not self._phi(enu_m):
             return False
-        if self.params.pulse == "impulse":
-            self._gl[cell] = 0.0
-        else:
-            self._pending_visits.add(cell)
         self.overflights += 1
-        self._psi_fresh = False
         return True
 
     def set_reliable_views(self, reliable: bool) -> None:
@@ -424,6 +398,27 @@ class GlobalSearch:
     def __setstate__(self, state: dict) -> None:
         self.__dict__.update(state)
         self._bind_views()
+
+    def _kappa(self, kernel: np.ndarray) -> None:
+        """kappa = 1 with this kernel: at once (impulse) or during the next step (euler)."""
+        if self.params.pulse == "impulse":
+            np.maximum(self._gp, kernel, out=self._gp)
+        elif self._pending_kernel is None:
+            self._pending_kernel = kernel
+        else:
+            np.maximum(self._pending_kernel, kernel, out=self._pending_kernel)
+
+    def _phi(self, enu_m) -> bool:
+        """phi = 1 at the cell of ``enu_m``, at once or during the next step; False outside."""
+        cell = self.grid.enu_to_cell(*enu_xy("enu_m", enu_m))
+        if cell is None:
+            return False
+        if self.params.pulse == "impulse":
+            self._gl[cell] = 0.0
+        else:
+            self._pending_visits.add(cell)
+        self._psi_fresh = False
+        return True
 
     def _set_weights(self) -> None:
         p = self.params
