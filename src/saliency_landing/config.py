@@ -522,8 +522,8 @@ class MissionParams:
     #: on the return, look for objects within this distance of the last known position
     return_look_m: float = 90.0
     #: objects seen clear but not confirmed are passed to the global search as sightings
-    #: (eq. 4) only while there have been fewer than 2 + sighting_rate x vantage points of
-    #: them: where the sea makes many (whitecaps), one says little
+    #: (eq. 4) only while there have been at most 2 + sighting_rate x vantage points of
+    #: them, this one included: where the sea makes many (whitecaps), one says little
     sighting_rate: float = 0.25
     #: a cell flown over at a_h with the camera on, this close to its centre, counts as
     #: searched (eq. 5; search.overfly); 0: only vantage points do (the measured lead is 6)

@@ -252,7 +252,6 @@ class GlobalSearch:
         self._kappa(self.kernel(cell))
         self._last_known_cell = cell
         self.reports_applied += 1
-        self._psi_fresh = False
         return True
 
     def sighting(self, enu_m) -> bool:
@@ -271,7 +270,6 @@ class GlobalSearch:
             return False
         self._kappa(self.kernel(cell, sigma))
         self.sightings_applied += 1
-        self._psi_fresh = False
         return True
 
     def visit(self, enu_m) -> bool:
@@ -303,7 +301,8 @@ class GlobalSearch:
 
         When they can (a calm-looking sea: the mission says so when the sun's glint is clear
         of the nadir), G_a weighs ``min(calm_w_a, w_a)`` (the rest going to G_l) and G_v is
-        ``calm_proximity_sigma`` cells wide; otherwise the configured weights hold. Takes effect at the next argmax.
+        ``calm_proximity_sigma`` cells wide; otherwise the configured weights hold. Takes
+        effect at the next argmax.
         """
         reliable = bool(reliable)
         if reliable != self.reliable_views:
@@ -375,12 +374,8 @@ class GlobalSearch:
     def kernel(self, cell: tuple[float, float], sigma: float | None = None) -> np.ndarray:
         """``exp(-|(i, j) - cell|^2 / 2 sigma^2)`` over the grid, ``(n, m)`` float64 (eq. 3-4);
         ``sigma`` in cells, sigma_v when None."""
-        ci, cj = float(cell[0]), float(cell[1])
         inv = self._inv_2s2 if sigma is None else 1.0 / (2.0 * float(sigma) ** 2)
-        return np.multiply.outer(
-            np.exp(-((self._i - ci) ** 2) * inv),
-            np.exp(-((self._j - cj) ** 2) * inv),
-        )
+        return self._gaussian(float(cell[0]), float(cell[1]), inv)
 
     # ----------------------------------------------------------------- internals
 
@@ -407,6 +402,7 @@ class GlobalSearch:
             self._pending_kernel = kernel
         else:
             np.maximum(self._pending_kernel, kernel, out=self._pending_kernel)
+        self._psi_fresh = False
 
     def _phi(self, enu_m) -> bool:
         """phi = 1 at the cell of ``enu_m``, at once or during the next step; False outside."""
@@ -429,13 +425,16 @@ class GlobalSearch:
         self._weights = np.array([p.w_v, p.w_p, w_l, w_a]) / 4.0  # 1/|K|, |K| = 4
         self._inv_2s2_v = 1.0 / (2.0 * (sigma or p.sigma_v) ** 2)
 
-    def _proximity(self, ci: float, cj: float) -> None:
+    def _gaussian(self, ci: float, cj: float, inv_2s2: float, out=None) -> np.ndarray:
         # The Gaussian is separable: two 1-D exponentials and one outer product.
-        np.multiply.outer(
-            np.exp(-((self._i - ci) ** 2) * self._inv_2s2_v),
-            np.exp(-((self._j - cj) ** 2) * self._inv_2s2_v),
-            out=self._gv,
+        return np.multiply.outer(
+            np.exp(-((self._i - ci) ** 2) * inv_2s2),
+            np.exp(-((self._j - cj) ** 2) * inv_2s2),
+            out=out,
         )
+
+    def _proximity(self, ci: float, cj: float) -> None:
+        self._gaussian(ci, cj, self._inv_2s2_v, out=self._gv)
 
     def _utility(self) -> np.ndarray:
         if not self._psi_fresh:
