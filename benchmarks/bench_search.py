@@ -7,6 +7,9 @@
    40 sites flown from the last known position.
 3. Sites needed to find a helipad that drifted 70 m from its last known position (the
    paper's moving-ASV test, found at its 9th site), for every strategy.
+4. The calm-sea weights (``calm_w_a``, ``calm_proximity_sigma``; views reliable) against
+   the paper's weights and the expanding square: time until the cell of a helipad that
+   drifted 30-120 m in any direction (the campaign's randomisation) is first searched.
 
 Run from the repository root:
 
@@ -189,6 +192,46 @@ def bench_find(trials: int, max_sites: int) -> None:
     print("   the paper found it at its 9th site; time counts from the start of the search")
 
 
+def bench_calm(targets: int, seeds: int) -> None:
+    print(
+        f"== 4. calm-sea search: time to first search the cell of a helipad drifted 30-120 m "
+        f"({targets} positions, {seeds} seeds) =="
+    )
+    print(f"{'search':<40} {'median':>8} {'p90':>8}")
+    grid = GridSpec(cell_m=25.0)  # the mission's cells under the paper's camera
+    rng = np.random.default_rng(7)
+    dist, heading = rng.uniform(30.0, 120.0, targets), rng.uniform(0.0, 2 * math.pi, targets)
+    cells = [
+        grid.enu_to_cell(d * math.sin(h), d * math.cos(h))
+        for d, h in zip(dist, heading, strict=True)
+    ]
+    calm = {"calm_w_a": 0.0001}
+    searches = [
+        ("utility, paper's weights", "utility", {}, False),
+        ("utility, calm, G_v 2 cells", "utility", {**calm, "calm_proximity_sigma": 2.0}, True),
+        ("utility, calm, G_v 1.5 cells", "utility", {**calm, "calm_proximity_sigma": 1.5}, True),
+        ("expanding-square", "expanding-square", {}, False),
+    ]
+    for label, name, extra, reliable in searches:
+        params = SearchParams(grid_n=grid.n, grid_m=grid.m, cell_m=grid.cell_m, **extra)
+        medians, p90s = [], []
+        for seed in range(seeds):
+            s = make_search(name, grid, params, rng=np.random.default_rng(seed))
+            s.set_reliable_views(reliable)
+            s.report((0.0, 0.0))
+            # back from the task, 250 m out, as in paper-moving-asv; 3 s of local search
+            run = rollout(s, start_enu_m=(200.0, 150.0), n_sites=150, dwell_s=3.0)
+            first: dict = {}
+            for cell, t in zip(run.cells, run.arrival_times_s, strict=True):
+                first.setdefault(cell, t)
+            times = np.array([first.get(c, math.inf) for c in cells])
+            medians.append(float(np.quantile(times, 0.5, method="inverted_cdf")))
+            p90s.append(float(np.quantile(times, 0.9, method="inverted_cdf")))
+        print(f"{label:<40} {np.median(medians):>6.0f} s {np.median(p90s):>6.0f} s")
+    print("   perfect detection: a cell counts as searched from the first vantage point in it;")
+    print("   time counts from the start of the search; medians over seeds")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--quick", action="store_true", help="fewer runs, seeds and trials")
@@ -198,10 +241,12 @@ def main() -> None:
         bench_tick([30, 100, 300], {30: 300, 100: 100, 300: 50})
         bench_readings(seeds=3)
         bench_find(trials=8, max_sites=60)
+        bench_calm(targets=500, seeds=2)
     else:
         bench_tick([30, 100, 300], {30: 3000, 100: 1000, 300: 200})
         bench_readings(seeds=10)
         bench_find(trials=24, max_sites=120)
+        bench_calm(targets=4000, seeds=5)
 
 
 if __name__ == "__main__":

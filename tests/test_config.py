@@ -54,6 +54,12 @@ def test_toml_round_trip(tmp_path):
             {"mission": {"glint_hover_deg": 91.0}},
             "mission.glint_hover_deg = 91.0: must be a finite number <= 90 (negative: off)",
         ),
+        ({"mission": {"confirm_hop_m": -1.0}}, "mission.confirm_hop_m = -1.0: must be >= 0"),
+        ({"mission": {"soft_retries": -1}}, "mission.soft_retries = -1: must be >= 0"),
+        (
+            {"mission": {"soft_reject_sighting": 3}},
+            "mission.soft_reject_sighting = 3: must be true or false",
+        ),
         ({"nonsense": {}}, "nonsense: unknown key"),
         ({"objects": {"min_area": 3}}, "objects.min_area: unknown key"),
     ],

@@ -389,6 +389,12 @@ class SearchParams:
     memories last for the length of a search, and model the instants of eq. (4)-(5) as
     impulses (``pulse = "impulse"``): a report sets G_p to at least the report's kernel,
     a visit sets the cell's G_l to 0. ``tau_s = 0.2, pulse = "euler"`` is the literal reading.
+
+    The omega weights, sigma_v and tau are the paper's. Beyond the paper, and on by default
+    because 100 randomised missions found the helipad sooner with them (README): the calm
+    weights while views are reliable (``calm_w_a``, ``calm_proximity_sigma``), and sightings
+    and rejections fed back into G_p (``sighting_sigma``). ``calm_w_a = 0.03,
+    calm_proximity_sigma = 0, sighting_sigma = 0`` is the paper's search throughout.
     """
 
     grid_n: int = 30  #: cells east-west
@@ -399,18 +405,18 @@ class SearchParams:
     proximity_sigma: float = 0.0
     #: while the mission reports its views reliable (the sun's glint clear of the nadir),
     #: G_a weighs min(calm_w_a, w_a) (the rest of w_a goes to w_l), G_v calm_proximity_sigma
-    #: cells wide (0: proximity_sigma): an orderly spiral of 1-cell hops. Where views are
-    #: unreliable (rough sea) the paper's noise keeps the search revisiting. The defaults
-    #: (calm_w_a = w_a, calm_proximity_sigma = 0) keep the paper's search throughout; the
-    #: measured lead is calm_w_a = 0.0001, calm_proximity_sigma = 2 (README).
-    calm_w_a: float = 0.03
-    calm_proximity_sigma: float = 0.0
+    #: cells wide (0: proximity_sigma): an orderly spiral of 1-cell hops, as tight as an
+    #: expanding square. Where views are unreliable (rough sea) the paper's noise keeps the
+    #: search revisiting. calm_w_a = w_a, calm_proximity_sigma = 0 keep the paper's search
+    #: throughout (README, "How we read the paper").
+    calm_w_a: float = 0.0001
+    calm_proximity_sigma: float = 1.5
     tau_s: float = 720.0  #: time constant of eq. (4)-(5), seconds
     dt_s: float = 0.1  #: Euler step (the 10 Hz control tick), seconds
     pulse: Literal["impulse", "euler"] = "impulse"  #: how the instants kappa = 1 and phi = 1 act
-    #: kernel width, in cells, of an unconfirmed sighting's kappa = 1 in G_p (0: ignore them;
-    #: the measured lead is 1, README)
-    sighting_sigma: float = 0.0
+    #: kernel width, in cells, of an unconfirmed sighting's kappa = 1 in G_p, and of a
+    #: rejection's ruling out (0: ignore both, the paper's search)
+    sighting_sigma: float = 1.0
     #: which search flies: the paper's utility grid or a baseline (search.make_search)
     strategy: Literal["utility", "lawnmower", "expanding-square", "hover"] = "utility"
     w_v: float = 0.1
@@ -526,8 +532,21 @@ class MissionParams:
     #: them, this one included: where the sea makes many (whitecaps), one says little
     sighting_rate: float = 0.25
     #: a cell flown over at a_h with the camera on, this close to its centre, counts as
-    #: searched (eq. 5; search.overfly); 0: only vantage points do (the measured lead is 6)
+    #: searched (eq. 5; search.overfly); 0: only vantage points do (6 was measured: README)
     overfly_radius_m: float = 0.0
+    #: when a vantage point's frames leave an object seen clear often enough but from too
+    #: short a baseline (confirm_baseline_m), the UAV flies this far towards it, at a_h,
+    #: looking, once per vantage point, so that the object can be confirmed (not where the
+    #: glint covers the nadir: clear sightings there are mostly whitecaps); 0: off
+    confirm_hop_m: float = 10.0
+    #: a soft rejection (no detector decision: the track left the object, or it was not
+    #: re-found) is passed to the global search as a sighting (eq. 4), so that the search
+    #: comes back once soft_reject_memory_s is over; False: the rejection is all
+    soft_reject_sighting: bool = True
+    #: an inspection ended by a soft rejection is started again from a_h this many times
+    #: before the rejection holds (CamShift leaves a real hull now and then; not where the
+    #: glint covers the nadir, where it is mostly whitecaps that get away); 0: never
+    soft_retries: int = 1
     #: the heading held after takeoff: the takeoff heading, or the nearest of the grid's axes
     #: (north, east, south, west), so the footprint's sides run along the cells'
     search_yaw: Literal["takeoff", "grid"] = "grid"
@@ -588,6 +607,8 @@ class MissionParams:
         check_nonnegative("return_look_m", self.return_look_m)
         check_nonnegative("overfly_radius_m", self.overfly_radius_m)
         check_nonnegative("sighting_rate", self.sighting_rate)
+        check_nonnegative("confirm_hop_m", self.confirm_hop_m)
+        check(self.soft_retries >= 0, "soft_retries", self.soft_retries, "must be >= 0")
         check_positive("phase_timeout_s", self.phase_timeout_s)
         check(
             self.early_reject_frames >= 0,

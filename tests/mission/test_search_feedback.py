@@ -1,5 +1,7 @@
-"""What the mission tells the global search beyond vantage points: cells flown over, and
-helipad-like objects seen but not confirmed (positive information, eq. 4)."""
+"""What the mission tells the global search beyond vantage points (cells flown over,
+helipad-like objects seen but not confirmed: positive information, eq. 4; objects the
+detector rejected: negative), and how it gets a second look (confirmation hops, retried
+inspections)."""
 
 import dataclasses
 
@@ -16,12 +18,12 @@ from saliency_landing.perception.objects import SalientObject
 def controller(radius_deg: float = 18.0, **mission):
     """A controller over a sea whose glint radius is ``radius_deg`` (sun at elevation 50):
     18 deg leaves the nadir clear, 26 deg covers it (the UAV then hovers beside points).
-    Sightings and overflights are on (they are off by default)."""
+    Overflights are on (off by default); sightings, hops and retries are the defaults."""
     plan = MissionPlan(0.0, 0.0, (300.0, 0.0), 10.0, 1800.0, 5.0, 50.0, 135.0)
     base = Params()
     mission = {"overfly_radius_m": 6.0, **mission}
     mp = dataclasses.replace(base.mission, glint_learn=False, glint_tilt_deg=radius_deg, **mission)
-    search = dataclasses.replace(base.search, sighting_sigma=1.0)  # the measured leads, on
+    search = dataclasses.replace(base.search, sighting_sigma=1.0)
     ctrl = MissionController(
         plan,
         dataclasses.replace(base, mission=mp, search=search),
@@ -119,3 +121,121 @@ def test_the_search_is_told_its_views_are_reliable_unless_the_glint_covers_the_n
         w_a = ctrl.search._weights[3] * 4
         p = ctrl.params.search
         assert w_a == pytest.approx(p.calm_w_a if reliable else p.w_a)
+
+
+def _local_search(ctrl, monkeypatch, xy, frames):
+    """Run the local search at the vantage point ``xy`` for ``frames`` ticks with a frame,
+    the UAV held at its hold point; returns the commanded positions."""
+    from saliency_landing.mission.controller import Phase
+
+    monkeypatch.setattr(ctrl, "_look_for_objects", lambda *a, **k: None)
+    ctrl._arrive_at_site(100.0, np.array(xy, dtype=float), "test")
+    frame = np.zeros((480, 640, 3), np.uint8)
+    out = []
+    for k in range(frames):
+        if ctrl.phase is not Phase.LOCAL_SEARCH:
+            break
+        hold = ctrl._vantage_enu.copy()
+        cmd = ctrl._do_local_search(101.0 + 0.2 * k, state(*hold), frame, PerceptionDebug())
+        out.append(cmd.position_enu_m[:2].copy())
+    return out
+
+
+def test_an_object_short_of_its_baseline_gets_one_confirmation_hop_towards_it(monkeypatch):
+    from saliency_landing.mission.controller import Phase
+
+    ctrl = controller(confirm_hop_m=10.0)
+    _see(ctrl, monkeypatch, [(55.0 + k, 40.0) for k in range(5)])  # seen clear, 4 m baseline
+    (track,) = ctrl.book.tracks
+    track.last_s = 100.5  # seen in this vantage point's frames
+    holds = _local_search(ctrl, monkeypatch, (50.0, 40.0), 12)
+    hops = [e for e in ctrl._events if e.get("event") == "confirm_hop"]
+    assert len(hops) == 1 and ctrl.hops == 1
+    assert hops[0]["to_enu_m"] == [60.0, 40.0]  # 10 m from the hover, straight at it
+    assert any(np.allclose(h, (60.0, 40.0)) for h in holds)
+    assert ctrl.phase is Phase.GLOBAL_SEARCH  # three frames at the hop's end, then on
+
+
+def test_no_confirmation_hop_when_off_stale_over_the_allowance_or_in_the_glint(monkeypatch):
+    from saliency_landing.mission.controller import Phase
+
+    cases = {
+        "off": (controller(confirm_hop_m=0.0), 100.5, {}),
+        "stale": (controller(confirm_hop_m=10.0), 80.0, {}),  # not seen at this point
+        "allowance": (controller(confirm_hop_m=10.0), 100.5, {"hops": 3}),  # > 2 + 0.25 x 1 site
+        "glint": (controller(26.0, confirm_hop_m=10.0), 100.5, {}),  # the nadir in the glint
+    }
+    for name, (ctrl, last_s, attrs) in cases.items():
+        _see(ctrl, monkeypatch, [(55.0 + k, 40.0) for k in range(5)])
+        ctrl.book.tracks[0].last_s = last_s
+        ctrl.book.tracks[0].clear_observations = 5  # in the glint too: only the gate stops it
+        for key, value in attrs.items():
+            setattr(ctrl, key, value)
+        _local_search(ctrl, monkeypatch, (50.0, 40.0), 8)
+        assert not [e for e in ctrl._events if e.get("event") == "confirm_hop"], name
+        assert ctrl.phase is Phase.GLOBAL_SEARCH, name
+
+
+def _inspecting(ctrl, enu=(60.0, 40.0)):
+    from saliency_landing.mission.candidates import Candidate
+
+    ctrl._start_inspection(200.0, Candidate(np.array(enu), 0.8, 199.0, "site"))
+    return ctrl._current
+
+
+def test_a_soft_rejection_is_retried_then_holds_and_becomes_a_sighting():
+    ctrl = controller(soft_retries=1, soft_reject_sighting=True)
+    first = _inspecting(ctrl)
+    ctrl._finish_inspection(210.0, False, "wandered off", soft=True)
+    assert not ctrl.book.is_rejected(211.0, first.enu_m)  # not yet: once more
+    ctrl._next_after_rejection(215.0)  # after the climb
+    assert ctrl._current is not None and ctrl._current.retries == 1
+    assert np.array_equal(ctrl._current.enu_m, first.enu_m)
+    ctrl._finish_inspection(230.0, False, "wandered off", soft=True)
+    assert ctrl.book.is_rejected(231.0, first.enu_m)  # the retry is spent
+    assert ctrl.search.sightings_applied == 1  # the search should come back later
+    assert [e["event"] for e in ctrl._events if e.get("event") in ("retry", "rejected")] == [
+        "retry",
+        "rejected",
+    ]
+    rough = controller(26.0, soft_retries=1)  # the glint covers the nadir: no retry
+    _inspecting(rough)
+    rough._finish_inspection(210.0, False, "wandered off", soft=True)
+    assert rough.book.is_rejected(211.0, (60.0, 40.0)) and rough._retry is None
+    plain = controller(soft_retries=0, soft_reject_sighting=False)  # the rejection is all
+    _inspecting(plain)
+    plain._finish_inspection(210.0, False, "wandered off", soft=True)
+    assert plain.book.is_rejected(211.0, (60.0, 40.0)) and plain.search.sightings_applied == 0
+
+
+def test_a_detector_rejection_rules_out_the_objects_sightings():
+    ctrl = controller(soft_retries=1)
+    cell = ctrl.grid.enu_to_cell(60.0, 40.0)
+    ctrl.search.sighting((60.0, 40.0))
+    assert ctrl.search.maps["G_p"][cell] == 1.0
+    _inspecting(ctrl)
+    ctrl._finish_inspection(210.0, False, "not the helipad", hits=0, frames=25)
+    assert ctrl.search.maps["G_p"][cell] == 0.0  # ruled out, not retried
+    assert ctrl.book.is_rejected(211.0, (60.0, 40.0)) and ctrl._retry is None
+
+
+def test_a_hop_that_cannot_get_there_ends_in_time(monkeypatch):
+    from saliency_landing.mission.controller import Phase
+
+    ctrl = controller(confirm_hop_m=10.0)
+    _see(ctrl, monkeypatch, [(55.0 + k, 40.0) for k in range(5)])
+    ctrl.book.tracks[0].last_s = 100.5
+    monkeypatch.setattr(ctrl, "_look_for_objects", lambda *a, **k: None)
+    ctrl._arrive_at_site(100.0, np.array([50.0, 40.0]), "test")
+    frame = np.zeros((480, 640, 3), np.uint8)
+    stuck = state(50.0, 40.0)  # held back (a gust): never nearer the hop's end
+    t = 101.0
+    while ctrl._hop_state != "flying":
+        ctrl._do_local_search(t, stuck, frame, PerceptionDebug())
+        t += 0.2
+    started = t
+    while ctrl.phase is Phase.LOCAL_SEARCH and t < started + 60.0:
+        ctrl._do_local_search(t, stuck, frame, PerceptionDebug())
+        t += 0.2
+    assert ctrl.phase is Phase.GLOBAL_SEARCH
+    assert 11.0 <= t - started <= 13.0  # 5 s + 3 x 10 m / 5 m/s, then three frames

@@ -14,7 +14,9 @@ from saliency_landing.search import GlobalSearch, VantagePoint, rollout
 GRID = GridSpec()  # the paper's 30 x 30 cells of 30 m, home at cell (15, 15)
 HOME = GRID.home_cell
 LITERAL = SearchParams(tau_s=0.2, pulse="euler")  # tau = 0.2 s, kappa/phi for one Euler step
-CALM = SearchParams(calm_w_a=0.0001, calm_proximity_sigma=2.0)  # the calm-sea lead
+CALM = SearchParams(calm_w_a=0.0001, calm_proximity_sigma=2.0)  # calm weights, G_v 2 cells
+#: the paper's search throughout: no calm weights, no sightings or ruling out
+PAPER = SearchParams(calm_w_a=0.03, calm_proximity_sigma=0.0, sighting_sigma=0.0)
 
 
 def _search(params=None, seed=0, grid=GRID, frame=None):
@@ -84,7 +86,7 @@ def test_reliable_views_switch_to_the_calm_weights_and_back():
     s.set_reliable_views(False)
     np.testing.assert_array_equal(s.maps["Psi"], paper["Psi"])
     # calm_w_a above w_a is capped at w_a; calm = configured keeps the paper's search
-    same = _search(SearchParams(), seed=2)  # the defaults
+    same = _search(PAPER, seed=2)
     same.step(0.1, uav_enu_m=_enu((18, 15)))
     same.set_reliable_views(True)
     np.testing.assert_array_equal(same.maps["Psi"], paper["Psi"])
@@ -163,7 +165,8 @@ def test_sightings_off_or_outside_the_grid_leave_the_maps_alone():
     np.testing.assert_array_equal(off.maps["G_p"], before)
     on = _search(SearchParams(sighting_sigma=1.0))
     assert on.sighting((0.0, 5000.0)) is False and on.sightings_applied == 0
-    assert _search().sighting(_enu((3, 4))) is False  # off by default
+    assert _search(PAPER).sighting(_enu((3, 4))) is False
+    assert _search().sighting(_enu((3, 4))) is True  # on by default
     with pytest.raises(ConfigError, match="sighting_sigma"):
         SearchParams(sighting_sigma=-1.0)
 
@@ -456,3 +459,24 @@ def test_bad_parameters_name_the_parameter_and_value(build, error, message):
     with pytest.raises(error) as info:
         build()
     assert str(info.value).startswith(message)
+
+
+# --------------------------------------------------------------------------- negative information
+
+
+def test_ruling_out_an_object_removes_its_sighting_from_g_p():
+    s = _search(SearchParams(sighting_sigma=1.0))
+    s.report(_enu(HOME))
+    d = (19, 16)
+    s.sighting(_enu(d))
+    assert s.maps["G_p"][d] == 1.0
+    home_before = s.maps["G_p"][HOME]
+    assert s.rule_out(_enu(d)) is True
+    gp = s.maps["G_p"]
+    assert gp[d] == 0.0  # the sighting's cell: nothing left
+    # scaled by 1 - K: home, 4 and 1 cells off, is all but untouched
+    assert gp[HOME] == pytest.approx(home_before * (1 - math.exp(-17 / 2)), rel=1e-12)
+    # a neighbour: its G_p (home's kernel there beats the sighting's) times 1 - e^-1/2
+    assert gp[20, 16] == pytest.approx(math.exp(-26 / 72) * (1 - math.exp(-0.5)), rel=1e-12)
+    assert _search(PAPER).rule_out(_enu(d)) is False  # sightings off: nothing to rule out
+    assert s.rule_out((0.0, 9000.0)) is False

@@ -92,6 +92,7 @@ class Candidate:
     observations: int = 1
     surround_ratio: float = 0.0  #: mean over its observations (ObjectTrack.surround_ratio)
     persistence: float = 1.0  #: ObjectTrack.persistence
+    retries: int = 0  #: inspections of it already ended by a soft rejection and retried
 
 
 class CandidateBook:

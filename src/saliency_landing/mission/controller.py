@@ -235,6 +235,10 @@ class MissionController:
         self.sites_visited = 0
         self._overflown_cell: tuple[int, int] | None = None  #: the latest cell overflown
         self.sightings = 0  #: objects seen clear but unconfirmed (:meth:`_sighting`)
+        self.hops = 0  #: confirmation hops flown (:meth:`_confirm_hop`)
+        self._retry: Candidate | None = None  # a soft-rejected candidate to inspect again
+        self._hop_state: str | None = None
+        self._hop_started_s = 0.0
         self.inspections = 0
         self.frames_processed = 0
         self.time_found_s: float | None = None
@@ -539,6 +543,7 @@ class MissionController:
         self.search.visit(enu)
         self._vantage_enu = np.asarray(enu, dtype=np.float64).copy()
         self._site_frames = 0
+        self._hop_state = None  # None, then "flying" / "done" (:meth:`_confirm_hop`)
         cell = self.grid.enu_to_cell(float(enu[0]), float(enu[1]))
         self.vantage_points.append(
             {
@@ -788,17 +793,81 @@ class MissionController:
         mp = self.params.mission
         hold = self._vantage_enu
         settled = t - self.phase_start_s >= 1.0
+        if self._hop_state == "flying":
+            # frames on the way count towards the baseline, not towards the site's three
+            if frame is not None:
+                self._look_for_objects(t, state, frame, debug, source="site")
+            # there, or (a gust, a GPS jump) taking far longer than the flight should
+            late = (
+                t - self._hop_started_s > 5.0 + 3.0 * mp.confirm_hop_m / self.plan.cruise_speed_mps
+            )
+            if late or np.hypot(*(hold - state.position_enu_m[:2])) < 2.5:
+                self._hop_state = "done"
+            return self._goto(hold, mp.a_h, camera=True)
         if frame is not None and settled:
             self._look_for_objects(t, state, frame, debug, source="site")
             self._site_frames += 1
         if self._site_frames >= 3:
-            self._vantage_enu = None
             queued = [c for c in self.book.queue(t) if self._still_there(t, state, c)]
             if queued:
+                self._vantage_enu = None
                 self._start_inspection(t, queued[0])
+            elif self._confirm_hop(t, state):
+                return self._goto(self._vantage_enu, mp.a_h, camera=True)
             else:
+                self._vantage_enu = None
                 self._go(t, Phase.GLOBAL_SEARCH, "no object of interest at this vantage point")
         return self._goto(hold, mp.a_h, camera=True)
+
+    def _confirm_hop(self, t: float, state: VehicleState) -> bool:
+        """Fly ``confirm_hop_m`` towards the best object this vantage point saw clear often
+        enough but from too short a baseline to confirm it (hovering adds none), once per
+        vantage point and within the sightings' allowance (``sighting_rate``). Returns
+        whether a hop started; its frames then feed the book on the way."""
+        mp = self.params.mission
+        if mp.confirm_hop_m <= 0 or self._hop_state is not None:
+            return False
+        self._hop_state = "done"
+        if self._nadir_in_glint() or self.hops >= 2.0 + mp.sighting_rate * self.sites_visited:
+            return False  # in the glint, clear sightings are mostly whitecaps
+        book = self.book
+        uav = np.asarray(state.position_enu_m[:2], dtype=np.float64)
+        best = None
+        for tr in book.tracks:
+            if (
+                tr.clear_observations >= book.min_observations
+                and tr.baseline_m < book.min_baseline_m
+                and t - tr.last_s <= 2.0
+                and not book.confirmed(tr)
+                and not book.is_rejected(t, tr.enu_m)
+                and (best is None or tr.value > best.value)
+            ):
+                best = tr
+        if best is None:
+            return False
+        away = best.enu_m - uav
+        dist = float(np.hypot(*away))
+        # straight at it; one right below is flown past, across the sun's axis when known
+        if dist >= 1.0:
+            direction = away / dist
+        elif self._sun_xy is not None:
+            sun = self._sun_xy[1] / self._sun_xy[2]
+            direction = np.array([-sun[1], sun[0]])
+        else:
+            direction = np.array([1.0, 0.0])
+        self.hops += 1
+        self._hop_state = "flying"
+        self._hop_started_s = t
+        self._site_frames = 0
+        self._vantage_enu = uav + mp.confirm_hop_m * direction
+        self._event(
+            t,
+            "confirm_hop",
+            enu_m=[round(float(v), 2) for v in best.enu_m],
+            to_enu_m=[round(float(v), 2) for v in self._vantage_enu],
+            baseline_m=round(best.baseline_m, 2),
+        )
+        return True
 
     def _start_inspection(self, t, candidate: Candidate) -> None:
         self.book.take(candidate)
@@ -840,9 +909,21 @@ class MissionController:
             self._send_assist(t, force=True)
             return
         mp = self.params.mission
+        if soft and c.retries < mp.soft_retries and not self._nadir_in_glint():
+            # once more from the top: after the climb, :meth:`_next_after_rejection` takes it
+            self._retry = dataclasses.replace(c, retries=c.retries + 1)
+            self.sub = "climb"
+            self._event(
+                t, "retry", reason=reason, enu_m=[round(float(v), 2) for v in c.enu_m], **data
+            )
+            return
         self.book.reject(
             t, c.enu_m, memory_s=mp.soft_reject_memory_s if soft else mp.reject_memory_s
         )
+        if not soft:
+            self.search.rule_out(c.enu_m)  # the detector's word: its sightings mislead
+        elif mp.soft_reject_sighting:
+            self._sighting(t, c.enu_m)  # not ruled out: the search should come back
         self.sub = "climb"
         self._event(
             t, "rejected", reason=reason, enu_m=[round(float(v), 2) for v in c.enu_m], **data
@@ -1015,6 +1096,10 @@ class MissionController:
     def _next_after_rejection(self, t) -> None:
         self._current = None
         self._target_xy = None
+        if self._retry is not None:
+            retry, self._retry = self._retry, None
+            self._start_inspection(t, retry)
+            return
         queued = self.book.queue(t)
         if queued:
             self._start_inspection(t, queued[0])

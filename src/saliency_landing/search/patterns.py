@@ -176,6 +176,11 @@ class _PatternSearch:
         enu_xy("enu_m", enu_m)
         return False
 
+    def rule_out(self, enu_m) -> bool:
+        """An object at ENU ``enu_m`` (m) is not the helipad: a fixed pattern has no use for it (False)."""
+        enu_xy("enu_m", enu_m)
+        return False
+
     def step(self, dt_s: float, *, uav_enu_m) -> None:
         """Record the time step ``dt_s`` (s, > 0) and the UAV's position; the pattern is fixed."""
         dt = check_dt(dt_s)

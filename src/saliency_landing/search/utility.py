@@ -73,6 +73,8 @@ class SearchStrategy(Protocol):
 
     def sighting(self, enu_m) -> bool: ...
 
+    def rule_out(self, enu_m) -> bool: ...
+
     def set_reliable_views(self, reliable: bool) -> None: ...
 
     def overfly(self, enu_m) -> bool: ...
@@ -270,6 +272,21 @@ class GlobalSearch:
             return False
         self._kappa(self.kernel(cell, sigma))
         self.sightings_applied += 1
+        return True
+
+    def rule_out(self, enu_m) -> bool:
+        """An object at ENU ``enu_m`` (m) was inspected and is not the helipad: negative
+        information, the reverse of :meth:`sighting`. G_p is scaled by ``1 - K`` with the
+        sighting kernel ``K`` at its cell, so that the sightings of a decoy stop drawing
+        the search. Returns ``False`` when sightings are off or the position is outside the grid.
+        """
+        xy = enu_xy("enu_m", enu_m)
+        sigma = self.params.sighting_sigma
+        cell = self.grid.enu_to_cell(*xy)
+        if sigma <= 0 or cell is None:
+            return False
+        self._gp *= 1.0 - self.kernel(cell, sigma)
+        self._psi_fresh = False
         return True
 
     def visit(self, enu_m) -> bool:
