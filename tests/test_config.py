@@ -1,4 +1,6 @@
+import dataclasses
 import tomllib
+from pathlib import Path
 
 import pytest
 
@@ -84,3 +86,26 @@ def test_bad_file(tmp_path):
         load_params(bad)
     with pytest.raises(ConfigError, match="no such file"):
         load_params(tmp_path / "missing.toml")
+
+
+def test_the_paper_search_file_turns_off_what_the_project_adds():
+    p = load_params(Path(__file__).parents[1] / "docs" / "paper-search.toml")
+    d = Params()
+    assert p.search.calm_w_a == p.search.w_a and p.search.calm_proximity_sigma == 0
+    assert p.search.sighting_sigma == 0 and d.search.sighting_sigma > 0
+    assert (p.mission.confirm_hop_m, p.mission.soft_retries) == (0, 0)
+    assert not p.mission.soft_reject_sighting and d.mission.soft_reject_sighting
+    # everything else is the defaults
+    mission = dataclasses.replace(
+        p.mission,
+        confirm_hop_m=d.mission.confirm_hop_m,
+        soft_retries=d.mission.soft_retries,
+        soft_reject_sighting=d.mission.soft_reject_sighting,
+    )
+    search = dataclasses.replace(
+        p.search,
+        calm_w_a=d.search.calm_w_a,
+        calm_proximity_sigma=d.search.calm_proximity_sigma,
+        sighting_sigma=d.search.sighting_sigma,
+    )
+    assert dataclasses.replace(p, search=search, mission=mission) == d
