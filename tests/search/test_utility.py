@@ -464,19 +464,26 @@ def test_bad_parameters_name_the_parameter_and_value(build, error, message):
 # --------------------------------------------------------------------------- negative information
 
 
-def test_ruling_out_an_object_removes_its_sighting_from_g_p():
+def test_ruling_out_an_object_removes_its_sighting_from_g_p_down_to_the_reports():
     s = _search(SearchParams(sighting_sigma=1.0))
     s.report(_enu(HOME))
-    d = (19, 16)
+    d, e = (19, 16), (5, 24)  # a decoy's sightings, 4 cells from home and far out
     s.sighting(_enu(d))
-    assert s.maps["G_p"][d] == 1.0
-    home_before = s.maps["G_p"][HOME]
+    s.sighting(_enu(e))
+    for _ in range(600):  # a minute on: both parts of G_p decay alike
+        s.step(0.1, uav_enu_m=_enu(HOME))
+    decay = (1 - 0.1 / 720.0) ** 600
+    reports = s.kernel(HOME) * decay  # what the position report alone puts in G_p
+    before = s.maps["G_p"]
+    assert before[d] == pytest.approx(decay) and before[d] > reports[d]
     assert s.rule_out(_enu(d)) is True
     gp = s.maps["G_p"]
-    assert gp[d] == 0.0  # the sighting's cell: nothing left
-    # scaled by 1 - K: home, 4 and 1 cells off, is all but untouched
-    assert gp[HOME] == pytest.approx(home_before * (1 - math.exp(-17 / 2)), rel=1e-12)
-    # a neighbour: its G_p (home's kernel there beats the sighting's) times 1 - e^-1/2
-    assert gp[20, 16] == pytest.approx(math.exp(-26 / 72) * (1 - math.exp(-0.5)), rel=1e-12)
+    # the sighting's cell and its neighbours: back to the report's kernel, not below
+    for cell in (d, (20, 16), (18, 17)):
+        assert gp[cell] == pytest.approx(reports[cell], rel=1e-12), cell
+    np.testing.assert_array_equal(gp[:, 20:], before[:, 20:])  # the other sighting stays
+    assert gp[e] == pytest.approx(decay)
+    assert s.rule_out(_enu(e)) is True
+    assert s.maps["G_p"][e] == pytest.approx(reports[e], rel=1e-12)  # ~0 that far out
     assert _search(PAPER).rule_out(_enu(d)) is False  # sightings off: nothing to rule out
     assert s.rule_out((0.0, 9000.0)) is False

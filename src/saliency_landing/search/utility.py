@@ -223,6 +223,8 @@ class GlobalSearch:
         self._psi = np.empty(n * m)
         self._psi_fresh = False
         self._gp.fill(0.0)
+        #: the position reports' part of G_p (what :meth:`rule_out` leaves)
+        self._gp_reports = np.zeros((n, m))
         self._gl.fill(1.0)
         self._uav_cell = tuple(float(c) for c in grid.home_cell)
         self._proximity(*self._uav_cell)
@@ -251,7 +253,9 @@ class GlobalSearch:
         if cell is None:
             self.reports_ignored += 1
             return False
-        self._kappa(self.kernel(cell))
+        kernel = self.kernel(cell)
+        self._kappa(kernel)
+        np.maximum(self._gp_reports, kernel, out=self._gp_reports)
         self._last_known_cell = cell
         self.reports_applied += 1
         return True
@@ -278,14 +282,19 @@ class GlobalSearch:
         """An object at ENU ``enu_m`` (m) was inspected and is not the helipad: negative
         information, the reverse of :meth:`sighting`. G_p is scaled by ``1 - K`` with the
         sighting kernel ``K`` at its cell, so that the sightings of a decoy stop drawing
-        the search. Returns ``False`` when sightings are off or the position is outside the grid.
+        the search, but not below what the position reports put there: a decoy says
+        nothing about where the helipad drifted, and cells around it left with less G_p
+        than the rest of their ring would be left behind. Returns ``False`` when sightings
+        are off or the position is outside the grid.
         """
         xy = enu_xy("enu_m", enu_m)
         sigma = self.params.sighting_sigma
         cell = self.grid.enu_to_cell(*xy)
         if sigma <= 0 or cell is None:
             return False
+        floor = np.minimum(self._gp, self._gp_reports)
         self._gp *= 1.0 - self.kernel(cell, sigma)
+        np.maximum(self._gp, floor, out=self._gp)
         self._psi_fresh = False
         return True
 
@@ -340,6 +349,7 @@ class GlobalSearch:
         xy = enu_xy("uav_enu_m", uav_enu_m)
         r = dt / p.tau_s
         gp, gl = self._gp, self._gl
+        self._gp_reports *= 1.0 - r
         if self._pending_kernel is not None:
             gp += r * (self._pending_kernel - gp)  # kappa = 1 during this step
             self._pending_kernel = None
