@@ -348,8 +348,9 @@ def test_a_corrupt_middle_line_is_named(tmp_path):
 
 def test_sigint_to_a_pool_campaign_keeps_whole_lines(tmp_path):
     """A real Ctrl-C (SIGINT) to a campaign running on 2 worker processes."""
+    N = 48  # 7 s of missions on 2 workers: the signal lands mid-campaign on a loaded machine too
     # The sleep only paces the missions; their lines do not depend on it.
-    cp.run_campaign(FakeScenario(), 16, out=tmp_path / "whole", seed=5, workers=1, **RUN)
+    cp.run_campaign(FakeScenario(), N, out=tmp_path / "whole", seed=5, workers=1, **RUN)
     scenario = FakeScenario(mission_sleep_s=0.3)
     cut = tmp_path / "cut"
     script = textwrap.dedent(
@@ -358,7 +359,7 @@ def test_sigint_to_a_pool_campaign_keeps_whole_lines(tmp_path):
         from saliency_landing import campaign as cp
         from test_campaign import FakeScenario, fake_draw, fake_mission
         try:
-            cp.run_campaign(FakeScenario(mission_sleep_s=0.3), 16, out={str(cut)!r}, seed=5,
+            cp.run_campaign(FakeScenario(mission_sleep_s=0.3), {N}, out={str(cut)!r}, seed=5,
                             workers=2, mission=fake_mission, draw=fake_draw, progress=False,
                             figures=False)
         except KeyboardInterrupt:
@@ -378,10 +379,10 @@ def test_sigint_to_a_pool_campaign_keeps_whole_lines(tmp_path):
     assert proc.returncode == 130, err.decode()
     text = path.read_text()
     assert text.endswith("\n")
-    assert 3 <= len(text.splitlines()) < 16
+    assert 3 <= len(text.splitlines()) < N
     for line in text.splitlines():
         json.loads(line)
-    cp.run_campaign(scenario, 16, out=cut, seed=5, workers=1, **RUN)
+    cp.run_campaign(scenario, N, out=cut, seed=5, workers=1, **RUN)
     assert sorted_lines(cut) == sorted_lines(tmp_path / "whole")
 
 
