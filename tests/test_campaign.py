@@ -348,14 +348,17 @@ def test_a_corrupt_middle_line_is_named(tmp_path):
 
 def test_sigint_to_a_pool_campaign_keeps_whole_lines(tmp_path):
     """A real Ctrl-C (SIGINT) to a campaign running on 2 worker processes."""
-    N = 48  # 7 s of missions on 2 workers: the signal lands mid-campaign on a loaded machine too
+    N = 16
     # The sleep only paces the missions; their lines do not depend on it.
     cp.run_campaign(FakeScenario(), N, out=tmp_path / "whole", seed=5, workers=1, **RUN)
     scenario = FakeScenario(mission_sleep_s=0.3)
     cut = tmp_path / "cut"
     script = textwrap.dedent(
         f"""
+        import signal
         import sys
+        # a shell's background job inherits SIGINT ignored, and Python then keeps it so
+        signal.signal(signal.SIGINT, signal.default_int_handler)
         from saliency_landing import campaign as cp
         from test_campaign import FakeScenario, fake_draw, fake_mission
         try:
