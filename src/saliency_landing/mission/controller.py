@@ -654,9 +654,13 @@ class MissionController:
         too short for the baseline): positive information for the global search (eq. 4),
         unless such sightings have been common (``mission.sighting_rate``)."""
         self.sightings += 1
-        allowed = 2.0 + self.params.mission.sighting_rate * self.sites_visited
-        if self.sightings <= allowed and self.search.sighting(enu_m):
+        if self.sightings <= self._allowance() and self.search.sighting(enu_m):
             self._event(t, "sighting", enu_m=[round(float(v), 2) for v in enu_m])
+
+    def _allowance(self) -> float:
+        """How many sightings (and as many confirmation hops) the search takes by now:
+        2 + ``sighting_rate`` per vantage point."""
+        return 2.0 + self.params.mission.sighting_rate * self.sites_visited
 
     def _objects_in_view(
         self,
@@ -828,7 +832,7 @@ class MissionController:
         if mp.confirm_hop_m <= 0 or self._hop_state is not None:
             return False
         self._hop_state = "done"
-        if self._nadir_in_glint() or self.hops >= 2.0 + mp.sighting_rate * self.sites_visited:
+        if self._nadir_in_glint() or self.hops >= self._allowance():
             return False  # in the glint, clear sightings are mostly whitecaps
         book = self.book
         uav = np.asarray(state.position_enu_m[:2], dtype=np.float64)

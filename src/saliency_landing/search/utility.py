@@ -269,12 +269,10 @@ class GlobalSearch:
         vantage point is the sighting's cell unless that was searched. Returns ``False``
         when sightings are off (``sighting_sigma = 0``) or the position is outside the grid.
         """
-        xy = enu_xy("enu_m", enu_m)
-        sigma = self.params.sighting_sigma
-        cell = self.grid.enu_to_cell(*xy)
-        if sigma <= 0 or cell is None:
+        cell = self._sighting_cell(enu_m)
+        if cell is None:
             return False
-        self._kappa(self.kernel(cell, sigma))
+        self._kappa(self.kernel(cell, self.params.sighting_sigma))
         self.sightings_applied += 1
         return True
 
@@ -285,15 +283,14 @@ class GlobalSearch:
         the search, but not below what the position reports put there: a decoy says
         nothing about where the helipad drifted, and cells around it left with less G_p
         than the rest of their ring would be left behind. Returns ``False`` when sightings
-        are off or the position is outside the grid.
+        are off or the position is outside the grid. The reports' part is kept as impulses:
+        with ``pulse = "euler"`` G_p lags it, so ruling out leaves G_p as it is.
         """
-        xy = enu_xy("enu_m", enu_m)
-        sigma = self.params.sighting_sigma
-        cell = self.grid.enu_to_cell(*xy)
-        if sigma <= 0 or cell is None:
+        cell = self._sighting_cell(enu_m)
+        if cell is None:
             return False
         floor = np.minimum(self._gp, self._gp_reports)
-        self._gp *= 1.0 - self.kernel(cell, sigma)
+        self._gp *= 1.0 - self.kernel(cell, self.params.sighting_sigma)
         np.maximum(self._gp, floor, out=self._gp)
         self._psi_fresh = False
         return True
@@ -420,6 +417,14 @@ class GlobalSearch:
     def __setstate__(self, state: dict) -> None:
         self.__dict__.update(state)
         self._bind_views()
+
+    def _sighting_cell(self, enu_m) -> tuple[int, int] | None:
+        """The cell of a sighting or a ruling out at ``enu_m``; None when they are off
+        (``sighting_sigma = 0``) or it lies outside the grid."""
+        xy = enu_xy("enu_m", enu_m)
+        if self.params.sighting_sigma <= 0:
+            return None
+        return self.grid.enu_to_cell(*xy)
 
     def _kappa(self, kernel: np.ndarray) -> None:
         """kappa = 1 with this kernel: at once (impulse) or during the next step (euler)."""
