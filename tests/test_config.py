@@ -59,6 +59,10 @@ def test_toml_round_trip(tmp_path):
         ({"mission": {"confirm_hop_m": -1.0}}, "mission.confirm_hop_m = -1.0: must be >= 0"),
         ({"mission": {"soft_retries": -1}}, "mission.soft_retries = -1: must be >= 0"),
         (
+            {"mission": {"glint_sweep_baseline_m": -2.0}},
+            "mission.glint_sweep_baseline_m = -2.0: must be >= 0",
+        ),
+        (
             {"mission": {"soft_reject_sighting": 3}},
             "mission.soft_reject_sighting = 3: must be true or false",
         ),
@@ -95,12 +99,14 @@ def test_the_paper_search_file_turns_off_what_the_project_adds():
     assert p.search.sighting_sigma == 0 and d.search.sighting_sigma > 0
     assert (p.mission.confirm_hop_m, p.mission.soft_retries) == (0, 0)
     assert not p.mission.soft_reject_sighting and d.mission.soft_reject_sighting
+    assert not p.mission.glint_sweep and d.mission.glint_sweep
     # everything else is the defaults
     mission = dataclasses.replace(
         p.mission,
         confirm_hop_m=d.mission.confirm_hop_m,
         soft_retries=d.mission.soft_retries,
         soft_reject_sighting=d.mission.soft_reject_sighting,
+        glint_sweep=d.mission.glint_sweep,
     )
     search = dataclasses.replace(
         p.search,

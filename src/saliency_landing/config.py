@@ -483,7 +483,9 @@ class MissionParams:
     cruise_speed_mps: float = 5.0
     descent_speed_mps: float = 1.0
     landing_descent_mps: float = 0.3
-    max_sites: int = 120  #: vantage points before the search is exhausted
+    #: vantage points before the search is exhausted (the grid's 900 cells: the time
+    #: budget ends a search first; 120 stopped missions with 450 s left, README)
+    max_sites: int = 900
     battery_reserve_s: float = 60.0  #: abort when less than this plus the flight home remains
     learn_min_altitude_m: float = 1.5  #: start learning this high above the pad
     min_object_value: float = 0.35  #: objects of eq. (9) below this value are ignored
@@ -508,6 +510,15 @@ class MissionParams:
     #: its edge on the sun's side of a vantage point or candidate, so that it is seen out of
     #: the glint (the offset is at most 0.45 of a cell; a negative value turns this off)
     glint_hover_deg: float = 6.0
+    #: where the glint covers the nadir (:attr:`glint_hover_deg`), a hover sees a fifth of
+    #: its cell clear: instead, fly each vantage point's cell along the sun's axis, from its
+    #: nearer end, the footprint's long side along it, so the clear band beyond the glint
+    #: crosses the whole cell (README, "How we read the paper"); False: hover
+    glint_sweep: bool = True
+    #: while sweeping, the baseline that confirms an object (replaces confirm_baseline_m):
+    #: the clear band is 6-8 m deep along the sweep, and the spread ratio still tells
+    #: world-fixed objects from camera-fixed ones
+    glint_sweep_baseline_m: float = 6.0
     #: a view cut by the image border confirms only an object at least this like the recalled box
     border_min_box_similarity: float = 0.5
     border_margin_px: int = 0
@@ -608,6 +619,7 @@ class MissionParams:
         check_nonnegative("overfly_radius_m", self.overfly_radius_m)
         check_nonnegative("sighting_rate", self.sighting_rate)
         check_nonnegative("confirm_hop_m", self.confirm_hop_m)
+        check_nonnegative("glint_sweep_baseline_m", self.glint_sweep_baseline_m)
         check(self.soft_retries >= 0, "soft_retries", self.soft_retries, "must be >= 0")
         check_positive("phase_timeout_s", self.phase_timeout_s)
         check(

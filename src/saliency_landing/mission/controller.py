@@ -274,6 +274,10 @@ class MissionController:
         self._last_objects: list[tuple[np.ndarray, SalientObject]] = []
         self._current: Candidate | None = None
         self._vantage_enu: np.ndarray | None = None
+        self._cell_enu: np.ndarray | None = None  #: centre of the vantage point's cell
+        self._sweep_end: np.ndarray | None = None  #: where its glint sweep ends (or None)
+        self._hop_timeout_s = 0.0
+        self._search_yaw = 0.0  #: the heading held at a_h between sweeps (search_yaw)
         self._site_frames = 0
         self._target_xy: np.ndarray | None = None
         self._last_pose_s: float | None = None
@@ -497,6 +501,7 @@ class MissionController:
             if mp.search_yaw == "grid":  # turn the footprint's sides along the cells'
                 quarter = math.pi / 2
                 self.yaw_rad = math.remainder(round(self.yaw_rad / quarter) * quarter, 2 * math.pi)
+            self._search_yaw = self.yaw_rad  # held between sweeps (:meth:`_glint_sweep`)
             self._go(
                 t,
                 Phase.TRANSIT,
@@ -538,13 +543,20 @@ class MissionController:
             self._arrive_at_site(t, dest, "reached the last known helipad position")
         return self._goto(dest, mp.a_h, camera=look)
 
-    def _arrive_at_site(self, t, enu, reason: str) -> None:
+    def _arrive_at_site(self, t, enu, reason: str, *, cell_enu=None) -> None:
+        """Start the local search at ``enu``; the search is told of a visit to ``cell_enu``
+        (default ``enu``): a sweep starts outside the cell it searches."""
         self.sites_visited += 1
-        self.search.visit(enu)
+        searched = enu if cell_enu is None else cell_enu
+        self.search.visit(searched)
         self._vantage_enu = np.asarray(enu, dtype=np.float64).copy()
         self._site_frames = 0
-        self._hop_state = None  # None, then "flying" / "done" (:meth:`_confirm_hop`)
-        cell = self.grid.enu_to_cell(float(enu[0]), float(enu[1]))
+        # None, then "flying" / "sweeping" / "done" (:meth:`_confirm_hop`, :meth:`_glint_sweep`)
+        self._hop_state = None
+        if self._sweep_end is not None:
+            length = float(np.hypot(*(self._sweep_end - self._vantage_enu)))
+            self._start_hop(t, self._sweep_end, "sweeping", length)
+        cell = self.grid.enu_to_cell(float(searched[0]), float(searched[1]))
         self.vantage_points.append(
             {
                 "time_s": round(t, 3),
@@ -560,8 +572,25 @@ class MissionController:
         if self._vantage_enu is None:
             self.search.set_reliable_views(not self._nadir_in_glint())
             vp = self.search.next_vantage_point()
-            self._vantage_enu = np.asarray(vp.enu_m, dtype=np.float64) + self._sunward_offset()
+            self._cell_enu = np.asarray(vp.enu_m, dtype=np.float64)
+            sweep = self._glint_sweep()
+            if sweep is None:
+                self._vantage_enu = self._cell_enu + self._sunward_offset()
+                self._sweep_end = None
+                self.yaw_rad = self._search_yaw
+                self.book.min_baseline_m = mp.confirm_baseline_m
+            else:
+                start, end, self.yaw_rad = sweep
+                ends = (self._cell_enu + start, self._cell_enu + end)
+                # either way sweeps the cell: start from the nearer end
+                uav = state.position_enu_m[:2]
+                near_first = np.hypot(*(ends[0] - uav)) <= np.hypot(*(ends[1] - uav))
+                self._vantage_enu, self._sweep_end = ends if near_first else ends[::-1]
+                self.book.min_baseline_m = mp.glint_sweep_baseline_m
             utility = float(vp.utility)
+            extra = {}
+            if self._sweep_end is not None:
+                extra["sweep_to_enu_m"] = [round(float(v), 2) for v in self._sweep_end]
             self._event(
                 t,
                 "vantage_point",
@@ -569,17 +598,49 @@ class MissionController:
                 enu_m=[round(float(v), 2) for v in vp.enu_m],
                 hover_enu_m=[round(float(v), 2) for v in self._vantage_enu],
                 utility=round(utility, 5) if math.isfinite(utility) else None,
+                **extra,
             )
         dest = self._vantage_enu
         if frame is not None and mp.en_route_detection:
             self._look_for_objects(t, state, frame, debug, source="en-route")
             self._overfly(state)
-        if (
-            np.hypot(*(dest - state.position_enu_m[:2])) < 2.5
-            and np.hypot(*state.velocity_enu_mps[:2]) < 1.5
-        ):
-            self._arrive_at_site(t, dest, f"reached vantage point {self.sites_visited + 1}")
+        # a sweep starts on the way, without stopping first
+        slow = self._sweep_end is not None or np.hypot(*state.velocity_enu_mps[:2]) < 1.5
+        if np.hypot(*(dest - state.position_enu_m[:2])) < 2.5 and slow:
+            self._arrive_at_site(
+                t, dest, f"reached vantage point {self.sites_visited + 1}", cell_enu=self._cell_enu
+            )
         return self._goto(dest, mp.a_h, camera=mp.en_route_detection)
+
+    def _glint_sweep(self) -> tuple[np.ndarray, np.ndarray, float] | None:
+        """Where the glint covers the nadir (and ``glint_sweep``): the offsets from a vantage
+        point at which to start and end a sweep of its cell, and the heading to hold; None
+        otherwise.
+
+        The sweep runs along the sun's horizontal direction s (either way: the mission
+        starts it from the nearer end), with the footprint's long side along s. Seen from the UAV, the clear band lies from ``near``
+        = a_h tan(2 R - Z) (:meth:`_sunward_offset`) to ``far`` (the footprint's half length
+        less :meth:`_well_in_view`'s margin) on the anti-sun side; the cell reaches ``half``
+        = c/2 (|s_x| + |s_y|) along s. Starting at half + near + b/2 and ending at
+        far - half - b (b = ``glint_sweep_baseline_m``) lets the band cross the whole cell,
+        and all but its corners stay in the band for a baseline.
+        """
+        mp = self.params.mission
+        if not mp.glint_sweep or not self._nadir_in_glint():
+            return None
+        zenith, sun_xy, sun_h = self._sun_xy
+        s = sun_xy / sun_h
+        past_nadir = 2.0 * self.glint.radius_deg - zenith
+        near = mp.a_h * math.tan(math.radians(min(80.0, past_nadir)))
+        long_m, short_m = self.camera.footprint_m(mp.a_h)
+        far = 0.5 * long_m - 0.1 * short_m
+        half = 0.5 * self.grid.cell_m * (abs(float(s[0])) + abs(float(s[1])))
+        b = mp.glint_sweep_baseline_m
+        start = half + near + 0.5 * b
+        end = min(far - half - b, start - b)
+        # the image's long side (its u axis, camera.ground_to_pixel) along s
+        yaw = math.remainder(math.atan2(float(s[1]), float(s[0])) + 0.5 * math.pi, 2 * math.pi)
+        return start * s, end * s, yaw
 
     def _overfly(self, state) -> None:
         """Tell the search about a cell whose centre the UAV is passing over at a_h, once a pass.
@@ -797,14 +858,12 @@ class MissionController:
         mp = self.params.mission
         hold = self._vantage_enu
         settled = t - self.phase_start_s >= 1.0
-        if self._hop_state == "flying":
+        if self._hop_state in ("flying", "sweeping"):
             # frames on the way count towards the baseline, not towards the site's three
             if frame is not None:
                 self._look_for_objects(t, state, frame, debug, source="site")
             # there, or (a gust, a GPS jump) taking far longer than the flight should
-            late = (
-                t - self._hop_started_s > 5.0 + 3.0 * mp.confirm_hop_m / self.plan.cruise_speed_mps
-            )
+            late = t - self._hop_started_s > self._hop_timeout_s
             if late or np.hypot(*(hold - state.position_enu_m[:2])) < 2.5:
                 self._hop_state = "done"
             return self._goto(hold, mp.a_h, camera=True)
@@ -860,10 +919,7 @@ class MissionController:
         else:
             direction = np.array([1.0, 0.0])
         self.hops += 1
-        self._hop_state = "flying"
-        self._hop_started_s = t
-        self._site_frames = 0
-        self._vantage_enu = uav + mp.confirm_hop_m * direction
+        self._start_hop(t, uav + mp.confirm_hop_m * direction, "flying", mp.confirm_hop_m)
         self._event(
             t,
             "confirm_hop",
@@ -872,6 +928,19 @@ class MissionController:
             baseline_m=round(best.baseline_m, 2),
         )
         return True
+
+    def _start_hop(self, t: float, to_enu, state: str, length_m: float) -> None:
+        """Fly, looking, to ``to_enu`` at a_h before the site's frames: a confirmation hop
+        (``"flying"``) or a glint sweep (``"sweeping"``), ``length_m`` long; one that takes
+        far longer than the flight should (a gust, a GPS jump) ends after 5 s + 3 x its
+        length at cruise speed."""
+        to = np.asarray(to_enu, dtype=np.float64).copy()
+        length = float(length_m)
+        self._hop_state = state
+        self._hop_started_s = t
+        self._hop_timeout_s = 5.0 + 3.0 * length / self.plan.cruise_speed_mps
+        self._site_frames = 0
+        self._vantage_enu = to
 
     def _start_inspection(self, t, candidate: Candidate) -> None:
         self.book.take(candidate)
