@@ -628,10 +628,9 @@ class MissionController:
         mp = self.params.mission
         if not mp.glint_sweep or not self._nadir_in_glint():
             return None
-        zenith, sun_xy, sun_h = self._sun_xy
+        _, sun_xy, sun_h = self._sun_xy
         s = sun_xy / sun_h
-        past_nadir = 2.0 * self.glint.radius_deg - zenith
-        near = mp.a_h * math.tan(math.radians(min(80.0, past_nadir)))
+        near = mp.a_h * math.tan(math.radians(min(80.0, self._glint_past_nadir_deg())))
         long_m, short_m = self.camera.footprint_m(mp.a_h)
         far = 0.5 * long_m - 0.1 * short_m
         half = 0.5 * self.grid.cell_m * (abs(float(s[0])) + abs(float(s[1])))
@@ -783,9 +782,8 @@ class MissionController:
         mp = self.params.mission
         if mp.glint_hover_deg < 0 or not self._nadir_in_glint():
             return np.zeros(2)
-        zenith, sun_xy, sun_h = self._sun_xy
-        past_nadir = 2.0 * self.glint.radius_deg - zenith  # the glint's reach beyond the nadir
-        theta = min(80.0, past_nadir + mp.glint_hover_deg)
+        _, sun_xy, sun_h = self._sun_xy
+        theta = min(80.0, self._glint_past_nadir_deg() + mp.glint_hover_deg)
         height = mp.a_h if altitude_m is None else altitude_m
         d = min(height * math.tan(math.radians(theta)), 0.45 * self.grid.cell_m)
         return d * sun_xy / sun_h
@@ -796,9 +794,13 @@ class MissionController:
         and so most of a hover's footprint. False when the sun is unknown."""
         if self._sun_xy is None:
             return False
-        zenith = self._sun_xy[0]
-        past_nadir = 2.0 * self.glint.radius_deg - zenith  # the glint's reach beyond the nadir
-        return past_nadir > abs(self.params.mission.glint_hover_deg)
+        return self._glint_past_nadir_deg() > abs(self.params.mission.glint_hover_deg)
+
+    def _glint_past_nadir_deg(self) -> float:
+        """How far the learned glint reaches past the nadir, away from the sun: 2 R - Z
+        (:meth:`_sunward_offset`); needs the sun."""
+        assert self._sun_xy is not None
+        return 2.0 * self.glint.radius_deg - self._sun_xy[0]
 
     def _glint_tilt_deg(self, state: VehicleState, enu_m) -> float:
         """Tilt of the wave facet that would mirror the sun into the camera from ``enu_m``
