@@ -238,7 +238,7 @@ class MissionController:
         self.hops = 0  #: confirmation hops flown (:meth:`_confirm_hop`)
         self._retry: Candidate | None = None  # a soft-rejected candidate to inspect again
         self._hop_state: str | None = None
-        self._hop_started_s = 0.0
+        self._hop_deadline_s = 0.0  #: a hop or sweep still flying then ends (:meth:`_start_hop`)
         self.inspections = 0
         self.frames_processed = 0
         self.time_found_s: float | None = None
@@ -276,7 +276,6 @@ class MissionController:
         self._vantage_enu: np.ndarray | None = None
         self._cell_enu: np.ndarray | None = None  #: centre of the vantage point's cell
         self._sweep_end: np.ndarray | None = None  #: where its glint sweep ends (or None)
-        self._hop_timeout_s = 0.0
         self._search_yaw = 0.0  #: the heading held at a_h between sweeps (search_yaw)
         self._site_frames = 0
         self._target_xy: np.ndarray | None = None
@@ -618,10 +617,10 @@ class MissionController:
         otherwise.
 
         The sweep runs along the sun's horizontal direction s (either way: the mission
-        starts it from the nearer end), with the footprint's long side along s. Seen from the UAV, the clear band lies from ``near``
-        = a_h tan(2 R - Z) (:meth:`_sunward_offset`) to ``far`` (the footprint's half length
-        less :meth:`_well_in_view`'s margin) on the anti-sun side; the cell reaches ``half``
-        = c/2 (|s_x| + |s_y|) along s. Starting at half + near + b/2 and ending at
+        starts it from the nearer end), with the footprint's long side along s. Seen from
+        the UAV, the clear band lies from ``near`` = a_h tan(2 R - Z) (:meth:`_sunward_offset`)
+        to ``far`` (the footprint's half length less :meth:`_well_in_view`'s margin) on the
+        anti-sun side; the cell reaches ``half`` = c/2 (|s_x| + |s_y|) along s. Starting at half + near + b/2 and ending at
         far - half - b (b = ``glint_sweep_baseline_m``) lets the band cross the whole cell,
         and all but its corners stay in the band for a baseline.
         """
@@ -865,7 +864,7 @@ class MissionController:
             if frame is not None:
                 self._look_for_objects(t, state, frame, debug, source="site")
             # there, or (a gust, a GPS jump) taking far longer than the flight should
-            late = t - self._hop_started_s > self._hop_timeout_s
+            late = t > self._hop_deadline_s
             if late or np.hypot(*(hold - state.position_enu_m[:2])) < 2.5:
                 self._hop_state = "done"
             return self._goto(hold, mp.a_h, camera=True)
@@ -936,13 +935,10 @@ class MissionController:
         (``"flying"``) or a glint sweep (``"sweeping"``), ``length_m`` long; one that takes
         far longer than the flight should (a gust, a GPS jump) ends after 5 s + 3 x its
         length at cruise speed."""
-        to = np.asarray(to_enu, dtype=np.float64).copy()
-        length = float(length_m)
         self._hop_state = state
-        self._hop_started_s = t
-        self._hop_timeout_s = 5.0 + 3.0 * length / self.plan.cruise_speed_mps
+        self._hop_deadline_s = t + 5.0 + 3.0 * float(length_m) / self.plan.cruise_speed_mps
         self._site_frames = 0
-        self._vantage_enu = to
+        self._vantage_enu = np.asarray(to_enu, dtype=np.float64).copy()
 
     def _start_inspection(self, t, candidate: Candidate) -> None:
         self.book.take(candidate)
