@@ -526,6 +526,10 @@ class MissionParams:
     #: frames without the candidate among the leading objects before it is given up as lost
     #: (sea state 3's clutter outranks a hull in some frames)
     acquire_frames: int = 20
+    #: when no object is re-found near a candidate, the saliency within this distance of
+    #: it is thresholded on its own (a glint elsewhere in view can raise the frame's
+    #: threshold above a hull; not where the glint covers the nadir); 0: off
+    acquire_window_m: float = 6.0
     phase_timeout_s: float = 60.0
     early_reject_frames: int = (
         25  #: reject when phase 2 has no detection after this many frames (0: off)
@@ -615,6 +619,7 @@ class MissionParams:
         check(self.border_margin_px >= 0, "border_margin_px", self.border_margin_px, "must be >= 0")
         check_positive("acquire_radius_m", self.acquire_radius_m)
         check(self.acquire_frames >= 1, "acquire_frames", self.acquire_frames, "must be >= 1")
+        check_nonnegative("acquire_window_m", self.acquire_window_m)
         check_nonnegative("return_look_m", self.return_look_m)
         check_nonnegative("overfly_radius_m", self.overfly_radius_m)
         check_nonnegative("sighting_rate", self.sighting_rate)

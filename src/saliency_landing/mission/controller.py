@@ -749,6 +749,54 @@ class MissionController:
             )[:top]
         return out
 
+    def _object_near(
+        self, state: VehicleState, anchor: np.ndarray, altitude_m: float, debug: PerceptionDebug
+    ) -> tuple[SalientObject, np.ndarray] | None:
+        """The best object within ``acquire_radius_m`` of ``anchor`` in the saliency of this
+        frame (``debug.maps``) thresholded on its own within ``acquire_window_m`` of it, or None.
+
+        The objects' threshold is a fraction of the frame's peak saliency: a bright patch of
+        glint elsewhere in view can set it above a hull right below (measured: a hull at
+        the image centre, its halo at 0.35-0.42 of a glint's peak, missed in 20 frames
+        running). Only where the nadir is clear of the glint (in it, the sea around any
+        point holds some object), and only objects plausible and worth ``min_object_value``.
+        """
+        mp = self.params.mission
+        maps = debug.maps
+        if mp.acquire_window_m <= 0 or maps is None or self._nadir_in_glint():
+            return None
+        height = max(0.5, float(state.position_enu_m[2]))
+        uv = self.camera.ground_to_pixel(
+            np.array([anchor, anchor + np.array((mp.acquire_window_m, 0.0))]),
+            altitude_m=height,
+            position_enu=state.position_enu_m[:2],
+            yaw_rad=float(state.yaw_rad),
+        ) / float(maps.scale)
+        r = float(np.hypot(*(uv[1] - uv[0])))
+        h, w = maps.saliency.shape
+        u0, u1 = max(0, int(uv[0][0] - r)), min(w, int(uv[0][0] + r) + 1)
+        v0, v1 = max(0, int(uv[0][1] - r)), min(h, int(uv[0][1] + r) + 1)
+        if u0 >= u1 or v0 >= v1:
+            return None
+        local = np.zeros_like(maps.saliency)
+        local[v0:v1, u0:u1] = maps.saliency[v0:v1, u0:u1]
+        entry = self.memory.recall(altitude_m)
+        objects = find_objects(
+            dataclasses.replace(maps, saliency=local),
+            recalled_box_px=None if entry is None else entry.box_px,
+            params=self.params.objects,
+        )
+        best = None
+        for obj in self._plausible(objects, entry)[: mp.max_objects_per_site]:
+            ground = self._ground_point(state, obj.centroid_px, altitude_m)
+            if (
+                obj.value >= mp.min_object_value
+                and float(np.hypot(*(ground - anchor))) < mp.acquire_radius_m
+                and (best is None or obj.value > best[0].value)
+            ):
+                best = (obj, ground)
+        return best
+
     def _plausible(self, objects: list[SalientObject], entry) -> list[SalientObject]:
         """Objects whose box is like the helipad's recalled box (Phi of eq. 10 above a floor)
         and clear of the image border (partial views and the pyramids' border response)."""
@@ -1066,6 +1114,8 @@ class MissionController:
                     best is None or obj.value > best[0].value
                 ):
                     best = (obj, ground)
+            if best is None:
+                best = self._object_near(state, anchor, a, debug)
             if best is not None:
                 obj, ground = best
                 self.tracker.init(obj.box_px)
@@ -1083,9 +1133,14 @@ class MissionController:
             else:
                 self._acquire_frames += 1
                 if self._acquire_frames >= mp.acquire_frames:
-                    self.book.reject(t, c.enu_m, memory_s=mp.soft_reject_memory_s)
                     self._event(t, "lost_object", enu_m=[round(float(v), 2) for v in c.enu_m])
-                    self.sub = "climb"
+                    if self._nadir_in_glint():  # mostly a whitecap that got away
+                        self.book.reject(t, c.enu_m, memory_s=mp.soft_reject_memory_s)
+                        self.sub = "climb"
+                    else:  # no detector decision behind it: retried, then a sighting
+                        self._finish_inspection(
+                            t, False, f"not found again in {mp.acquire_frames} frames", soft=True
+                        )
             return self._velocity(state, anchor + self._sunward_offset(a), vz=0.0)
         if self.sub == "phase1":
             maps = self._saliency(frame, a, debug)

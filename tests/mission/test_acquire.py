@@ -1,0 +1,100 @@
+"""Re-finding a candidate before CamShift takes it (close-in's "acquire" step): a bright glint
+elsewhere in view must not hide a hull right below, and a candidate that is not found again
+is a soft rejection (retried, then a sighting for the search)."""
+
+import numpy as np
+import pytest
+from test_search_feedback import _inspecting, controller, state
+
+from saliency_landing.mission.controller import PerceptionDebug, Phase
+from saliency_landing.perception.appearance import AppearanceEntry
+from saliency_landing.perception.objects import find_objects
+from saliency_landing.perception.saliency import SaliencyMaps
+
+BOX = (300, 220, 40, 40)  # the hull's box in the image, as recalled from takeoff
+
+
+def _glint_and_hull(hull: float = 0.4) -> SaliencyMaps:
+    """A 160 x 120 saliency map (4 image pixels a map pixel): faint sea, a glint patch at
+    1.0 in the bottom-right corner and a hull at ``hull`` in the box BOX."""
+    s = 0.02 + 0.01 * np.random.default_rng(3).random((120, 160))
+    s[100:118, 128:158] = 1.0
+    x, y, w, h = BOX
+    s[y // 4 : (y + h) // 4, x // 4 : (x + w) // 4] = hull
+    return SaliencyMaps(s.astype(np.float32), {}, 4, (480, 640))
+
+
+def _ready(ctrl, monkeypatch):
+    entry = AppearanceEntry(np.ones(3), BOX, 30.0)
+    monkeypatch.setattr(ctrl.memory, "recall", lambda altitude_m: entry)
+    uav = state(0.0, 0.0)
+    hull = ctrl._ground_point(uav, (BOX[0] + BOX[2] / 2, BOX[1] + BOX[3] / 2), 30.0)
+    return uav, hull
+
+
+def test_a_hull_under_a_glint_brighter_than_it_is_found_in_its_own_window(monkeypatch):
+    ctrl = controller()  # sea state 2: the nadir is clear
+    uav, hull = _ready(ctrl, monkeypatch)
+    maps = _glint_and_hull()
+    # the failure: the frame's threshold (half the glint's peak) lies above the hull
+    objects = find_objects(maps, recalled_box_px=BOX, params=ctrl.params.objects)
+    assert objects and all(
+        np.hypot(*(ctrl._ground_point(uav, o.centroid_px, 30.0) - hull)) > 4.0 for o in objects
+    )
+    found = ctrl._object_near(uav, hull + np.array((1.0, -0.5)), 30.0, PerceptionDebug(maps=maps))
+    assert found is not None
+    obj, ground = found
+    assert np.hypot(*(ground - hull)) < 0.5 and obj.box_similarity > 0.9
+    # the window is the anchor's: the hull is 12 m away from this one
+    assert (
+        ctrl._object_near(uav, hull + np.array((12.0, 0.0)), 30.0, PerceptionDebug(maps=maps))
+        is None
+    )
+
+
+@pytest.mark.parametrize(
+    "radius_deg, mission, hull",
+    [
+        (26.0, {}, 0.4),  # the glint covers the nadir: the sea around any point has objects
+        (18.0, {"acquire_window_m": 0.0}, 0.4),  # off
+        (18.0, {}, 0.03),  # nothing there but sea: below min_object_value
+    ],
+)
+def test_no_object_from_the_window_in_the_glint_when_off_or_on_bare_sea(
+    monkeypatch, radius_deg, mission, hull
+):
+    ctrl = controller(radius_deg, **mission)
+    uav, anchor = _ready(ctrl, monkeypatch)
+    debug = PerceptionDebug(maps=_glint_and_hull(hull))
+    assert ctrl._object_near(uav, anchor, 30.0, debug) is None
+
+
+def test_a_candidate_not_found_again_is_retried_then_becomes_a_sighting(monkeypatch):
+    ctrl = controller(acquire_frames=3)
+    monkeypatch.setattr(ctrl, "_objects_in_view", lambda *a, **k: [])
+    monkeypatch.setattr(ctrl, "_object_near", lambda *a, **k: None)
+    frame = np.zeros((480, 640, 3), np.uint8)
+    first = _inspecting(ctrl)
+    for attempt in range(2):
+        ctrl.sub = "acquire"
+        for k in range(3):
+            ctrl._do_close_in(201.0 + 10 * attempt + k, state(60.0, 40.0), frame, PerceptionDebug())
+        assert ctrl.sub == "climb" and ctrl.phase is Phase.CLOSE_IN
+        if attempt == 0:
+            assert not ctrl.book.is_rejected(205.0, first.enu_m)  # once more
+            ctrl._next_after_rejection(206.0)  # after the climb
+            assert ctrl._current.retries == 1
+    assert ctrl.book.is_rejected(215.0, first.enu_m)
+    assert ctrl.search.sightings_applied == 1  # the search should come back
+    kinds = [
+        e["event"] for e in ctrl._events if e.get("event") in ("lost_object", "retry", "rejected")
+    ]
+    assert kinds == ["lost_object", "retry", "lost_object", "rejected"]
+    rough = controller(26.0, acquire_frames=3)  # in the glint: mostly a whitecap, let go
+    monkeypatch.setattr(rough, "_objects_in_view", lambda *a, **k: [])
+    first = _inspecting(rough)
+    rough.sub = "acquire"
+    for k in range(3):
+        rough._do_close_in(201.0 + k, state(60.0, 40.0), frame, PerceptionDebug())
+    assert rough.sub == "climb" and rough.book.is_rejected(204.0, first.enu_m)
+    assert rough._retry is None and rough.search.sightings_applied == 0
