@@ -100,9 +100,12 @@ def test_the_paper_search_file_turns_off_what_the_project_adds():
     assert (p.mission.confirm_hop_m, p.mission.soft_retries) == (0, 0)
     assert not p.mission.soft_reject_sighting and d.mission.soft_reject_sighting
     assert not p.mission.glint_sweep and d.mission.glint_sweep
+    assert (p.mission.glint_nadir_deg, p.mission.acquire_window_m) == (6.0, 0.0)
     # everything else is the defaults
     mission = dataclasses.replace(
         p.mission,
+        glint_nadir_deg=d.mission.glint_nadir_deg,
+        acquire_window_m=d.mission.acquire_window_m,
         confirm_hop_m=d.mission.confirm_hop_m,
         soft_retries=d.mission.soft_retries,
         soft_reject_sighting=d.mission.soft_reject_sighting,

@@ -510,6 +510,9 @@ class MissionParams:
     #: its edge on the sun's side of a vantage point or candidate, so that it is seen out of
     #: the glint (the offset is at most 0.45 of a cell; a negative value turns this off)
     glint_hover_deg: float = 6.0
+    #: the glint covers the nadir when it reaches more than this past it (sweeps, sunward
+    #: hovers and the paper's weights then; below, the calm spiral of hovers)
+    glint_nadir_deg: float = 2.0
     #: where the glint covers the nadir (:attr:`glint_hover_deg`), a hover sees a fifth of
     #: its cell clear: instead, fly each vantage point's cell along the sun's axis, from its
     #: nearer end, the footprint's long side along it, so the clear band beyond the glint
@@ -596,6 +599,12 @@ class MissionParams:
         for name in ("glint_tilt_deg", "glint_margin_deg"):
             value = getattr(self, name)
             check(0 <= value <= 90, name, value, "must be in [0, 90]")
+        check(
+            -90 <= self.glint_nadir_deg <= 90,
+            "glint_nadir_deg",
+            self.glint_nadir_deg,
+            "must be in [-90, 90]",
+        )
         check(
             math.isfinite(self.glint_hover_deg) and self.glint_hover_deg <= 90,
             "glint_hover_deg",

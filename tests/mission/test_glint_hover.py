@@ -11,14 +11,18 @@ from saliency_landing.config import Params
 from saliency_landing.mission.controller import MissionController, MissionPlan
 
 
-def controller(radius_deg: float, *, sun=(50.0, 135.0), hover_deg: float = 6.0):
+def controller(radius_deg: float, *, sun=(50.0, 135.0), hover_deg: float = 6.0, **more):
     """A controller whose glint radius is ``radius_deg`` (not learned) under the sun ``sun``
-    (elevation, compass azimuth in degrees; None: unknown)."""
+    (elevation, compass azimuth in degrees; None: unknown); ``more`` mission parameters."""
     el, az = sun if sun is not None else (None, None)
     plan = MissionPlan(0.0, 0.0, (300.0, 0.0), 10.0, 1800.0, 5.0, el, az)
     base = Params()
     mission = dataclasses.replace(
-        base.mission, glint_learn=False, glint_tilt_deg=radius_deg, glint_hover_deg=hover_deg
+        base.mission,
+        glint_learn=False,
+        glint_tilt_deg=radius_deg,
+        glint_hover_deg=hover_deg,
+        **more,
     )
     params = dataclasses.replace(base, mission=mission)
     return MissionController(plan, params, camera=downward_camera(), rng=np.random.default_rng(0))
@@ -40,7 +44,11 @@ def test_the_hover_is_sunward_and_sees_the_vantage_point_out_of_the_glint(radius
 
 def test_no_offset_when_the_nadir_is_clear_or_nearly_the_sun_unknown_or_it_is_off():
     assert not np.any(controller(18.0)._sunward_offset())  # 2 x 18 < 40 deg of zenith angle
-    assert not np.any(controller(22.0)._sunward_offset())  # 4 deg past the nadir: a sliver
+    assert not np.any(controller(20.0)._sunward_offset())  # its edge at the nadir
+    assert not np.any(controller(21.0)._sunward_offset())  # 2 deg past it (glint_nadir_deg)
+    # 4 deg past the nadir (sea state 2 with wind): its edge 2 m off, half the view in it
+    assert controller(22.0)._nadir_in_glint() and np.any(controller(22.0)._sunward_offset())
+    assert not controller(22.0, glint_nadir_deg=6.0)._nadir_in_glint()  # session 7's cut
     assert np.any(controller(23.5)._sunward_offset())  # 7 deg past it
     assert not np.any(controller(26.0, sun=None)._sunward_offset())
     assert not np.any(controller(26.0, hover_deg=-1.0)._sunward_offset())

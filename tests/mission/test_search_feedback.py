@@ -110,7 +110,7 @@ def test_no_sighting_in_the_glint(monkeypatch):
 
 
 def test_the_search_is_told_its_views_are_reliable_unless_the_glint_covers_the_nadir():
-    for radius_deg, reliable in ((18.0, True), (22.0, True), (26.0, False)):
+    for radius_deg, reliable in ((18.0, True), (21.0, True), (22.0, False), (26.0, False)):
         ctrl = controller(radius_deg)
         calm = dataclasses.replace(ctrl.params.search, calm_w_a=0.0001)
         ctrl.params = dataclasses.replace(ctrl.params, search=calm)

@@ -836,12 +836,14 @@ class MissionController:
         return d * sun_xy / sun_h
 
     def _nadir_in_glint(self) -> bool:
-        """Whether the learned glint reaches more than ``|glint_hover_deg|`` past the nadir
-        (sea state 3 on the simulator's sea): straight down, the sea can hide the helipad,
-        and so most of a hover's footprint. False when the sun is unknown."""
+        """Whether the learned glint reaches more than ``glint_nadir_deg`` past the nadir
+        (sea state 3 on the simulator's sea, and 2 with some wind): straight down, the sea can
+        hide the helipad, and so half a hover's footprint or more. False when the sun is
+        unknown. At 4 degrees past it (sea state 2, 3-5 m/s of wind) the glint's edge runs
+        2 m from the nadir and the hull can be missed from a vantage point 3 m off it."""
         if self._sun_xy is None:
             return False
-        return self._glint_past_nadir_deg() > abs(self.params.mission.glint_hover_deg)
+        return self._glint_past_nadir_deg() > self.params.mission.glint_nadir_deg
 
     def _glint_past_nadir_deg(self) -> float:
         """How far the learned glint reaches past the nadir, away from the sun: 2 R - Z
