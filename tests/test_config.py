@@ -57,6 +57,11 @@ def test_toml_round_trip(tmp_path):
             "mission.glint_hover_deg = 91.0: must be a finite number <= 90 (negative: off)",
         ),
         ({"mission": {"confirm_hop_m": -1.0}}, "mission.confirm_hop_m = -1.0: must be >= 0"),
+        (
+            {"mission": {"glint_nadir_deg": 95.0}},
+            "mission.glint_nadir_deg = 95.0: must be in [-90, 90]",
+        ),
+        ({"mission": {"acquire_window_m": -1.0}}, "mission.acquire_window_m = -1.0: must be >= 0"),
         ({"mission": {"soft_retries": -1}}, "mission.soft_retries = -1: must be >= 0"),
         (
             {"mission": {"glint_sweep_baseline_m": -2.0}},

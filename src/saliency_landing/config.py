@@ -506,14 +506,14 @@ class MissionParams:
     glint_min_frames: int = 100  #: frames at the search altitude before the learned radius counts
     glint_excess_dn: float = 5.0  #: mean brightness above the background that marks the glint
     glint_margin_deg: float = 2.0  #: added to the learned radius
-    #: when the glint reaches more than this past the nadir, hover this many degrees beyond
+    #: where the glint covers the nadir (glint_nadir_deg), hover this many degrees beyond
     #: its edge on the sun's side of a vantage point or candidate, so that it is seen out of
     #: the glint (the offset is at most 0.45 of a cell; a negative value turns this off)
     glint_hover_deg: float = 6.0
     #: the glint covers the nadir when it reaches more than this past it (sweeps, sunward
     #: hovers and the paper's weights then; below, the calm spiral of hovers)
     glint_nadir_deg: float = 2.0
-    #: where the glint covers the nadir (:attr:`glint_hover_deg`), a hover sees a fifth of
+    #: where the glint covers the nadir (:attr:`glint_nadir_deg`), a hover sees a fifth of
     #: its cell clear: instead, fly each vantage point's cell along the sun's axis, from its
     #: nearer end, the footprint's long side along it, so the clear band beyond the glint
     #: crosses the whole cell (README, "How we read the paper"); False: hover
