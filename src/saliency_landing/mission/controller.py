@@ -786,13 +786,20 @@ class MissionController:
             recalled_box_px=None if entry is None else entry.box_px,
             params=self.params.objects,
         )
+        leading = self._plausible(objects, entry)[: mp.max_objects_per_site]
+        worth = [o for o in leading if o.value >= mp.min_object_value]
+        return self._best_near(state, worth, anchor, altitude_m)
+
+    def _best_near(
+        self, state: VehicleState, objects, anchor: np.ndarray, altitude_m: float
+    ) -> tuple[SalientObject, np.ndarray] | None:
+        """The highest-valued of ``objects`` seen within ``acquire_radius_m`` of ``anchor``,
+        with its ground point, or None."""
         best = None
-        for obj in self._plausible(objects, entry)[: mp.max_objects_per_site]:
+        for obj in objects:
             ground = self._ground_point(state, obj.centroid_px, altitude_m)
-            if (
-                obj.value >= mp.min_object_value
-                and float(np.hypot(*(ground - anchor))) < mp.acquire_radius_m
-                and (best is None or obj.value > best[0].value)
+            if float(np.hypot(*(ground - anchor))) < self.params.mission.acquire_radius_m and (
+                best is None or obj.value > best[0].value
             ):
                 best = (obj, ground)
         return best
@@ -1105,17 +1112,14 @@ class MissionController:
             )
         if self.sub == "acquire":
             anchor = c.enu_m if self._target_xy is None else self._target_xy
-            best = None
             # only the leading objects, as in the search: sea clutter is dense enough that some
             # weak object lies within acquire_radius_m of any point
-            for obj in self._objects_in_view(
-                frame, a, debug, unrefined=True, top=mp.max_objects_per_site
-            ):
-                ground = self._ground_point(state, obj.centroid_px, a)
-                if float(np.hypot(*(ground - anchor))) < mp.acquire_radius_m and (
-                    best is None or obj.value > best[0].value
-                ):
-                    best = (obj, ground)
+            best = self._best_near(
+                state,
+                self._objects_in_view(frame, a, debug, unrefined=True, top=mp.max_objects_per_site),
+                anchor,
+                a,
+            )
             if best is None:
                 best = self._object_near(state, anchor, a, debug)
             if best is not None:
