@@ -71,6 +71,14 @@ def test_toml_round_trip(tmp_path):
             {"mission": {"soft_reject_sighting": 3}},
             "mission.soft_reject_sighting = 3: must be true or false",
         ),
+        (
+            {"mission": {"glint_search_weights": "square"}},
+            "mission.glint_search_weights = 'square': must be one of 'calm', 'paper'",
+        ),
+        (
+            {"mission": {"sweep_proximity_at_cell": "yes"}},
+            "mission.sweep_proximity_at_cell = 'yes': must be true or false",
+        ),
         ({"nonsense": {}}, "nonsense: unknown key"),
         ({"objects": {"min_area": 3}}, "objects.min_area: unknown key"),
     ],
@@ -106,6 +114,8 @@ def test_the_paper_search_file_turns_off_what_the_project_adds():
     assert not p.mission.soft_reject_sighting and d.mission.soft_reject_sighting
     assert not p.mission.glint_sweep and d.mission.glint_sweep
     assert (p.mission.glint_nadir_deg, p.mission.acquire_window_m) == (6.0, 0.0)
+    assert p.mission.glint_search_weights == "paper" != d.mission.glint_search_weights
+    assert not p.mission.sweep_proximity_at_cell and d.mission.sweep_proximity_at_cell
     # everything else is the defaults
     mission = dataclasses.replace(
         p.mission,
@@ -115,6 +125,8 @@ def test_the_paper_search_file_turns_off_what_the_project_adds():
         soft_retries=d.mission.soft_retries,
         soft_reject_sighting=d.mission.soft_reject_sighting,
         glint_sweep=d.mission.glint_sweep,
+        glint_search_weights=d.mission.glint_search_weights,
+        sweep_proximity_at_cell=d.mission.sweep_proximity_at_cell,
     )
     search = dataclasses.replace(
         p.search,

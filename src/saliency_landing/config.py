@@ -518,6 +518,14 @@ class MissionParams:
     #: nearer end, the footprint's long side along it, so the clear band beyond the glint
     #: crosses the whole cell (README, "How we read the paper"); False: hover
     glint_sweep: bool = True
+    #: where the glint covers the nadir, the weights the global search chooses with: "calm"
+    #: (the orderly spiral of SearchParams.calm_w_a and calm_proximity_sigma, as while the
+    #: nadir is clear) or "paper" (the paper's omega and sigma_v, which revisit at random)
+    glint_search_weights: Literal["calm", "paper"] = "calm"
+    #: after sweeping a cell, G_v (eq. 3) is centred on the cell, not on the UAV, until the
+    #: next vantage point is chosen: the sweep ends 10-27 m outside its cell along the sun's
+    #: axis, which pulls the next choice along that axis and leaves holes in the spiral
+    sweep_proximity_at_cell: bool = True
     #: while sweeping, the baseline that confirms an object (replaces confirm_baseline_m):
     #: the clear band is 6-8 m deep along the sweep, and the spread ratio still tells
     #: world-fixed objects from camera-fixed ones

@@ -133,3 +133,52 @@ def test_out_of_the_glint_the_vantage_point_is_hovered_with_the_usual_baseline()
     assert "sweep_to_enu_m" not in event and event["hover_enu_m"] == event["enu_m"]
     assert ctrl.book.min_baseline_m == ctrl.params.mission.confirm_baseline_m
     assert ctrl.yaw_rad == ctrl._search_yaw
+
+
+def _sweep_then_choose(ctrl, monkeypatch):
+    """Sweep the first vantage point's cell (the UAV ends at the sweep's end), then choose
+    the next: returns the swept cell, the sweep's end, the positions the search was given
+    while the UAV searched there, and the next cell."""
+    ctrl.phase = Phase.GLOBAL_SEARCH
+    monkeypatch.setattr(ctrl, "_look_for_objects", lambda *a, **k: None)
+    frame = np.zeros((480, 640, 3), np.uint8)
+    ctrl._do_global_search(100.0, state((0.0, 0.0)), frame, PerceptionDebug())
+    first = [e for e in ctrl._events if e.get("event") == "vantage_point"][-1]
+    end = np.array(first["sweep_to_enu_m"])
+    ctrl._arrive_at_site(101.0, ctrl._vantage_enu, "test", cell_enu=ctrl._cell_enu)
+    given = []
+    step = ctrl.search.step
+    monkeypatch.setattr(
+        ctrl.search,
+        "step",
+        lambda dt, uav_enu_m: given.append(np.array(uav_enu_m)) or step(dt, uav_enu_m=uav_enu_m),
+    )
+    t = 102.0
+    while ctrl.phase is Phase.LOCAL_SEARCH and t < 130.0:
+        ctrl.step(t, state(end), frame)
+        t += 0.1
+    assert ctrl.phase is Phase.GLOBAL_SEARCH
+    ctrl.step(t, state(end), frame)  # chooses the next vantage point
+    nxt = [e for e in ctrl._events if e.get("event") == "vantage_point"][-1]
+    ctrl.step(t + 0.1, state(end), frame)
+    return np.array(first["cell"]), end, given, np.array(nxt["cell"])
+
+
+def test_after_a_sweep_the_next_vantage_point_is_chosen_from_the_swept_cell(monkeypatch):
+    ctrl = controller(26.0)
+    cell, end, given, nxt = _sweep_then_choose(ctrl, monkeypatch)
+    centre = np.array(ctrl.grid.cell_to_enu(*cell))
+    assert np.hypot(*(end - centre)) > 0.35 * ctrl.grid.cell_m  # the sweep ends off the cell
+    # while the UAV searched the cell, and when the next point was chosen: the cell's centre
+    assert all(g == pytest.approx(centre) for g in given[:-1])
+    assert given[-1] == pytest.approx(end)  # then it flies: G_v follows the UAV again
+    assert ctrl.search.reliable_views  # the calm spiral's weights, though in the glint
+    # the spiral goes on beside the swept cell (from the sweep's end: the diagonal (16, 14))
+    assert np.abs(nxt - cell).sum() == 1
+
+
+def test_the_paper_weights_and_the_uav_centred_proximity_in_the_glint_on_request(monkeypatch):
+    ctrl = controller(26.0, glint_search_weights="paper", sweep_proximity_at_cell=False)
+    _, end, given, _ = _sweep_then_choose(ctrl, monkeypatch)
+    assert all(g == pytest.approx(end) for g in given)
+    assert not ctrl.search.reliable_views

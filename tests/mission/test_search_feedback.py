@@ -109,13 +109,16 @@ def test_no_sighting_in_the_glint(monkeypatch):
     assert not _see(ctrl, monkeypatch, [(60.0 + 0.5 * k, 40.0) for k in range(5)])
 
 
-def test_the_search_is_told_its_views_are_reliable_unless_the_glint_covers_the_nadir():
-    for radius_deg, reliable in ((18.0, True), (21.0, True), (22.0, False), (26.0, False)):
-        ctrl = controller(radius_deg)
+@pytest.mark.parametrize("weights", ["paper", "calm"])
+def test_the_search_is_told_its_views_are_reliable_unless_the_glint_covers_the_nadir(weights):
+    for radius_deg, clear in ((18.0, True), (21.0, True), (22.0, False), (26.0, False)):
+        # glint_search_weights = "calm": the calm spiral's weights even in the glint
+        reliable = clear or weights == "calm"
+        ctrl = controller(radius_deg, glint_search_weights=weights)
         calm = dataclasses.replace(ctrl.params.search, calm_w_a=0.0001)
         ctrl.params = dataclasses.replace(ctrl.params, search=calm)
         ctrl.search.params = calm
-        assert ctrl._nadir_in_glint() is (not reliable)
+        assert ctrl._nadir_in_glint() is (not clear)
         ctrl._do_global_search(0.0, state(0.0, 0.0), None, PerceptionDebug())
         assert ctrl.search.reliable_views is reliable
         w_a = ctrl.search._weights[3] * 4

@@ -276,6 +276,8 @@ class MissionController:
         self._vantage_enu: np.ndarray | None = None
         self._cell_enu: np.ndarray | None = None  #: centre of the vantage point's cell
         self._sweep_end: np.ndarray | None = None  #: where its glint sweep ends (or None)
+        #: where G_v is centred instead of the UAV (the swept cell's centre; None: the UAV)
+        self._search_anchor: np.ndarray | None = None
         self._search_yaw = 0.0  #: the heading held at a_h between sweeps (search_yaw)
         self._site_frames = 0
         self._target_xy: np.ndarray | None = None
@@ -319,7 +321,8 @@ class MissionController:
             self.hold_xy = pos[:2].copy()
             self.yaw_rad = float(state.yaw_rad)
         self._handle_messages(time_s, messages)
-        self.search.step(min(dt, 0.5 * self.params.search.tau_s), uav_enu_m=pos[:2])
+        anchor = pos[:2] if self._search_anchor is None else self._search_anchor
+        self.search.step(min(dt, 0.5 * self.params.search.tau_s), uav_enu_m=anchor)
         if frame is not None:
             self.frames_processed += 1
             if (
@@ -553,6 +556,8 @@ class MissionController:
         # None, then "flying" / "sweeping" / "done" (:meth:`_confirm_hop`, :meth:`_glint_sweep`)
         self._hop_state = None
         if self._sweep_end is not None:
+            if self.params.mission.sweep_proximity_at_cell:
+                self._search_anchor = np.asarray(searched, dtype=np.float64)[:2].copy()
             length = float(np.hypot(*(self._sweep_end - self._vantage_enu)))
             self._start_hop(t, self._sweep_end, "sweeping", length)
         cell = self.grid.enu_to_cell(float(searched[0]), float(searched[1]))
@@ -569,8 +574,10 @@ class MissionController:
     def _do_global_search(self, t, state, frame, debug):
         mp = self.params.mission
         if self._vantage_enu is None:
-            self.search.set_reliable_views(not self._nadir_in_glint())
+            calm = mp.glint_search_weights == "calm" or not self._nadir_in_glint()
+            self.search.set_reliable_views(calm)
             vp = self.search.next_vantage_point()
+            self._search_anchor = None  # from here the UAV flies: G_v follows it again
             self._cell_enu = np.asarray(vp.enu_m, dtype=np.float64)
             sweep = self._glint_sweep()
             if sweep is None:
