@@ -43,6 +43,18 @@ def test_simulate_quick_lands_on_the_helipad(tmp_path, capsys):
     assert "landed on target" in capsys.readouterr().out
 
 
+@pytest.mark.slow
+def test_simulate_with_a_baseline_search_writes_its_outputs(tmp_path):
+    out = tmp_path / "run"
+    args = ["simulate", "--scenario", "quick", "--search", "expanding-square", "--out", str(out)]
+    assert main(args) == 0
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["search"] == "expanding-square" and summary["outcome"] == "landed"
+    # the pattern has no criteria maps: the trajectory, and no search maps figure
+    figures = {p.name for p in (out / "figures").iterdir()}
+    assert "trajectory.png" in figures and "search_maps.png" not in figures
+
+
 @pytest.mark.parametrize(
     ("content", "message"),
     [

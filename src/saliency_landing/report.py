@@ -313,7 +313,8 @@ def write_mission_outputs(result, out_dir, *, figures: bool = True) -> list[Path
         fig_dir = out / "figures"
         fig_dir.mkdir(exist_ok=True)
         written.append(plot_trajectory(result, fig_dir / "trajectory.png"))
-        snaps = result.search_snapshots
+        # a baseline search (search.patterns) has no criteria maps to draw
+        snaps = [snap for snap in result.search_snapshots if snap[1]]
         if snaps:
             from .search.plot import plot_search_maps
 
