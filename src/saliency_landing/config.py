@@ -403,12 +403,12 @@ class SearchParams:
     sigma_v: float = 6.0  #: width of the proximity and report kernels, in cells
     #: width of the proximity kernel G_v alone, in cells (0: sigma_v, as in eq. 3)
     proximity_sigma: float = 0.0
-    #: while the mission reports its views reliable (the sun's glint clear of the nadir),
-    #: G_a weighs min(calm_w_a, w_a) (the rest of w_a goes to w_l), G_v calm_proximity_sigma
-    #: cells wide (0: proximity_sigma): an orderly spiral of 1-cell hops, as tight as an
-    #: expanding square. Where views are unreliable (rough sea) the paper's noise keeps the
-    #: search revisiting. calm_w_a = w_a, calm_proximity_sigma = 0 keep the paper's search
-    #: throughout (README, "How we read the paper").
+    #: while the mission reports its views reliable (the sun's glint clear of the nadir,
+    #: or swept: MissionParams.glint_search_weights), G_a weighs min(calm_w_a, w_a) (the
+    #: rest of w_a goes to w_l), G_v calm_proximity_sigma cells wide (0: proximity_sigma):
+    #: an orderly spiral of 1-cell hops, as tight as an expanding square. Otherwise the
+    #: paper's noise keeps the search revisiting. calm_w_a = w_a, calm_proximity_sigma = 0
+    #: keep the paper's search throughout (README, "How we read the paper").
     calm_w_a: float = 0.0001
     calm_proximity_sigma: float = 1.5
     tau_s: float = 720.0  #: time constant of eq. (4)-(5), seconds
