@@ -323,9 +323,9 @@ class GlobalSearch:
         """Whether the camera's views can be trusted to show the helipad when it is in them.
 
         When they can (the mission says so when the sun's glint is clear of the nadir, and
-        by default also where it sweeps cells in the glint), G_a weighs ``min(calm_w_a, w_a)`` (the rest going to G_l) and G_v is
-        ``calm_proximity_sigma`` cells wide; otherwise the configured weights hold. Takes
-        effect at the next argmax.
+        by default also where it sweeps cells in the glint), G_a weighs
+        ``min(calm_w_a, w_a)`` (the rest going to G_l) and G_v is ``calm_proximity_sigma``
+        cells wide; otherwise the configured weights hold. Takes effect at the next argmax.
         """
         reliable = bool(reliable)
         if reliable != self.reliable_views:
