@@ -389,6 +389,83 @@ def test_sigint_to_a_pool_campaign_keeps_whole_lines(tmp_path):
     assert sorted_lines(cut) == sorted_lines(tmp_path / "whole")
 
 
+def _children(pid: int) -> list[int]:
+    """Live (not zombie) processes whose parent is ``pid``, from /proc."""
+    out = []
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = stat.read_text().rsplit(")", 1)[1].split()
+        except OSError:
+            continue
+        if int(fields[1]) == pid and fields[0] != "Z":
+            out.append(int(stat.parent.name))
+    return out
+
+
+def _alive(pid: int) -> bool:
+    try:
+        return Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0] != "Z"
+    except OSError:
+        return False
+
+
+@pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="needs /proc")
+def test_sigterm_to_a_pool_campaign_ends_its_workers_and_keeps_whole_lines(tmp_path):
+    """SIGTERM (a batch scheduler's stop, `timeout`) to a campaign on 2 worker processes:
+    the workers end with it, and the folder resumes to the lines of an uncut run."""
+    N = 16
+    cp.run_campaign(FakeScenario(), N, out=tmp_path / "whole", seed=5, workers=1, **RUN)
+    scenario = FakeScenario(mission_sleep_s=0.3)
+    cut = tmp_path / "cut"
+    script = textwrap.dedent(
+        f"""
+        import sys
+        from saliency_landing import campaign as cp
+        from test_campaign import FakeScenario, fake_draw, fake_mission
+        try:
+            with cp._sigterm_as_interrupt():
+                cp.run_campaign(FakeScenario(mission_sleep_s=0.3), {N}, out={str(cut)!r},
+                                seed=5, workers=2, mission=fake_mission, draw=fake_draw,
+                                progress=False, figures=False)
+        except KeyboardInterrupt as exc:
+            sys.exit(cp._exit_code(exc))
+        """
+    )
+    env = {**os.environ, "PYTHONPATH": str(TESTS), "HOME": str(tmp_path)}
+    proc = subprocess.Popen([sys.executable, "-c", script], env=env, stderr=subprocess.PIPE)
+    path = cut / "missions.jsonl"
+    deadline = time.monotonic() + 60
+    while time.monotonic() < deadline and proc.poll() is None:
+        if path.exists() and len(path.read_text().splitlines()) >= 3:
+            break
+        time.sleep(0.02)
+    workers = _children(proc.pid)
+    assert workers, "the campaign should be running worker processes"
+    proc.send_signal(signal.SIGTERM)
+    _, err = proc.communicate(timeout=30)
+    assert proc.returncode == 128 + signal.SIGTERM, err.decode()
+    deadline = time.monotonic() + 10
+    while time.monotonic() < deadline and any(map(_alive, workers)):
+        time.sleep(0.05)
+    assert not [w for w in workers if _alive(w)], "worker processes outlived the campaign"
+    text = path.read_text()
+    assert text.endswith("\n")
+    assert 3 <= len(text.splitlines()) < N
+    for line in text.splitlines():
+        json.loads(line)
+    cp.run_campaign(scenario, N, out=cut, seed=5, workers=1, **RUN)
+    assert sorted_lines(cut) == sorted_lines(tmp_path / "whole")
+
+
+def test_sigterm_handler_is_removed_after_the_block():
+    before = signal.getsignal(signal.SIGTERM)
+    with cp._sigterm_as_interrupt():
+        assert signal.getsignal(signal.SIGTERM) is not before
+    assert signal.getsignal(signal.SIGTERM) is before
+    assert cp._exit_code(cp.Terminated()) == 143
+    assert cp._exit_code(KeyboardInterrupt()) == 130
+
+
 def test_a_folder_holding_another_campaign_is_refused(tmp_path):
     cp.run_campaign(FakeScenario(), 2, out=tmp_path, seed=1, workers=1, **RUN)
     with pytest.raises(ConfigError) as info:

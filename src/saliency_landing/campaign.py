@@ -1244,16 +1244,51 @@ def _print_summary(label: str, summary: Mapping[str, Any]) -> None:
     )
 
 
-def _interrupted(*folders: Path) -> int:
+class Terminated(KeyboardInterrupt):
+    """SIGTERM arrived (a batch scheduler's stop, ``timeout``, ``kill``): the command ends
+    as on Ctrl-C, its workers ended and its finished missions kept."""
+
+
+@contextlib.contextmanager
+def _sigterm_as_interrupt() -> Iterator[None]:
+    """Raise :class:`Terminated` in the main thread on SIGTERM while the block runs.
+
+    Without this, SIGTERM ends the parent at once and leaves its pool's worker processes
+    running missions nobody collects. SIGINT is left as it is: a job started in the
+    background inherits it ignored, on purpose, so that Ctrl-C in the terminal spares it.
+    """
+
+    def handler(signum, frame):
+        signal.signal(signal.SIGTERM, signal.SIG_IGN)  # a second one must not cut the cleanup
+        raise Terminated
+
+    try:
+        previous = signal.signal(signal.SIGTERM, handler)
+    except ValueError:  # not the main thread: signals cannot be handled here
+        yield
+        return
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
+def _exit_code(exc: KeyboardInterrupt) -> int:
+    """128 + the signal's number, as a shell reports a process the signal ended."""
+    return 128 + (signal.SIGTERM if isinstance(exc, Terminated) else signal.SIGINT)
+
+
+def _interrupted(exc: KeyboardInterrupt, *folders: Path) -> int:
     paths = [f / "missions.jsonl" for f in folders]
     done = sum(sum(1 for _ in p.open(encoding="utf-8")) for p in paths if p.exists())
     where = paths[0] if len(paths) == 1 else f"{folders[0].parent}/*/missions.jsonl"
+    how = "terminated" if isinstance(exc, Terminated) else "interrupted"
     print(
-        f"saliency-landing: interrupted; {done} finished missions are in {where}. "
+        f"saliency-landing: {how}; {done} finished missions are in {where}. "
         "Run the same command again to resume.",
         file=sys.stderr,
     )
-    return 130
+    return _exit_code(exc)
 
 
 def _cmd_campaign(args: argparse.Namespace) -> int:
@@ -1264,19 +1299,20 @@ def _cmd_campaign(args: argparse.Namespace) -> int:
     scenario, params = _load_inputs(args)
     out = _default_out("campaign", args, scenario, f"-{args.search}")
     try:
-        result = run_campaign(
-            scenario,
-            args.missions,
-            out=out,
-            seed=args.seed,
-            search=args.search,
-            params=params,
-            workers=args.workers,
-            scheduler=args.scheduler,
-            mission=args.mission,
-        )
-    except KeyboardInterrupt:
-        return _interrupted(out)
+        with _sigterm_as_interrupt():
+            result = run_campaign(
+                scenario,
+                args.missions,
+                out=out,
+                seed=args.seed,
+                search=args.search,
+                params=params,
+                workers=args.workers,
+                scheduler=args.scheduler,
+                mission=args.mission,
+            )
+    except KeyboardInterrupt as exc:
+        return _interrupted(exc, out)
     _print_summary(f"campaign {getattr(scenario, 'name', '')} ({args.search})", result.aggregate)
     print(f"  wrote {out}/campaign.json, missions.jsonl and {len(result.figures)} figures")
     return 0
@@ -1291,19 +1327,20 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     scenario, params = _load_inputs(args)
     out = _default_out("compare", args, scenario)
     try:
-        result = compare(
-            scenario,
-            args.missions,
-            out=out,
-            seed=args.seed,
-            strategies=strategies,
-            params=params,
-            workers=args.workers,
-            scheduler=args.scheduler,
-            mission=args.mission,
-        )
-    except KeyboardInterrupt:
-        return _interrupted(*(out / s for s in strategies))
+        with _sigterm_as_interrupt():
+            result = compare(
+                scenario,
+                args.missions,
+                out=out,
+                seed=args.seed,
+                strategies=strategies,
+                params=params,
+                workers=args.workers,
+                scheduler=args.scheduler,
+                mission=args.mission,
+            )
+    except KeyboardInterrupt as exc:
+        return _interrupted(exc, *(out / s for s in strategies))
     print(result.markdown, end="")
     print(f"wrote {out}/compare.md, compare.json and {result.figure}")
     return 0
@@ -1322,26 +1359,28 @@ def _cmd_tune(args: argparse.Namespace) -> int:
     scenario, params = _load_inputs(args)
     out = _default_out("tune", args, scenario, f"-{args.search}")
     try:
-        result = tune(
-            scenario,
-            args.trials,
-            out=out,
-            missions_per_trial=args.missions_per_trial,
-            holdout_missions=args.holdout_missions,
-            seed=args.seed,
-            search=args.search,
-            params=params,
-            workers=args.workers,
-            scheduler=args.scheduler,
-            mission=args.mission,
-        )
-    except KeyboardInterrupt:
+        with _sigterm_as_interrupt():
+            result = tune(
+                scenario,
+                args.trials,
+                out=out,
+                missions_per_trial=args.missions_per_trial,
+                holdout_missions=args.holdout_missions,
+                seed=args.seed,
+                search=args.search,
+                params=params,
+                workers=args.workers,
+                scheduler=args.scheduler,
+                mission=args.mission,
+            )
+    except KeyboardInterrupt as exc:
+        how = "terminated" if isinstance(exc, Terminated) else "interrupted"
         print(
-            f"saliency-landing: interrupted; the study is saved in {out}/optuna.journal. "
+            f"saliency-landing: {how}; the study is saved in {out}/optuna.journal. "
             "Run the same command again to resume.",
             file=sys.stderr,
         )
-        return 130
+        return _exit_code(exc)
     _print_summary(f"best (trial {result.best_trial}) on the tuning seeds", result.tuning)
     _print_summary("best on held-out seeds", result.heldout)
     _print_summary("base parameters on held-out seeds", result.baseline)
