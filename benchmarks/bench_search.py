@@ -10,6 +10,9 @@
 4. The calm-sea weights (``calm_w_a``, ``calm_proximity_sigma``; views reliable) against
    the paper's weights and the expanding square: time until the cell of a helipad that
    drifted 30-120 m in any direction (the campaign's randomisation) is first searched.
+5. How much any order of cells could gain over the expanding square on those drifts:
+   orders that know the drift's distribution (greedy in probability per second), flown
+   with the kinematics of part 4, against the square and the calm spiral.
 
 Run from the repository root:
 
@@ -232,6 +235,124 @@ def bench_calm(targets: int, seeds: int) -> None:
     print("   time counts from the start of the search; medians over seeds")
 
 
+def _drift_targets(grid: GridSpec, count: int, rng: np.random.Generator) -> list:
+    """Cells of helipads drifted 30-120 m in a uniform direction (the campaign's draw)."""
+    dist, heading = rng.uniform(30.0, 120.0, count), rng.uniform(0.0, 2 * math.pi, count)
+    return [
+        grid.enu_to_cell(d * math.sin(h), d * math.cos(h))
+        for d, h in zip(dist, heading, strict=True)
+    ]
+
+
+def _first_looks(cells, arrivals) -> dict:
+    first: dict = {}
+    for cell, t in zip(cells, arrivals, strict=True):
+        first.setdefault(cell, t)
+    return first
+
+
+def _greedy_order(grid, prob, start, speed, dwell, power):
+    """Cells in the order of highest ``p / (flight + dwell) ** power`` from where the UAV is,
+    with their arrival times; cells of probability 0 are never flown to."""
+    centres = {c: np.array(grid.cell_to_enu(*c), dtype=float) for c in prob}
+    left = dict(prob)
+    pos, t = np.asarray(start, dtype=float), 0.0
+    cells, arrivals = [], []
+    while left:
+        costs = {c: float(np.hypot(*(centres[c] - pos))) / speed for c in left}
+        best = max(left, key=lambda c: left[c] / (costs[c] + dwell) ** power)
+        t += costs[best]
+        cells.append(best)
+        arrivals.append(t)
+        t += dwell
+        pos = centres[best]
+        del left[best]
+    return cells, arrivals
+
+
+def _refine_order(grid, prob, cells, start, speed, dwell):
+    """``cells`` improved by local search on the expected time to first look (single cells
+    moved, runs reversed) until no move helps; returns the new order and arrival times."""
+    centres = np.array([grid.cell_to_enu(*c) for c in cells], dtype=float)
+    weights = np.array([prob[c] for c in cells])
+    origin = np.asarray(start, dtype=float)
+
+    def arrivals(order):
+        legs = np.diff(np.vstack([origin, centres[order]]), axis=0)
+        return np.cumsum(np.hypot(legs[:, 0], legs[:, 1]) / speed) + dwell * np.arange(len(order))
+
+    def expected(order):
+        return float(weights[order] @ arrivals(order))
+
+    order = list(range(len(cells)))
+    best = expected(order)
+    improved = True
+    while improved:
+        improved = False
+        candidates = []
+        for i in range(len(order)):
+            for j in range(len(order)):
+                if i != j:
+                    moved = order[:]
+                    moved.insert(j, moved.pop(i))
+                    candidates.append(moved)
+        for i in range(len(order) - 1):
+            for j in range(i + 2, len(order) + 1):
+                candidates.append(order[:i] + order[i:j][::-1] + order[j:])
+        for cand in candidates:
+            value = expected(cand)
+            if value < best - 1e-9:
+                best, order, improved = value, cand, True
+    return [cells[k] for k in order], list(arrivals(order))
+
+
+def bench_order_bound(targets: int, refine: bool = True) -> None:
+    print(
+        f"== 5. what any order could gain: time to first search the cell of a helipad drifted "
+        f"30-120 m ({targets} positions) =="
+    )
+    grid = GridSpec(cell_m=25.0)
+    start, speed, dwell = (200.0, 150.0), 5.0, 3.0  # as in part 4
+    sample = _drift_targets(grid, targets, np.random.default_rng(7))
+    # the distribution the oracles know: a larger, independent sample of the same draw
+    prob: dict = {}
+    dense = _drift_targets(grid, 200_000, np.random.default_rng(8))
+    for c in dense:
+        prob[c] = prob.get(c, 0.0) + 1.0 / len(dense)
+    rows = []
+    for label, name, extra, reliable in (
+        ("expanding-square", "expanding-square", {}, False),
+        ("utility, calm spiral (default)", "utility", {}, True),
+    ):
+        params = SearchParams(grid_n=grid.n, grid_m=grid.m, cell_m=grid.cell_m, **extra)
+        s = make_search(name, grid, params, rng=np.random.default_rng(0))
+        s.set_reliable_views(reliable)
+        s.report((0.0, 0.0))
+        run = rollout(s, start_enu_m=start, n_sites=150, dwell_s=dwell)
+        rows.append((label, _first_looks(run.cells, run.arrival_times_s)))
+    for power in (0.5, 1.0, 2.0):
+        cells, arrivals = _greedy_order(grid, prob, start, speed, dwell, power)
+        rows.append((f"knows the drift: max p / cost^{power:g}", _first_looks(cells, arrivals)))
+    if refine:
+        cells, arrivals = _refine_order(grid, prob, cells, start, speed, dwell)
+        rows.append(("knows the drift: cost^2, refined", _first_looks(cells, arrivals)))
+    print(f"{'order':<40} {'median':>8} {'mean':>8} {'vs square':>10}")
+    square_mean = None
+    for label, first in rows:
+        times = np.array([first.get(c, math.inf) for c in sample])
+        mean = float(np.mean(times))
+        square_mean = mean if square_mean is None else square_mean
+        print(
+            f"{label:<40} {np.quantile(times, 0.5, method='inverted_cdf'):>6.0f} s "
+            f"{mean:>6.0f} s {100 * (mean / square_mean - 1):>+9.1f} %"
+        )
+    print("   perfect detection, no wind, 5 m/s, 3 s a vantage point, from 250 m out; the")
+    print("   greedy orders are told each cell's probability under the campaign's draw")
+    if refine:
+        print("   (the refined one then moves single cells and reverses runs while that lowers")
+        print("   the mean)")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--quick", action="store_true", help="fewer runs, seeds and trials")
@@ -242,11 +363,13 @@ def main() -> None:
         bench_readings(seeds=3)
         bench_find(trials=8, max_sites=60)
         bench_calm(targets=500, seeds=2)
+        bench_order_bound(targets=500, refine=False)
     else:
         bench_tick([30, 100, 300], {30: 3000, 100: 1000, 300: 200})
         bench_readings(seeds=10)
         bench_find(trials=24, max_sites=120)
         bench_calm(targets=4000, seeds=5)
+        bench_order_bound(targets=4000)
 
 
 if __name__ == "__main__":
