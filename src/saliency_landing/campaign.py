@@ -1455,8 +1455,9 @@ def register_commands(subparsers: Any) -> None:
         description="Run N randomised missions of a scenario (process pool, or Dask) and write "
         "DIR/missions.jsonl (one line a mission, as it finishes), DIR/campaign.json (success "
         "rate, landings on decoys or water, time to find, ...) and DIR/figures/. Same seed, "
-        "same missions, whichever executor runs them. Ctrl-C keeps the finished missions; "
-        "running the same command again resumes.",
+        "same missions, whichever executor runs them. Ctrl-C (exit 130) or SIGTERM (exit "
+        "143) ends the workers and keeps the finished missions; running the same command "
+        "again resumes.",
     )
     _common_arguments(p)
     p.add_argument(
