@@ -346,6 +346,18 @@ def test_a_corrupt_middle_line_is_named(tmp_path):
     assert str(info.value) == f"{path} line 2: not valid JSON; fix or delete the line to resume"
 
 
+def _start_and_wait_for_lines(script: str, home: Path, path: Path, lines: int):
+    """Start ``script`` in a new interpreter; return it once ``path`` holds ``lines`` lines."""
+    env = {**os.environ, "PYTHONPATH": str(TESTS), "HOME": str(home)}
+    proc = subprocess.Popen([sys.executable, "-c", script], env=env, stderr=subprocess.PIPE)
+    deadline = time.monotonic() + 60
+    while time.monotonic() < deadline and proc.poll() is None:
+        if path.exists() and len(path.read_text().splitlines()) >= lines:
+            break
+        time.sleep(0.02)
+    return proc
+
+
 def test_sigint_to_a_pool_campaign_keeps_whole_lines(tmp_path):
     """A real Ctrl-C (SIGINT) to a campaign running on 2 worker processes."""
     N = 16
@@ -369,14 +381,8 @@ def test_sigint_to_a_pool_campaign_keeps_whole_lines(tmp_path):
             sys.exit(130)
         """
     )
-    env = {**os.environ, "PYTHONPATH": str(TESTS), "HOME": str(tmp_path)}
-    proc = subprocess.Popen([sys.executable, "-c", script], env=env, stderr=subprocess.PIPE)
+    proc = _start_and_wait_for_lines(script, tmp_path, cut / "missions.jsonl", 3)
     path = cut / "missions.jsonl"
-    deadline = time.monotonic() + 60
-    while time.monotonic() < deadline and proc.poll() is None:
-        if path.exists() and len(path.read_text().splitlines()) >= 3:
-            break
-        time.sleep(0.02)
     proc.send_signal(signal.SIGINT)
     _, err = proc.communicate(timeout=30)
     assert proc.returncode == 130, err.decode()
@@ -431,14 +437,8 @@ def test_sigterm_to_a_pool_campaign_ends_its_workers_and_keeps_whole_lines(tmp_p
             sys.exit(cp._exit_code(exc))
         """
     )
-    env = {**os.environ, "PYTHONPATH": str(TESTS), "HOME": str(tmp_path)}
-    proc = subprocess.Popen([sys.executable, "-c", script], env=env, stderr=subprocess.PIPE)
+    proc = _start_and_wait_for_lines(script, tmp_path, cut / "missions.jsonl", 3)
     path = cut / "missions.jsonl"
-    deadline = time.monotonic() + 60
-    while time.monotonic() < deadline and proc.poll() is None:
-        if path.exists() and len(path.read_text().splitlines()) >= 3:
-            break
-        time.sleep(0.02)
     workers = _children(proc.pid)
     assert workers, "the campaign should be running worker processes"
     proc.send_signal(signal.SIGTERM)

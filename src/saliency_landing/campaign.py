@@ -1278,13 +1278,16 @@ def _exit_code(exc: KeyboardInterrupt) -> int:
     return 128 + (signal.SIGTERM if isinstance(exc, Terminated) else signal.SIGINT)
 
 
+def _how(exc: KeyboardInterrupt) -> str:
+    return "terminated" if isinstance(exc, Terminated) else "interrupted"
+
+
 def _interrupted(exc: KeyboardInterrupt, *folders: Path) -> int:
     paths = [f / "missions.jsonl" for f in folders]
     done = sum(sum(1 for _ in p.open(encoding="utf-8")) for p in paths if p.exists())
     where = paths[0] if len(paths) == 1 else f"{folders[0].parent}/*/missions.jsonl"
-    how = "terminated" if isinstance(exc, Terminated) else "interrupted"
     print(
-        f"saliency-landing: {how}; {done} finished missions are in {where}. "
+        f"saliency-landing: {_how(exc)}; {done} finished missions are in {where}. "
         "Run the same command again to resume.",
         file=sys.stderr,
     )
@@ -1374,9 +1377,8 @@ def _cmd_tune(args: argparse.Namespace) -> int:
                 mission=args.mission,
             )
     except KeyboardInterrupt as exc:
-        how = "terminated" if isinstance(exc, Terminated) else "interrupted"
         print(
-            f"saliency-landing: {how}; the study is saved in {out}/optuna.journal. "
+            f"saliency-landing: {_how(exc)}; the study is saved in {out}/optuna.journal. "
             "Run the same command again to resume.",
             file=sys.stderr,
         )
