@@ -358,6 +358,18 @@ def _start_and_wait_for_lines(script: str, home: Path, path: Path, lines: int):
     return proc
 
 
+def _assert_whole_lines_then_resume(cut: Path, whole: Path, scenario, n: int) -> None:
+    """``cut`` holds only whole JSON lines, at least 3 and fewer than ``n``, and resuming it
+    gives the lines of the uncut run in ``whole``."""
+    text = (cut / "missions.jsonl").read_text()
+    assert text.endswith("\n")
+    assert 3 <= len(text.splitlines()) < n
+    for line in text.splitlines():
+        json.loads(line)
+    cp.run_campaign(scenario, n, out=cut, seed=5, workers=1, **RUN)
+    assert sorted_lines(cut) == sorted_lines(whole)
+
+
 def test_sigint_to_a_pool_campaign_keeps_whole_lines(tmp_path):
     """A real Ctrl-C (SIGINT) to a campaign running on 2 worker processes."""
     N = 16
@@ -382,17 +394,10 @@ def test_sigint_to_a_pool_campaign_keeps_whole_lines(tmp_path):
         """
     )
     proc = _start_and_wait_for_lines(script, tmp_path, cut / "missions.jsonl", 3)
-    path = cut / "missions.jsonl"
     proc.send_signal(signal.SIGINT)
     _, err = proc.communicate(timeout=30)
     assert proc.returncode == 130, err.decode()
-    text = path.read_text()
-    assert text.endswith("\n")
-    assert 3 <= len(text.splitlines()) < N
-    for line in text.splitlines():
-        json.loads(line)
-    cp.run_campaign(scenario, N, out=cut, seed=5, workers=1, **RUN)
-    assert sorted_lines(cut) == sorted_lines(tmp_path / "whole")
+    _assert_whole_lines_then_resume(cut, tmp_path / "whole", scenario, N)
 
 
 def _children(pid: int) -> list[int]:
@@ -438,7 +443,6 @@ def test_sigterm_to_a_pool_campaign_ends_its_workers_and_keeps_whole_lines(tmp_p
         """
     )
     proc = _start_and_wait_for_lines(script, tmp_path, cut / "missions.jsonl", 3)
-    path = cut / "missions.jsonl"
     workers = _children(proc.pid)
     assert workers, "the campaign should be running worker processes"
     proc.send_signal(signal.SIGTERM)
@@ -448,13 +452,7 @@ def test_sigterm_to_a_pool_campaign_ends_its_workers_and_keeps_whole_lines(tmp_p
     while time.monotonic() < deadline and any(map(_alive, workers)):
         time.sleep(0.05)
     assert not [w for w in workers if _alive(w)], "worker processes outlived the campaign"
-    text = path.read_text()
-    assert text.endswith("\n")
-    assert 3 <= len(text.splitlines()) < N
-    for line in text.splitlines():
-        json.loads(line)
-    cp.run_campaign(scenario, N, out=cut, seed=5, workers=1, **RUN)
-    assert sorted_lines(cut) == sorted_lines(tmp_path / "whole")
+    _assert_whole_lines_then_resume(cut, tmp_path / "whole", scenario, N)
 
 
 def test_sigterm_handler_is_removed_after_the_block():
