@@ -110,6 +110,7 @@ def test_the_paper_search_file_turns_off_what_the_project_adds():
     d = Params()
     assert p.search.calm_w_a == p.search.w_a and p.search.calm_proximity_sigma == 0
     assert p.search.sighting_sigma == 0 and d.search.sighting_sigma > 0
+    assert not p.search.search_ruled_out_cell and d.search.search_ruled_out_cell
     assert (p.mission.confirm_hop_m, p.mission.soft_retries) == (0, 0)
     assert not p.mission.soft_reject_sighting and d.mission.soft_reject_sighting
     assert not p.mission.glint_sweep and d.mission.glint_sweep
@@ -133,5 +134,6 @@ def test_the_paper_search_file_turns_off_what_the_project_adds():
         calm_w_a=d.search.calm_w_a,
         calm_proximity_sigma=d.search.calm_proximity_sigma,
         sighting_sigma=d.search.sighting_sigma,
+        search_ruled_out_cell=d.search.search_ruled_out_cell,
     )
     assert dataclasses.replace(p, search=search, mission=mission) == d

@@ -392,9 +392,10 @@ class SearchParams:
 
     The omega weights, sigma_v and tau are the paper's. Beyond the paper, and on by default
     because 100 randomised missions found the helipad sooner with them (README): the calm
-    weights while views are reliable (``calm_w_a``, ``calm_proximity_sigma``), and sightings
-    and rejections fed back into G_p (``sighting_sigma``). ``calm_w_a = 0.03,
-    calm_proximity_sigma = 0, sighting_sigma = 0`` is the paper's search throughout.
+    weights while views are reliable (``calm_w_a``, ``calm_proximity_sigma``), sightings
+    and rejections fed back into G_p (``sighting_sigma``), and a rejected object's cell
+    searched next (``search_ruled_out_cell``). ``calm_w_a = 0.03, calm_proximity_sigma = 0,
+    sighting_sigma = 0, search_ruled_out_cell = false`` is the paper's search throughout.
     """
 
     grid_n: int = 30  #: cells east-west
@@ -417,6 +418,10 @@ class SearchParams:
     #: kernel width, in cells, of an unconfirmed sighting's kappa = 1 in G_p, and of a
     #: rejection's ruling out (0: ignore both, the paper's search)
     sighting_sigma: float = 1.0
+    #: a ruled-out object's cell, unless searched within the last tau ln 2 (G_l < 0.5),
+    #: is the next vantage point (the UAV is above the object then, and the inspection
+    #: looked at the object, not round it); False: the argmax of Psi, as after anything else
+    search_ruled_out_cell: bool = True
     #: which search flies: the paper's utility grid or a baseline (search.make_search)
     strategy: Literal["utility", "lawnmower", "expanding-square", "hover"] = "utility"
     w_v: float = 0.1

@@ -222,6 +222,25 @@ def test_a_detector_rejection_rules_out_the_objects_sightings():
     assert ctrl.book.is_rejected(211.0, (60.0, 40.0)) and ctrl._retry is None
 
 
+def test_after_a_detector_rejection_the_objects_cell_is_the_next_vantage_point():
+    from saliency_landing.mission.controller import Phase
+
+    for ruled_out_cell, expect in ((True, True), (False, False)):
+        ctrl = controller()
+        ctrl.search.params = dataclasses.replace(
+            ctrl.search.params, search_ruled_out_cell=ruled_out_cell
+        )
+        cell = ctrl.grid.enu_to_cell(60.0, 40.0)
+        ctrl.search.sighting((60.0, 40.0))
+        _inspecting(ctrl)
+        ctrl._finish_inspection(210.0, False, "not the helipad", hits=0, frames=25)
+        ctrl._next_after_rejection(215.0)  # after the climb: nothing else queued
+        assert ctrl.phase is Phase.GLOBAL_SEARCH
+        ctrl._do_global_search(215.1, state(60.0, 40.0), None, PerceptionDebug())
+        chosen = [e["cell"] for e in ctrl._events if e.get("event") == "vantage_point"]
+        assert (chosen == [list(cell)]) is expect, (ruled_out_cell, chosen)
+
+
 def test_a_hop_that_cannot_get_there_ends_in_time(monkeypatch):
     from saliency_landing.mission.controller import Phase
 

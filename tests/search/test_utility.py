@@ -487,3 +487,41 @@ def test_ruling_out_an_object_removes_its_sighting_from_g_p_down_to_the_reports(
     assert s.maps["G_p"][e] == pytest.approx(reports[e], rel=1e-12)  # ~0 that far out
     assert _search(PAPER).rule_out(_enu(d)) is False  # sightings off: nothing to rule out
     assert s.rule_out((0.0, 9000.0)) is False
+
+
+def test_a_ruled_out_objects_cell_is_searched_next_unless_searched_lately():
+    # a decoy sighted one cell off the UAV's, inspected and rejected: its neighbours keep
+    # K (1 - K) of the sighting above its own cell, so the argmax alone would leave it
+    def searched_from(params):
+        s = _search(params)
+        s.set_reliable_views(True)  # the calm spiral
+        s.report(_enu(HOME))
+        for _ in range(3000):  # five minutes on: the report's part has decayed
+            s.step(0.1, uav_enu_m=_enu(HOME))
+        s.visit(_enu((18, 16)))  # the vantage point it was sighted from, G_v anchored there
+        s.sighting(_enu(d))
+        s.step(0.1, uav_enu_m=_enu((18, 16)))
+        assert s.rule_out(_enu(d)) is True
+        return s
+
+    d = (19, 16)
+    off = searched_from(SearchParams(sighting_sigma=1.0, search_ruled_out_cell=False))
+    psi = off.maps["Psi"]
+    assert psi[18, 17] > psi[d] and off.next_vantage_point().cell != d  # the argmax
+    s = searched_from(SearchParams(sighting_sigma=1.0))
+    np.testing.assert_array_equal(s.maps["Psi"], psi)  # the maps are the same
+    assert s.next_vantage_point().cell == d
+    s.step(0.1, uav_enu_m=_enu((18, 17)))
+    assert s.next_vantage_point().cell == d  # until it is searched
+    s.visit(_enu(d))
+    assert s.next_vantage_point().cell != d
+    # a cell searched lately is not searched again for it
+    s.sighting(_enu(d))
+    assert s.rule_out(_enu(d)) is True and s.next_vantage_point().cell != d
+    # flying over the cell counts as searching it
+    over = _search(SearchParams(sighting_sigma=1.0))
+    over.sighting(_enu(d))
+    over.rule_out(_enu(d))
+    assert over.next_vantage_point().cell == d
+    over.overfly(_enu(d))
+    assert over.next_vantage_point().cell != d

@@ -232,6 +232,7 @@ class GlobalSearch:
         self._pending_kernel: np.ndarray | None = None  # euler mode: kappa = 1 next step
         self._pending_visits: set[tuple[int, int]] = set()  # euler mode: phi = 1 next step
         self._last_known_cell = grid.home_cell
+        self._next_cell: tuple[int, int] | None = None  # a ruled-out object's (rule_out)
         self.elapsed_s = 0.0  #: sum of the dt_s of all steps, seconds
         self.reports_applied = 0  #: position reports inside the grid
         self.reports_ignored = 0  #: position reports outside the grid
@@ -285,6 +286,13 @@ class GlobalSearch:
         than the rest of their ring would be left behind. Returns ``False`` when sightings
         are off or the position is outside the grid. The reports' part is kept as impulses:
         with ``pulse = "euler"`` G_p lags it, so ruling out leaves G_p as it is.
+
+        With ``search_ruled_out_cell`` (default), the cell, unless searched lately (G_l at
+        least 0.5), is the next vantage point until it is visited or flown over: the
+        inspection looked at the object, not round it, and after the rejection the UAV is
+        above it. Without this, the cell, its G_p back at the reports' floor while its
+        neighbours keep K (1 - K) of the sighting, can lose to them for good, with the
+        helipad beside the decoy (campaign seed 3 mission 45).
         """
         cell = self._sighting_cell(enu_m)
         if cell is None:
@@ -293,6 +301,8 @@ class GlobalSearch:
         self._gp *= 1.0 - self.kernel(cell, self.params.sighting_sigma)
         np.maximum(self._gp, floor, out=self._gp)
         self._psi_fresh = False
+        if self.params.search_ruled_out_cell and self._gl[cell] >= 0.5:
+            self._next_cell = cell
         return True
 
     def visit(self, enu_m) -> bool:
@@ -367,8 +377,12 @@ class GlobalSearch:
     # ----------------------------------------------------------------- outputs
 
     def next_vantage_point(self) -> VantagePoint:
-        """The argmax of Psi (eq. 1-2) as a :class:`VantagePoint` (ties: the first in C order)."""
+        """The argmax of Psi (eq. 1-2) as a :class:`VantagePoint` (ties: the first in C order),
+        or a ruled-out object's cell not yet searched (:meth:`rule_out`)."""
         psi = self._utility()
+        if self._next_cell is not None:
+            i, j = self._next_cell
+            return self._geo.vantage_point(self._next_cell, psi[i * self.grid.m + j])
         k = int(np.argmax(psi))
         return self._geo.vantage_point(divmod(k, self.grid.m), psi[k])
 
@@ -441,6 +455,8 @@ class GlobalSearch:
         cell = self.grid.enu_to_cell(*enu_xy("enu_m", enu_m))
         if cell is None:
             return False
+        if cell == self._next_cell:
+            self._next_cell = None
         if self.params.pulse == "impulse":
             self._gl[cell] = 0.0
         else:
