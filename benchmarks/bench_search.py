@@ -13,6 +13,11 @@
 5. How much any order of cells could gain over the expanding square on those drifts:
    orders that know the drift's distribution (greedy in probability per second), flown
    with the kinematics of part 4, against the square and the calm spiral.
+6. Side trips: at a random tenth of the vantage points a decoy in a neighbouring cell is
+   sighted, flown to, inspected (40 s) and rejected, as in the campaigns. What the
+   rejection does to the calm spiral (``rule_out``, ``search_ruled_out_cell``): how many
+   drifted helipads' cells are still unsearched after 140 vantage points, and when the
+   others are first searched.
 
 Run from the repository root:
 
@@ -353,6 +358,88 @@ def bench_order_bound(targets: int, refine: bool = True) -> None:
         print("   the mean)")
 
 
+def _fly(search, uav, dest, dt, speed):
+    """Fly straight from ``uav`` to ``dest``, stepping ``search``; returns the seconds taken."""
+    n = max(1, math.ceil(float(np.hypot(*(dest - uav))) / (speed * dt)))
+    for k in range(1, n + 1):
+        search.step(dt, uav_enu_m=uav + (dest - uav) * k / n)
+    return n * dt
+
+
+def _side_trip_run(name, extra, seed, p_side, n_sites, dt=0.5):
+    """The time each cell is first searched in one calm-sea search with side trips."""
+    grid = GridSpec(cell_m=25.0)
+    speed, dwell, inspect_s = 5.0, 4.0, 40.0
+    rng = np.random.default_rng(seed)
+    params = SearchParams(grid_n=grid.n, grid_m=grid.m, cell_m=grid.cell_m, **extra)
+    s = make_search(name, grid, params, rng=np.random.default_rng(seed))
+    s.set_reliable_views(True)
+    s.report((0.0, 0.0))
+    uav = np.array([200.0, 150.0])  # at the task, 250 m out, for 270 s
+    for _ in range(round(270.0 / dt)):
+        s.step(dt, uav_enu_m=uav)
+    t = _fly(s, uav, np.zeros(2), dt, speed)
+    uav = np.zeros(2)
+    first = {grid.home_cell: t}
+    s.visit(uav)
+    for _ in range(n_sites):
+        dest = np.asarray(s.next_vantage_point().enu_m, dtype=np.float64)
+        t += _fly(s, uav, dest, dt, speed)
+        uav = dest
+        s.visit(dest)
+        first.setdefault(grid.enu_to_cell(*dest), t)
+        for _ in range(round(dwell / dt)):
+            s.step(dt, uav_enu_m=uav)
+        t += dwell
+        if rng.random() < p_side:
+            ci, cj = grid.enu_to_cell(*dest)
+            di, dj = [(a, b) for a in (-1, 0, 1) for b in (-1, 0, 1) if (a, b) != (0, 0)][
+                rng.integers(8)
+            ]
+            decoy = np.array(grid.cell_to_enu(ci + di, cj + dj)) + rng.uniform(-10, 10, 2)
+            s.sighting(decoy)
+            t += _fly(s, uav, decoy, dt, speed)
+            uav = decoy
+            for _ in range(round(inspect_s / dt)):
+                s.step(dt, uav_enu_m=uav)
+            t += inspect_s
+            s.rule_out(decoy)
+    return first
+
+
+def bench_side_trips(targets: int, seeds: int, p_side: float = 0.1, n_sites: int = 140) -> None:
+    print(
+        f"== 6. decoys inspected beside the calm spiral ({p_side:.0%} of vantage points; "
+        f"{targets} drifts of 30-120 m, {seeds} seeds) =="
+    )
+    sample = _drift_targets(GridSpec(cell_m=25.0), targets, np.random.default_rng(7))
+    print(f"{'search':<52} {'median':>8} {'p90':>8} {'unsearched':>11}")
+    for label, name, extra in (
+        ("expanding-square", "expanding-square", {}),
+        (
+            "calm spiral, rule_out scale, argmax after",
+            "utility",
+            {"rule_out": "scale", "search_ruled_out_cell": False},
+        ),
+        ("calm spiral, scale, ruled-out cell next", "utility", {"rule_out": "scale"}),
+        ("calm spiral, remove, argmax after", "utility", {"search_ruled_out_cell": False}),
+        ("calm spiral, remove, ruled-out cell next (default)", "utility", {}),
+    ):
+        times = []
+        for seed in range(seeds):
+            first = _side_trip_run(name, extra, seed, p_side, n_sites)
+            times += [first.get(c, math.inf) for c in sample]
+        arr = np.array(times)
+        print(
+            f"{label:<52} {np.quantile(arr, 0.5, method='inverted_cdf'):>6.0f} s "
+            f"{np.quantile(arr, 0.9, method='inverted_cdf'):>6.0f} s "
+            f"{np.mean(~np.isfinite(arr)):>10.1%}"
+        )
+    print("   perfect detection, 5 m/s, 4 s a vantage point, 40 s an inspection; a trip")
+    print("   sights the decoy (G_p), flies to it, rejects it (rule_out); the square then")
+    print("   goes on with its pattern. Time from the end of the return; inf if unsearched")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--quick", action="store_true", help="fewer runs, seeds and trials")
@@ -364,12 +451,14 @@ def main() -> None:
         bench_find(trials=8, max_sites=60)
         bench_calm(targets=500, seeds=2)
         bench_order_bound(targets=500, refine=False)
+        bench_side_trips(targets=300, seeds=3)
     else:
         bench_tick([30, 100, 300], {30: 3000, 100: 1000, 300: 200})
         bench_readings(seeds=10)
         bench_find(trials=24, max_sites=120)
         bench_calm(targets=4000, seeds=5)
         bench_order_bound(targets=4000)
+        bench_side_trips(targets=1000, seeds=20)
 
 
 if __name__ == "__main__":

@@ -422,6 +422,10 @@ class SearchParams:
     #: is the next vantage point (the UAV is above the object then, and the inspection
     #: looked at the object, not round it); False: the argmax of Psi, as after anything else
     search_ruled_out_cell: bool = True
+    #: what a rejection does to G_p (search.GlobalSearch.rule_out): "remove" the sightings
+    #: at its cell, G_p recomputed from the reports and the other sightings, or "scale" G_p
+    #: by 1 - K (its neighbours keep K (1 - K) of the sighting); not below the reports either way
+    rule_out: Literal["remove", "scale"] = "remove"
     #: which search flies: the paper's utility grid or a baseline (search.make_search)
     strategy: Literal["utility", "lawnmower", "expanding-square", "hover"] = "utility"
     w_v: float = 0.1

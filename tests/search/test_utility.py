@@ -481,7 +481,7 @@ def test_ruling_out_an_object_removes_its_sighting_from_g_p_down_to_the_reports(
     # the sighting's cell and its neighbours: back to the report's kernel, not below
     for cell in (d, (20, 16), (18, 17)):
         assert gp[cell] == pytest.approx(reports[cell], rel=1e-12), cell
-    np.testing.assert_array_equal(gp[:, 20:], before[:, 20:])  # the other sighting stays
+    np.testing.assert_allclose(gp[:, 20:], before[:, 20:], rtol=1e-12)  # the other one stays
     assert gp[e] == pytest.approx(decay)
     assert s.rule_out(_enu(e)) is True
     assert s.maps["G_p"][e] == pytest.approx(reports[e], rel=1e-12)  # ~0 that far out
@@ -525,3 +525,31 @@ def test_a_ruled_out_objects_cell_is_searched_next_unless_searched_lately():
     assert over.next_vantage_point().cell == d
     over.overfly(_enu(d))
     assert over.next_vantage_point().cell != d
+
+
+def test_ruling_out_removes_the_sighting_round_its_cell_too_where_scaling_leaves_a_ring():
+    d, e = (25, 16), (27, 16)  # two objects' sightings, two cells apart, 10 cells out
+    runs = {}
+    for mode in ("remove", "scale"):
+        s = _search(SearchParams(sighting_sigma=1.0, rule_out=mode))
+        s.report(_enu(HOME))
+        for _ in range(6000):  # ten minutes on: the report's part is low out there
+            s.step(0.1, uav_enu_m=_enu(HOME))
+        s.sighting(_enu(d))
+        s.step(0.1, uav_enu_m=_enu(HOME))
+        s.sighting(_enu(e))
+        s.step(0.1, uav_enu_m=_enu(HOME))
+        s.rule_out(_enu(d))
+        runs[mode] = s
+    reports = runs["remove"]._gp_reports
+    k = math.exp(-0.5)  # a 1-cell kernel one cell off its centre
+    late = 1 - 0.1 / 720.0
+    removed, scaled = runs["remove"].maps["G_p"], runs["scale"].maps["G_p"]
+    # west of d: nothing but d's sighting was there
+    assert removed[24, 16] == pytest.approx(reports[24, 16], rel=1e-9)
+    assert scaled[24, 16] == pytest.approx(k * late**2 * (1 - k), rel=1e-9)
+    assert scaled[24, 16] > 0.2 > removed[24, 16]  # the ring round the rejected cell
+    # between them: e's sighting is kept, only d's goes
+    assert removed[26, 16] == pytest.approx(k * late, rel=1e-9)
+    assert removed[e] == pytest.approx(late, rel=1e-9)
+    assert runs["remove"].next_vantage_point().cell == d  # still searched next

@@ -233,6 +233,8 @@ class GlobalSearch:
         self._pending_visits: set[tuple[int, int]] = set()  # euler mode: phi = 1 next step
         self._last_known_cell = grid.home_cell
         self._next_cell: tuple[int, int] | None = None  # a ruled-out object's (rule_out)
+        #: the sightings in G_p, [cell, amplitude decayed as G_p], oldest first (rule_out)
+        self._sightings: list[list] = []
         self.elapsed_s = 0.0  #: sum of the dt_s of all steps, seconds
         self.reports_applied = 0  #: position reports inside the grid
         self.reports_ignored = 0  #: position reports outside the grid
@@ -274,18 +276,24 @@ class GlobalSearch:
         if cell is None:
             return False
         self._kappa(self.kernel(cell, self.params.sighting_sigma))
+        if self.params.pulse == "impulse":
+            self._sightings.append([cell, 1.0])
         self.sightings_applied += 1
         return True
 
     def rule_out(self, enu_m) -> bool:
         """An object at ENU ``enu_m`` (m) was inspected and is not the helipad: negative
-        information, the reverse of :meth:`sighting`. G_p is scaled by ``1 - K`` with the
-        sighting kernel ``K`` at its cell, so that the sightings of a decoy stop drawing
-        the search, but not below what the position reports put there: a decoy says
-        nothing about where the helipad drifted, and cells around it left with less G_p
-        than the rest of their ring would be left behind. Returns ``False`` when sightings
-        are off or the position is outside the grid. The reports' part is kept as impulses:
-        with ``pulse = "euler"`` G_p lags it, so ruling out leaves G_p as it is.
+        information, the reverse of :meth:`sighting`, so that the sightings of a decoy stop
+        drawing the search. With ``rule_out = "remove"`` (default) the sightings at its cell
+        are forgotten and G_p is what the reports and the other sightings put there, decayed
+        as they are; with ``"scale"``, G_p is scaled by ``1 - K`` with the sighting kernel
+        ``K`` at its cell. Either way not below what the position reports put there: a decoy
+        says nothing about where the helipad drifted, and cells around it left with less
+        G_p than the rest of their ring would be left behind. Scaling leaves the sighting's
+        neighbours K (1 - K) above the rejected cell (0.24 for a 1-cell kernel), which
+        draws the calm spiral round the cell and out of its ring. Returns ``False`` when
+        sightings are off or the position is outside the grid. The reports and sightings
+        are kept as impulses: with ``pulse = "euler"`` G_p lags them, and ruling out scales.
 
         With ``search_ruled_out_cell`` (default), the cell, unless searched lately (G_l at
         least 0.5), is the next vantage point until it is visited or flown over: the
@@ -298,7 +306,15 @@ class GlobalSearch:
         if cell is None:
             return False
         floor = np.minimum(self._gp, self._gp_reports)
-        self._gp *= 1.0 - self.kernel(cell, self.params.sighting_sigma)
+        sigma = self.params.sighting_sigma
+        if self.params.rule_out == "remove" and self.params.pulse == "impulse":
+            self._sightings = [s for s in self._sightings if s[0] != cell]
+            rebuilt = self._gp_reports.copy()
+            for other, amplitude in self._sightings:
+                np.maximum(rebuilt, amplitude * self.kernel(other, sigma), out=rebuilt)
+            np.minimum(self._gp, rebuilt, out=self._gp)
+        else:
+            self._gp *= 1.0 - self.kernel(cell, sigma)
         np.maximum(self._gp, floor, out=self._gp)
         self._psi_fresh = False
         if self.params.search_ruled_out_cell and self._gl[cell] >= 0.5:
@@ -357,6 +373,11 @@ class GlobalSearch:
         r = dt / p.tau_s
         gp, gl = self._gp, self._gl
         self._gp_reports *= 1.0 - r
+        if self._sightings:
+            for s in self._sightings:
+                s[1] *= 1.0 - r
+            if self._sightings[0][1] < 1e-9:  # the oldest: forgotten once below any use
+                self._sightings = [s for s in self._sightings if s[1] >= 1e-9]
         if self._pending_kernel is not None:
             gp += r * (self._pending_kernel - gp)  # kappa = 1 during this step
             self._pending_kernel = None
