@@ -298,9 +298,9 @@ class GlobalSearch:
         With ``search_ruled_out_cell`` (default), the cell, unless searched lately (G_l at
         least 0.5), is the next vantage point until it is visited or flown over: the
         inspection looked at the object, not round it, and after the rejection the UAV is
-        above it. Without this, the cell, its G_p back at the reports' floor while its
-        neighbours keep K (1 - K) of the sighting, can lose to them for good, with the
-        helipad beside the decoy (campaign seed 3 mission 45).
+        above it. Without this, a spiral that has passed the cell need not come back to
+        it, and a helipad beside the decoy is never seen (campaign seed 2 mission 10 and
+        seed 3 mission 45, the ASV 10-14 m from its sister ship, aborted).
         """
         cell = self._sighting_cell(enu_m)
         if cell is None:
