@@ -490,8 +490,8 @@ def test_ruling_out_an_object_removes_its_sighting_from_g_p_down_to_the_reports(
 
 
 def test_a_ruled_out_objects_cell_is_searched_next_unless_searched_lately():
-    # a decoy sighted one cell off the UAV's, inspected and rejected: its neighbours keep
-    # K (1 - K) of the sighting above its own cell, so the argmax alone would leave it
+    # a decoy sighted from the next cell, inspected and rejected: its cell lies a ring
+    # further out than unsearched neighbours of the UAV's, so the argmax alone leaves it
     def searched_from(params):
         s = _search(params)
         s.set_reliable_views(True)  # the calm spiral
