@@ -21,7 +21,7 @@
 
 Run from the repository root:
 
-    python benchmarks/bench_search.py            # about a minute on 2 cores
+    python benchmarks/bench_search.py            # a minute or two on 2 cores
     python benchmarks/bench_search.py --quick    # a few seconds, fewer runs and trials
 
 Timings are medians of >= 50 runs, single-threaded; on a shared machine compare ratios.
