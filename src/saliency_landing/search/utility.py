@@ -233,8 +233,10 @@ class GlobalSearch:
         self._pending_visits: set[tuple[int, int]] = set()  # euler mode: phi = 1 next step
         self._last_known_cell = grid.home_cell
         self._next_cell: tuple[int, int] | None = None  # a ruled-out object's (rule_out)
-        #: the sightings in G_p, [cell, amplitude decayed as G_p], oldest first (rule_out)
-        self._sightings: list[list] = []
+        #: the sightings in G_p (rule_out): (cell, _decay_log when it was made); a
+        #: sighting's kernel has decayed since by exp(_decay_log - that)
+        self._sightings: list[tuple[tuple[int, int], float]] = []
+        self._decay_log = 0.0  # sum of log(1 - dt/tau) over the steps
         self.elapsed_s = 0.0  #: sum of the dt_s of all steps, seconds
         self.reports_applied = 0  #: position reports inside the grid
         self.reports_ignored = 0  #: position reports outside the grid
@@ -277,7 +279,7 @@ class GlobalSearch:
             return False
         self._kappa(self.kernel(cell, self.params.sighting_sigma))
         if self.params.pulse == "impulse":
-            self._sightings.append([cell, 1.0])
+            self._sightings.append((cell, self._decay_log))
         self.sightings_applied += 1
         return True
 
@@ -310,8 +312,9 @@ class GlobalSearch:
         if self.params.rule_out == "remove" and self.params.pulse == "impulse":
             self._sightings = [s for s in self._sightings if s[0] != cell]
             rebuilt = self._gp_reports.copy()
-            for other, amplitude in self._sightings:
-                np.maximum(rebuilt, amplitude * self.kernel(other, sigma), out=rebuilt)
+            for other, made in self._sightings:
+                decayed = math.exp(self._decay_log - made)
+                np.maximum(rebuilt, decayed * self.kernel(other, sigma), out=rebuilt)
             np.minimum(self._gp, rebuilt, out=self._gp)
         else:
             self._gp *= 1.0 - self.kernel(cell, sigma)
@@ -373,11 +376,7 @@ class GlobalSearch:
         r = dt / p.tau_s
         gp, gl = self._gp, self._gl
         self._gp_reports *= 1.0 - r
-        if self._sightings:
-            for s in self._sightings:
-                s[1] *= 1.0 - r
-            if self._sightings[0][1] < 1e-9:  # the oldest: forgotten once below any use
-                self._sightings = [s for s in self._sightings if s[1] >= 1e-9]
+        self._decay_log += math.log1p(-r)
         if self._pending_kernel is not None:
             gp += r * (self._pending_kernel - gp)  # kappa = 1 during this step
             self._pending_kernel = None
