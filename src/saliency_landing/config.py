@@ -560,8 +560,11 @@ class MissionParams:
     soft_reject_memory_s: float = 120.0
     gone_after_s: float = 3.0
     en_route_detection: bool = True
-    #: on the return, look for objects within this distance of the last known position
-    return_look_m: float = 90.0
+    #: on the return, look for objects within this distance of the last known position:
+    #: the reach of the search's prior (sigma_v = 6 cells, 150 m) and half a cell. 90 m
+    #: (session 2, for the 70 m drift of paper-moving-asv) flew over ASVs drifted further
+    #: without looking; a sighting there is what only the utility search acts on (README)
+    return_look_m: float = 160.0
     #: objects seen clear but not confirmed are passed to the global search as sightings
     #: (eq. 4) only while there have been at most 2 + sighting_rate x vantage points of
     #: them, this one included: where the sea makes many (whitecaps), one says little

@@ -261,3 +261,20 @@ def test_a_hop_that_cannot_get_there_ends_in_time(monkeypatch):
         t += 0.2
     assert ctrl.phase is Phase.GLOBAL_SEARCH
     assert 11.0 <= t - started <= 13.0  # 5 s + 3 x 10 m / 5 m/s, then three frames
+
+
+def test_the_return_looks_for_objects_within_return_look_m_of_the_last_known_position(
+    monkeypatch,
+):
+    looked = []
+    frame = np.zeros((480, 640, 3), np.uint8)
+    for look_m in (None, 90.0):
+        ctrl = controller() if look_m is None else controller(return_look_m=look_m)
+        calls = []
+        monkeypatch.setattr(ctrl, "_look_for_objects", lambda *a, calls=calls, **k: calls.append(1))
+        # 150 m out on the way back, 300 m out, and 80 m out
+        for x in (150.0, 300.0, 80.0):
+            ctrl._do_return(0.0, state(x, 0.0), frame, PerceptionDebug())
+        looked.append(len(calls))
+    # the default (160 m) looks at 150 m and 80 m, not 300 m; 90 m only at 80 m
+    assert looked == [2, 1]
