@@ -512,6 +512,10 @@ class MissionParams:
     glint_tilt_deg: float = 18.0
     #: learn the glint's radius from the frames (mission.glint), glint_tilt_deg until then
     glint_learn: bool = True
+    #: learn it while hovering at the remote site, the camera on until it is learned (the
+    #: task is flown over the same water and sun); False: from the return's look only, so
+    #: its first frames are judged with glint_tilt_deg
+    glint_learn_task: bool = False
     glint_min_frames: int = 100  #: frames at the search altitude before the learned radius counts
     glint_excess_dn: float = 5.0  #: mean brightness above the background that marks the glint
     glint_margin_deg: float = 2.0  #: added to the learned radius

@@ -21,8 +21,8 @@ def controller(radius_deg: float = 18.0, **mission):
     Overflights are on (off by default); sightings, hops and retries are the defaults."""
     plan = MissionPlan(0.0, 0.0, (300.0, 0.0), 10.0, 1800.0, 5.0, 50.0, 135.0)
     base = Params()
-    mission = {"overfly_radius_m": 6.0, **mission}
-    mp = dataclasses.replace(base.mission, glint_learn=False, glint_tilt_deg=radius_deg, **mission)
+    mission = {"overfly_radius_m": 6.0, "glint_learn": False, **mission}
+    mp = dataclasses.replace(base.mission, glint_tilt_deg=radius_deg, **mission)
     search = dataclasses.replace(base.search, sighting_sigma=1.0)
     ctrl = MissionController(
         plan,
@@ -278,3 +278,18 @@ def test_the_return_looks_for_objects_within_return_look_m_of_the_last_known_pos
         looked.append(len(calls))
     # the default (160 m) looks at 150 m and 80 m, not 300 m; 90 m only at 80 m
     assert looked == [2, 1]
+
+
+def test_the_camera_learns_the_glint_at_the_task_site_only_with_glint_learn_task():
+    from saliency_landing.mission.controller import Phase
+
+    def task_camera(ctrl, frames):
+        ctrl.phase, ctrl.phase_start_s = Phase.TASK, 0.0
+        ctrl.glint.frames = frames
+        return ctrl._do_task(1.0, state(300.0, 0.0), None, PerceptionDebug()).camera_on
+
+    on = controller(glint_learn=True, glint_learn_task=True)
+    assert task_camera(on, 0) and task_camera(on, on.glint.min_frames - 1)
+    assert not task_camera(on, on.glint.min_frames)  # learned: the camera goes off
+    for off in (controller(glint_learn=True), controller(glint_learn=False, glint_learn_task=True)):
+        assert not task_camera(off, 0)

@@ -531,7 +531,10 @@ class MissionController:
                 f"task done after {self.plan.task_s:g} s; returning to the last known "
                 f"helipad position ({self.last_known_enu[0]:.0f}, {self.last_known_enu[1]:.0f}) m",
             )
-        return self._goto(self.plan.remote_site_enu_m, mp.a_h)
+        learn = mp.glint_learn and mp.glint_learn_task and self.glint.sun_enu is not None
+        return self._goto(
+            self.plan.remote_site_enu_m, mp.a_h, camera=learn and not self.glint.learned
+        )
 
     def _do_return(self, t, state, frame, debug):
         mp = self.params.mission
