@@ -566,7 +566,7 @@ class MissionParams:
     en_route_detection: bool = True
     #: on the return, look for objects within this distance of the last known position:
     #: the reach of the search's prior (sigma_v = 6 cells, 150 m) and half a cell. 90 m
-    #: (session 2, for the 70 m drift of paper-moving-asv) flew over ASVs drifted further
+    #: (chosen for the 70 m drift of paper-moving-asv) flew over ASVs drifted further
     #: without looking; a sighting there is what only the utility search acts on (README)
     return_look_m: float = 160.0
     #: objects seen clear but not confirmed are passed to the global search as sightings
