@@ -589,9 +589,13 @@ class MissionParams:
     #: before the rejection holds (CamShift leaves a real hull now and then; not where the
     #: glint covers the nadir, where it is mostly whitecaps that get away); 0: never
     soft_retries: int = 1
-    #: the heading held after takeoff: the takeoff heading, or the nearest of the grid's axes
-    #: (north, east, south, west), so the footprint's sides run along the cells'
-    search_yaw: Literal["takeoff", "grid"] = "grid"
+    #: the heading held after takeoff: the takeoff heading; the nearest of the grid's axes
+    #: (north, east, south, west), so the footprint's sides run along the cells'; or "sun":
+    #: the grid axis nearest it that turns the footprint's long side along the sun's axis
+    #: (the grid's when the sun is unknown or overhead). Beyond a hover's glint, on its sun's
+    #: side, the cell is seen from the next vantage point towards the sun only if the
+    #: footprint reaches that far along the sun's axis (README)
+    search_yaw: Literal["takeoff", "grid", "sun"] = "grid"
 
     def __post_init__(self):
         for name in ("a_h", "a_m", "a_l", "prep_altitude_m", "touchdown_altitude_m"):

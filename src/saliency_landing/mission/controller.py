@@ -500,9 +500,8 @@ class MissionController:
             if box is not None:
                 debug.learned = self.memory.observe(maps, box, a)
         if a >= mp.a_h - 0.3:
-            if mp.search_yaw == "grid":  # turn the footprint's sides along the cells'
-                quarter = math.pi / 2
-                self.yaw_rad = math.remainder(round(self.yaw_rad / quarter) * quarter, 2 * math.pi)
+            if mp.search_yaw != "takeoff":
+                self.yaw_rad = self._grid_yaw(self.yaw_rad, sun=mp.search_yaw == "sun")
             self._search_yaw = self.yaw_rad  # held between sweeps (:meth:`_glint_sweep`)
             self._go(
                 t,
@@ -867,6 +866,20 @@ class MissionController:
         (:meth:`_sunward_offset`); needs the sun."""
         assert self._sun_xy is not None
         return 2.0 * self.glint.radius_deg - self._sun_xy[0]
+
+    def _grid_yaw(self, yaw_rad: float, *, sun: bool) -> float:
+        """The grid axis (a quarter turn) nearest ``yaw_rad``, so the footprint's sides run
+        along the cells'; with ``sun`` (and the sun known, not overhead), the nearest of the
+        two that put the footprint's long side (the image's u axis) along the sun's axis."""
+        quarter = math.pi / 2
+        if not sun or self._sun_xy is None:
+            return math.remainder(round(yaw_rad / quarter) * quarter, 2 * math.pi)
+        s = self._sun_xy[1]
+        # as the glint sweep's: u along s at atan2(s) + 90 deg, snapped to the grid
+        along = round((math.atan2(float(s[1]), float(s[0])) + quarter) / quarter) * quarter
+        choices = (along, along + math.pi)
+        best = min(choices, key=lambda y: abs(math.remainder(y - yaw_rad, 2 * math.pi)))
+        return math.remainder(best, 2 * math.pi)
 
     def _glint_tilt_deg(self, state: VehicleState, enu_m) -> float:
         """Tilt of the wave facet that would mirror the sun into the camera from ``enu_m``

@@ -1,0 +1,85 @@
+"""The heading held at the search altitude (``[mission] search_yaw``): along the grid's axes,
+and with "sun" the footprint's long side along the sun's axis."""
+
+import math
+
+import numpy as np
+import pytest
+from test_glint_sweep import controller, state
+
+from saliency_landing.mission.controller import PerceptionDebug, Phase
+
+
+def _long_side_along_sun(ctrl, yaw: float, azimuth_deg: float) -> bool:
+    a = math.radians(azimuth_deg)
+    sun = np.array([math.sin(a), math.cos(a)])  # compass bearing to ENU
+    uv = ctrl.camera.ground_to_pixel(np.array([[0.0, 0.0], 10 * sun]), altitude_m=30.0, yaw_rad=yaw)
+    du, dv = np.abs(uv[1] - uv[0])
+    return du > dv
+
+
+@pytest.mark.parametrize("azimuth", [0.0, 90.0, 135.0, 200.0, 260.0, 330.0])
+@pytest.mark.parametrize("takeoff_deg", [0.0, 30.0, 100.0, -170.0])
+def test_sun_yaw_is_a_grid_axis_with_the_long_side_along_the_sun(azimuth, takeoff_deg):
+    ctrl = controller(12.0, sun=(50.0, azimuth))
+    takeoff = math.radians(takeoff_deg)
+    yaw = ctrl._grid_yaw(takeoff, sun=True)
+    quarters = yaw / (math.pi / 2)
+    assert quarters == pytest.approx(round(quarters), abs=1e-9)
+    if azimuth % 90 != 45:  # on the diagonal both axes are as good
+        assert _long_side_along_sun(ctrl, yaw, azimuth)
+    # of the two headings that do it, the nearer: never more than a quarter turn (+ the snap)
+    assert abs(math.remainder(yaw - takeoff, 2 * math.pi)) <= math.pi / 2 + math.pi / 4 + 1e-9
+    grid = ctrl._grid_yaw(takeoff, sun=False)
+    assert abs(math.remainder(grid - takeoff, 2 * math.pi)) <= math.pi / 4 + 1e-9
+
+
+def test_without_the_sun_it_is_the_grid_axis():
+    ctrl = controller(12.0, sun=None)
+    for deg in (0.0, 30.0, 100.0, -170.0):
+        t = math.radians(deg)
+        assert ctrl._grid_yaw(t, sun=True) == ctrl._grid_yaw(t, sun=False)
+
+
+def _clear_share(ctrl, yaw: float, margin_px: float = 30.0) -> float:
+    """Share of a cell's points (1 m apart) that some hover at its centre or its 8
+    neighbours' (25 m cells, at a_h) sees whole in the image (``margin_px`` in from the
+    border: a hull's half length) and out of the glint."""
+    cell = ctrl.grid.cell_m
+    g = np.arange(-cell / 2, cell / 2 + 0.01, 1.0)
+    pts = np.array([(x, y) for x in g for y in g])
+    cam = ctrl.camera
+    seen = np.zeros(len(pts), bool)
+    for i in (-1, 0, 1):
+        for j in (-1, 0, 1):
+            uav = np.array([cell * i, cell * j])
+            uv = cam.ground_to_pixel(pts, altitude_m=30.0, position_enu=uav, yaw_rad=yaw)
+            whole = (uv >= margin_px).all(axis=1) & (uv[:, 0] < cam.width - margin_px)
+            whole &= uv[:, 1] < cam.height - margin_px
+            st = state(uav, yaw)
+            tilt = np.array([ctrl._glint_tilt_deg(st, p) for p in pts])
+            seen |= whole & (tilt >= ctrl.glint.radius_deg)
+    return float(seen.mean())
+
+
+@pytest.mark.parametrize(("elevation", "radius"), [(50.0, 15.0), (60.0, 12.0), (50.0, 18.0)])
+def test_the_long_side_along_the_sun_sees_more_of_the_grid_clear(elevation, radius):
+    # the sun due east over a clear nadir: beyond the hover's glint on the sun's side, a
+    # cell is seen clear only from the next vantage point sunward, if the footprint reaches
+    ctrl = controller(radius, sun=(elevation, 90.0))
+    assert not ctrl._nadir_in_glint()
+    short = _clear_share(ctrl, 0.0)  # the image's short side along east
+    long = _clear_share(ctrl, ctrl._grid_yaw(0.0, sun=True))
+    assert long >= short + 0.02
+
+
+@pytest.mark.parametrize(
+    ("mode", "expected_deg"), [("takeoff", 30.0), ("grid", 0.0), ("sun", 90.0)]
+)
+def test_reaching_the_search_altitude_turns_to_the_chosen_heading(mode, expected_deg):
+    ctrl = controller(12.0, sun=(50.0, 90.0), search_yaw=mode)
+    ctrl.yaw_rad = math.radians(30.0)
+    ctrl._do_takeoff_learn(30.0, state((0.0, 0.0), ctrl.yaw_rad), None, PerceptionDebug())
+    assert ctrl.phase is Phase.TRANSIT
+    assert math.degrees(ctrl.yaw_rad) == pytest.approx(expected_deg)
+    assert ctrl._search_yaw == ctrl.yaw_rad
