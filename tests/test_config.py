@@ -117,6 +117,7 @@ def test_the_paper_search_file_turns_off_what_the_project_adds():
     assert (p.mission.glint_nadir_deg, p.mission.acquire_window_m) == (6.0, 0.0)
     assert p.mission.glint_search_weights == "paper" != d.mission.glint_search_weights
     assert not p.mission.sweep_proximity_at_cell and d.mission.sweep_proximity_at_cell
+    assert p.mission.search_yaw == "grid" != d.mission.search_yaw
     # everything else is the defaults
     mission = dataclasses.replace(
         p.mission,
@@ -128,6 +129,7 @@ def test_the_paper_search_file_turns_off_what_the_project_adds():
         glint_sweep=d.mission.glint_sweep,
         glint_search_weights=d.mission.glint_search_weights,
         sweep_proximity_at_cell=d.mission.sweep_proximity_at_cell,
+        search_yaw=d.mission.search_yaw,
     )
     search = dataclasses.replace(
         p.search,

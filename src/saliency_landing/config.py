@@ -591,11 +591,11 @@ class MissionParams:
     soft_retries: int = 1
     #: the heading held after takeoff: the takeoff heading; the nearest of the grid's axes
     #: (north, east, south, west), so the footprint's sides run along the cells'; or "sun":
-    #: the grid axis nearest it that turns the footprint's long side along the sun's axis
-    #: (the grid's when the sun is unknown or overhead). Beyond a hover's glint, on its sun's
-    #: side, the cell is seen from the next vantage point towards the sun only if the
-    #: footprint reaches that far along the sun's axis (README)
-    search_yaw: Literal["takeoff", "grid", "sun"] = "grid"
+    #: of the grid's axes, the nearest that turns the footprint's long side along the sun's
+    #: axis ("grid" when the sun is unknown or overhead). Beyond a hover's glint, on its
+    #: sun's side, a cell is seen clear only from the next vantage point towards the sun,
+    #: where the footprint reaches that far along the sun's axis (README)
+    search_yaw: Literal["takeoff", "grid", "sun"] = "sun"
 
     def __post_init__(self):
         for name in ("a_h", "a_m", "a_l", "prep_altitude_m", "touchdown_altitude_m"):
