@@ -875,7 +875,8 @@ class MissionController:
         if not sun or self._sun_xy is None:
             return math.remainder(round(yaw_rad / quarter) * quarter, 2 * math.pi)
         s = self._sun_xy[1]
-        # as the glint sweep's: u along s at atan2(s) + 90 deg, snapped to the grid
+        # as the glint sweep's: u along s at atan2(s) + 90 deg, snapped to the grid (a sun on
+        # the grid's diagonal, where both axes see as much, is snapped by the rounding)
         along = round((math.atan2(float(s[1]), float(s[0])) + quarter) / quarter) * quarter
         choices = (along, along + math.pi)
         best = min(choices, key=lambda y: abs(math.remainder(y - yaw_rad, 2 * math.pi)))
