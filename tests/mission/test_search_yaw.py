@@ -34,6 +34,18 @@ def test_sun_yaw_is_a_grid_axis_with_the_long_side_along_the_sun(azimuth, takeof
     assert abs(math.remainder(grid - takeoff, 2 * math.pi)) <= math.pi / 4 + 1e-9
 
 
+def test_a_sun_on_the_diagonal_turns_the_same_way_whatever_its_last_bits():
+    # paper-moving-asv's sun (135 deg): both axes see as much; the tie must not depend on
+    # how atan2 rounds on one machine or another (campaign workers, Dask)
+    ctrl = controller(12.0, sun=(50.0, 135.0))
+    yaw = ctrl._grid_yaw(0.0, sun=True)
+    assert _long_side_along_sun(ctrl, yaw, 90.0)  # the long side east-west
+    s = ctrl._sun_xy[1].copy()
+    for eps in (1e-12, -1e-12):
+        ctrl._sun_xy = (ctrl._sun_xy[0], s + np.array([eps, -eps]), ctrl._sun_xy[2])
+        assert ctrl._grid_yaw(0.0, sun=True) == yaw
+
+
 def test_without_the_sun_it_is_the_grid_axis():
     ctrl = controller(12.0, sun=None)
     for deg in (0.0, 30.0, 100.0, -170.0):

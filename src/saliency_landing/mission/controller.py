@@ -875,9 +875,11 @@ class MissionController:
         if not sun or self._sun_xy is None:
             return math.remainder(round(yaw_rad / quarter) * quarter, 2 * math.pi)
         s = self._sun_xy[1]
-        # as the glint sweep's: u along s at atan2(s) + 90 deg, snapped to the grid (a sun on
-        # the grid's diagonal, where both axes see as much, is snapped by the rounding)
-        along = round((math.atan2(float(s[1]), float(s[0])) + quarter) / quarter) * quarter
+        # as the glint sweep's: u along s at atan2(s) + 90 deg, snapped to the grid. A sun on
+        # the grid's diagonal (both axes see as much) rounds half up, after rounding off the
+        # last bits of atan2, so that every machine of a campaign turns the same way
+        quarters = round((math.atan2(float(s[1]), float(s[0])) + quarter) / quarter, 6)
+        along = math.floor(quarters + 0.5) * quarter
         choices = (along, along + math.pi)
         best = min(choices, key=lambda y: abs(math.remainder(y - yaw_rad, 2 * math.pi)))
         return math.remainder(best, 2 * math.pi)
