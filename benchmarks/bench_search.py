@@ -18,6 +18,10 @@
    rejection does to the calm spiral (``rule_out``, ``search_ruled_out_cell``): how many
    drifted helipads' cells are still unsearched after 140 vantage points, and when the
    others are first searched.
+7. Sightings: the side trips of part 6 and whitecaps sighted near 15 % of the vantage
+   points, with the reports' G_p decaying as eq. (4) has it, or held (``report_memory``,
+   ``visit_tau_s``, ``search_sighted_cell``); with and without the helipad itself sighted
+   on the return.
 
 Run from the repository root:
 
@@ -48,8 +52,8 @@ from saliency_landing.search import GlobalSearch, make_search, rollout  # noqa: 
 HOME = (38.6606, -9.2034)
 READINGS = [
     ("tau 720 s, impulse (default)", SearchParams()),
-    ("tau 0.2 s, euler (literal)", SearchParams(tau_s=0.2, pulse="euler")),
-    ("tau 720 s, euler", SearchParams(pulse="euler")),
+    ("tau 0.2 s, euler (literal)", SearchParams(tau_s=0.2, pulse="euler", report_memory="decay")),
+    ("tau 720 s, euler", SearchParams(pulse="euler", report_memory="decay")),
     ("tau 0.2 s, impulse", SearchParams(tau_s=0.2)),
 ]
 
@@ -440,6 +444,94 @@ def bench_side_trips(targets: int, seeds: int, p_side: float = 0.1, n_sites: int
     print("   goes on with its pattern. Time from the end of the return; inf if unsearched")
 
 
+def _sighting_run(name, params, seed, target, true_sighting, budget_s=1350.0, dt=0.5):
+    """Seconds from the end of the return until the cell of a helipad at ``target`` is
+    first searched (inf: not within ``budget_s``), in one calm-sea search with side trips
+    (as part 6, 8 s a vantage point, 25 s an inspection) and whitecap sightings: at 15 %
+    of the vantage points an object seen within 1.5 cells, never inspected. With
+    ``true_sighting`` the return saw the helipad itself (a sighting 3 m off it)."""
+    grid = GridSpec(cell_m=25.0)
+    speed, dwell, inspect_s = 5.0, 8.0, 25.0
+    rng = np.random.default_rng(seed)
+    s = make_search(name, grid, params, rng=np.random.default_rng(seed))
+    s.set_reliable_views(True)
+    s.report((0.0, 0.0))
+    uav = np.array([200.0, 150.0])  # at the task, 250 m out, for 270 s
+    for _ in range(round(270.0 / dt)):
+        s.step(dt, uav_enu_m=uav)
+    t0 = _fly(s, uav, np.zeros(2), dt, speed)
+    if true_sighting:
+        s.sighting(target + rng.normal(0.0, 3.0, 2))
+    goal = grid.enu_to_cell(*target)
+    uav, t = np.zeros(2), t0
+    s.visit(uav)
+    if grid.home_cell == goal:
+        return 0.0
+    while t - t0 < budget_s:
+        dest = np.asarray(s.next_vantage_point().enu_m, dtype=np.float64)
+        t += _fly(s, uav, dest, dt, speed)
+        uav = dest
+        s.visit(dest)
+        if grid.enu_to_cell(*dest) == goal:
+            return t - t0
+        for _ in range(round(dwell / dt)):
+            s.step(dt, uav_enu_m=uav)
+        t += dwell
+        if rng.random() < 0.15:
+            s.sighting(dest + rng.uniform(-37.5, 37.5, 2))
+        if rng.random() < 0.1:
+            ci, cj = grid.enu_to_cell(*dest)
+            di, dj = [(a, b) for a in (-1, 0, 1) for b in (-1, 0, 1) if (a, b) != (0, 0)][
+                rng.integers(8)
+            ]
+            decoy = np.array(grid.cell_to_enu(ci + di, cj + dj)) + rng.uniform(-10, 10, 2)
+            s.sighting(decoy)
+            t += _fly(s, uav, decoy, dt, speed)
+            uav = decoy
+            for _ in range(round(inspect_s / dt)):
+                s.step(dt, uav_enu_m=uav)
+            t += inspect_s
+            s.rule_out(decoy)
+    return math.inf
+
+
+def bench_sightings(targets: int) -> None:
+    print(
+        f"== 7. whitecap sightings beside the calm spiral: the reports held or decaying "
+        f"({targets} drifts of 30-120 m) =="
+    )
+    rng = np.random.default_rng(11)
+    dist, heading = rng.uniform(30.0, 120.0, targets), rng.uniform(0.0, 2 * math.pi, targets)
+    sample = np.c_[dist * np.sin(heading), dist * np.cos(heading)]
+    grid = GridSpec(cell_m=25.0)
+    base = {"grid_n": grid.n, "grid_m": grid.m, "cell_m": grid.cell_m}
+    searches = (
+        (
+            "eq. (4)-(5), one tau (session 14)",
+            "utility",
+            {"report_memory": "decay", "visit_tau_s": 0.0, "search_sighted_cell": False},
+        ),
+        ("reports held, G_l 1 h, sightings in G_p only", "utility", {"search_sighted_cell": False}),
+        ("reports held, G_l 1 h, sighted cell next (default)", "utility", {}),
+        ("expanding-square", "expanding-square", {}),
+    )
+    print(f"{'search':<52} {'return saw it':>13} {'median':>8} {'p90':>8} {'unsearched':>11}")
+    for label, name, extra in searches:
+        params = SearchParams(**base, **extra)
+        for true_sighting in (False, True):
+            times = np.array(
+                [_sighting_run(name, params, k, sample[k], true_sighting) for k in range(targets)]
+            )
+            print(
+                f"{label:<52} {'yes' if true_sighting else 'no':>13} "
+                f"{np.quantile(times, 0.5, method='inverted_cdf'):>6.0f} s "
+                f"{np.quantile(times, 0.9, method='inverted_cdf'):>6.0f} s "
+                f"{np.mean(~np.isfinite(times)):>10.1%}"
+            )
+    print("   perfect detection; time from the end of the return to the first look at the")
+    print("   helipad's cell, inf (unsearched) after 1350 s, the time a mission has left")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--quick", action="store_true", help="fewer runs, seeds and trials")
@@ -452,6 +544,7 @@ def main() -> None:
         bench_calm(targets=500, seeds=2)
         bench_order_bound(targets=500, refine=False)
         bench_side_trips(targets=300, seeds=3)
+        bench_sightings(targets=60)
     else:
         bench_tick([30, 100, 300], {30: 3000, 100: 1000, 300: 200})
         bench_readings(seeds=10)
@@ -459,6 +552,7 @@ def main() -> None:
         bench_calm(targets=4000, seeds=5)
         bench_order_bound(targets=4000)
         bench_side_trips(targets=1000, seeds=20)
+        bench_sightings(targets=300)
 
 
 if __name__ == "__main__":

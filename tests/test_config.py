@@ -111,6 +111,9 @@ def test_the_paper_search_file_turns_off_what_the_project_adds():
     assert p.search.calm_w_a == p.search.w_a and p.search.calm_proximity_sigma == 0
     assert p.search.sighting_sigma == 0 and d.search.sighting_sigma > 0
     assert not p.search.search_ruled_out_cell and d.search.search_ruled_out_cell
+    assert not p.search.search_sighted_cell and d.search.search_sighted_cell
+    assert p.search.report_memory == "decay" != d.search.report_memory
+    assert p.search.visit_tau_s == 0 < d.search.visit_tau_s
     assert (p.mission.confirm_hop_m, p.mission.soft_retries) == (0, 0)
     assert not p.mission.soft_reject_sighting and d.mission.soft_reject_sighting
     assert not p.mission.glint_sweep and d.mission.glint_sweep
@@ -137,5 +140,8 @@ def test_the_paper_search_file_turns_off_what_the_project_adds():
         calm_proximity_sigma=d.search.calm_proximity_sigma,
         sighting_sigma=d.search.sighting_sigma,
         search_ruled_out_cell=d.search.search_ruled_out_cell,
+        search_sighted_cell=d.search.search_sighted_cell,
+        report_memory=d.search.report_memory,
+        visit_tau_s=d.search.visit_tau_s,
     )
     assert dataclasses.replace(p, search=search, mission=mission) == d

@@ -388,7 +388,14 @@ class SearchParams:
     search degenerates into a random walk near the UAV. We read it as 0.2 h (720 s), so
     memories last for the length of a search, and model the instants of eq. (4)-(5) as
     impulses (``pulse = "impulse"``): a report sets G_p to at least the report's kernel,
-    a visit sets the cell's G_l to 0. ``tau_s = 0.2, pulse = "euler"`` is the literal reading.
+    a visit sets the cell's G_l to 0. ``tau_s = 0.2, pulse = "euler", report_memory =
+    "decay"`` is the literal reading.
+
+    ``report_memory = "hold"`` (beyond the paper, default) keeps the position reports' part
+    of G_p as it was reported: eq. (4) decays it to nothing between reports, and where the
+    helipad reports only at takeoff its last known position, still the centre of where it
+    can have drifted, then weighs less and less against G_v and the sightings, which draw
+    the spiral away and leave holes in it (README). The sightings still decay with tau.
 
     The omega weights, sigma_v and tau are the paper's. Beyond the paper, and on by default
     because 100 randomised missions found the helipad sooner with them (README): the calm
@@ -413,15 +420,29 @@ class SearchParams:
     calm_w_a: float = 0.0001
     calm_proximity_sigma: float = 1.5
     tau_s: float = 720.0  #: time constant of eq. (4)-(5), seconds
+    #: time constant of G_l alone (eq. 5), seconds; 0: tau_s. A visited cell's G_l is back
+    #: to 0.63 one tau_s (12 min) later, and with the reports held (report_memory) the
+    #: cells round the last known position then outbid the spiral's edge: revisits near
+    #: it late in a search, where the helipad has drifted out (README)
+    visit_tau_s: float = 3600.0
     dt_s: float = 0.1  #: Euler step (the 10 Hz control tick), seconds
     pulse: Literal["impulse", "euler"] = "impulse"  #: how the instants kappa = 1 and phi = 1 act
+    #: the position reports' part of G_p: "hold" it as reported, or let it "decay" with
+    #: tau as eq. (4) does between reports (the sightings decay either way)
+    report_memory: Literal["hold", "decay"] = "hold"
     #: kernel width, in cells, of an unconfirmed sighting's kappa = 1 in G_p, and of a
     #: rejection's ruling out (0: ignore both, the paper's search)
     sighting_sigma: float = 1.0
-    #: a ruled-out object's cell, unless searched within the last tau ln 2 (G_l < 0.5),
-    #: is the next vantage point (the UAV is above the object then, and the inspection
+    #: a ruled-out object's cell, unless searched lately (G_l < 0.5: within visit_tau_s
+    #: ln 2), is the next vantage point (the UAV is above the object then, and the inspection
     #: looked at the object, not round it); False: the argmax of Psi, as after anything else
     search_ruled_out_cell: bool = True
+    #: a sighting's cell, unless searched lately (G_l < 0.5), is the next vantage point
+    #: (the latest sighting's, unless a ruled-out cell comes after it): with the reports held
+    #: (report_memory), a sighting's kernel in G_p stands out little among the unsearched
+    #: cells near the last known position, and the spiral would come to it only in its
+    #: turn; False: G_p alone, as under eq. (4)
+    search_sighted_cell: bool = True
     #: what a rejection does to G_p (search.GlobalSearch.rule_out): "remove" the sightings
     #: at its cell, G_p recomputed from the reports and the other sightings, or "scale" G_p
     #: by 1 - K (its neighbours keep K (1 - K) of the sighting); not below the reports either way
@@ -439,6 +460,7 @@ class SearchParams:
         check_nonnegative("cell_m", self.cell_m)
         check_positive("sigma_v", self.sigma_v)
         check_positive("tau_s", self.tau_s)
+        check_nonnegative("visit_tau_s", self.visit_tau_s)
         check_nonnegative("sighting_sigma", self.sighting_sigma)
         check_nonnegative("proximity_sigma", self.proximity_sigma)
         check_positive("dt_s", self.dt_s)
@@ -448,12 +470,24 @@ class SearchParams:
             self.dt_s,
             f"must be < tau_s = {self.tau_s} for stable Euler steps",
         )
+        check(
+            self.visit_tau_s == 0 or self.dt_s < self.visit_tau_s,
+            "dt_s",
+            self.dt_s,
+            f"must be < visit_tau_s = {self.visit_tau_s} for stable Euler steps",
+        )
         for name in ("w_v", "w_p", "w_l", "w_a"):
             check_unit(name, getattr(self, name))
         check_nonnegative("calm_proximity_sigma", self.calm_proximity_sigma)
         check_unit("calm_w_a", self.calm_w_a)
         total = self.w_v + self.w_p + self.w_l + self.w_a
         check(abs(total - 1.0) <= 1e-6, "w_v + w_p + w_l + w_a", round(total, 9), "must sum to 1")
+        check(
+            self.report_memory == "decay" or self.pulse == "impulse",
+            "report_memory",
+            self.report_memory,
+            'needs pulse = "impulse" (with "euler" a report enters G_p over one step only)',
+        )
 
 
 # --------------------------------------------------------------------------- mission

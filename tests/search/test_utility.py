@@ -13,7 +13,11 @@ from saliency_landing.search import GlobalSearch, VantagePoint, rollout
 
 GRID = GridSpec()  # the paper's 30 x 30 cells of 30 m, home at cell (15, 15)
 HOME = GRID.home_cell
-LITERAL = SearchParams(tau_s=0.2, pulse="euler")  # tau = 0.2 s, kappa/phi for one Euler step
+#: tau = 0.2 s, kappa/phi for one Euler step, reports decaying as in eq. (4)
+LITERAL = SearchParams(tau_s=0.2, pulse="euler", report_memory="decay")
+DECAY = SearchParams(report_memory="decay")  # eq. (4) as written: the reports' G_p decays
+#: eq. (4)-(5) as written, with one tau (720 s), and sightings through G_p alone
+EQ45 = SearchParams(report_memory="decay", visit_tau_s=0.0, search_sighted_cell=False)
 CALM = SearchParams(calm_w_a=0.0001, calm_proximity_sigma=2.0)  # calm weights, G_v 2 cells
 #: the paper's search throughout: no calm weights, no sightings or ruling out
 PAPER = SearchParams(calm_w_a=0.03, calm_proximity_sigma=0.0, sighting_sigma=0.0)
@@ -56,7 +60,7 @@ def test_proximity_is_a_gaussian_around_the_uav():
 
 
 def test_the_proximity_kernel_can_be_narrower_than_the_report_kernel():
-    s = _search(SearchParams(proximity_sigma=2.0))
+    s = _search(SearchParams(proximity_sigma=2.0, report_memory="decay"))
     s.report(_enu(HOME))
     s.step(0.1, uav_enu_m=_enu((18, 15)))
     gv, gp = s.maps["G_v"], s.maps["G_p"]
@@ -108,7 +112,7 @@ def test_calm_search_spirals_out_in_one_cell_hops_without_holes():
 def test_position_memory_decays_with_tau(pulse):
     tau, dt = (720.0, 0.1) if pulse == "impulse" else (0.2, 0.002)
     r = dt / tau
-    s = _search(SearchParams(tau_s=tau, pulse=pulse))
+    s = _search(SearchParams(tau_s=tau, pulse=pulse, report_memory="decay"))
     d = (20, 9)
     assert s.report(_enu(d)) is True
     uav = _enu((0, 0))
@@ -189,7 +193,7 @@ def test_an_overflown_cell_drops_like_a_visited_one_and_is_counted_apart():
 def test_visited_cell_drops_then_recovers_with_tau(pulse):
     tau, dt = (720.0, 0.1) if pulse == "impulse" else (0.2, 0.002)
     r = dt / tau
-    s = _search(SearchParams(tau_s=tau, pulse=pulse))
+    s = _search(SearchParams(tau_s=tau, pulse=pulse, report_memory="decay", visit_tau_s=0.0))
     c = (7, 22)
     assert s.visit(_enu(c)) is True
     if pulse == "impulse":
@@ -209,7 +213,7 @@ def test_visited_cell_drops_then_recovers_with_tau(pulse):
 
 
 def test_reports_combine_by_maximum():
-    s = _search()
+    s = _search(DECAY)
     s.report(_enu((10, 10)))
     s.step(360.0, uav_enu_m=(0.0, 0.0))  # half a tau in one (stable) Euler step
     s.report(_enu((14, 10)))
@@ -259,7 +263,7 @@ def test_report_draws_the_next_vantage_point_to_its_cell_while_remembered():
     exact.report(_enu(d))
     assert exact.next_vantage_point().cell == d
     for seed in range(10):
-        s = _search(seed=seed)
+        s = _search(DECAY, seed=seed)
         s.step(0.1, uav_enu_m=uav)
         s.report(_enu(d))
         assert _cheb(s.next_vantage_point().cell, d) <= 1  # that cell or a neighbour
@@ -288,7 +292,7 @@ def _near_home(radius):
 
 @pytest.mark.parametrize("seed", range(4))
 def test_search_spreads_outward_from_the_last_known_position(seed):
-    _, run = _search_from_home(seed=seed)
+    _, run = _search_from_home(EQ45, seed=seed)
     cells = run.cells
     dist = [math.dist(c, HOME) for c in cells]
     assert dist[0] < _noise_radius(0.47, 0.99)  # at (or next to) the last known position
@@ -300,7 +304,7 @@ def test_search_spreads_outward_from_the_last_known_position(seed):
 
 
 def test_forgetting_lets_the_search_come_back():
-    s = _search()
+    s = _search(EQ45)
     s.report((0.0, 0.0))
     here = _enu(HOME)
     s.visit(here)
@@ -317,7 +321,7 @@ def test_the_literal_reading_does_not_spread_outward():
     # tau = 0.2 s with kappa/phi acting for one 0.1 s step: visits and reports are
     # forgotten within a second, so the search random-walks around the UAV.
     for seed in range(4):
-        _, paper = _search_from_home(seed=seed)
+        _, paper = _search_from_home(EQ45, seed=seed)
         _, literal = _search_from_home(LITERAL, seed=seed)
         assert len(set(paper.cells)) == 40
         assert len(set(literal.cells)) < 35  # it comes back to cells it has just searched
@@ -465,7 +469,7 @@ def test_bad_parameters_name_the_parameter_and_value(build, error, message):
 
 
 def test_ruling_out_an_object_removes_its_sighting_from_g_p_down_to_the_reports():
-    s = _search(SearchParams(sighting_sigma=1.0))
+    s = _search(SearchParams(sighting_sigma=1.0, report_memory="decay"))
     s.report(_enu(HOME))
     d, e = (19, 16), (5, 24)  # a decoy's sightings, 4 cells from home and far out
     s.sighting(_enu(d))
@@ -505,10 +509,11 @@ def test_a_ruled_out_objects_cell_is_searched_next_unless_searched_lately():
         return s
 
     d = (19, 16)
-    off = searched_from(SearchParams(sighting_sigma=1.0, search_ruled_out_cell=False))
+    old = {"report_memory": "decay", "visit_tau_s": 0.0, "search_sighted_cell": False}
+    off = searched_from(SearchParams(sighting_sigma=1.0, search_ruled_out_cell=False, **old))
     psi = off.maps["Psi"]
     assert psi[18, 17] > psi[d] and off.next_vantage_point().cell != d  # the argmax
-    s = searched_from(SearchParams(sighting_sigma=1.0))
+    s = searched_from(SearchParams(sighting_sigma=1.0, **old))
     np.testing.assert_array_equal(s.maps["Psi"], psi)  # the maps are the same
     assert s.next_vantage_point().cell == d
     s.step(0.1, uav_enu_m=_enu((18, 17)))
@@ -519,7 +524,7 @@ def test_a_ruled_out_objects_cell_is_searched_next_unless_searched_lately():
     s.sighting(_enu(d))
     assert s.rule_out(_enu(d)) is True and s.next_vantage_point().cell != d
     # flying over the cell counts as searching it
-    over = _search(SearchParams(sighting_sigma=1.0))
+    over = _search(SearchParams(sighting_sigma=1.0, **old))
     over.sighting(_enu(d))
     over.rule_out(_enu(d))
     assert over.next_vantage_point().cell == d
@@ -531,7 +536,7 @@ def test_ruling_out_removes_the_sighting_round_its_cell_too_where_scaling_leaves
     d, e = (25, 16), (27, 16)  # two objects' sightings, two cells apart, 10 cells out
     runs = {}
     for mode in ("remove", "scale"):
-        s = _search(SearchParams(sighting_sigma=1.0, rule_out=mode))
+        s = _search(SearchParams(sighting_sigma=1.0, rule_out=mode, report_memory="decay"))
         s.report(_enu(HOME))
         for _ in range(6000):  # ten minutes on: the report's part is low out there
             s.step(0.1, uav_enu_m=_enu(HOME))
@@ -553,3 +558,110 @@ def test_ruling_out_removes_the_sighting_round_its_cell_too_where_scaling_leaves
     assert removed[26, 16] == pytest.approx(k * late, rel=1e-9)
     assert removed[e] == pytest.approx(late, rel=1e-9)
     assert runs["remove"].next_vantage_point().cell == d  # still searched next
+
+
+# --------------------------------------------------------------------------- held reports
+
+
+def test_held_reports_keep_their_kernel_while_sightings_and_eq4_decay():
+    held, decayed = _search(), _search(DECAY)
+    d = (5, 25)  # a sighting ten cells from home, out on both axes
+    for s in (held, decayed):
+        s.report(_enu(HOME))
+        s.sighting(_enu(d))
+        for _ in range(1440):  # 1440 s = 2 tau in 1 s steps
+            s.step(1.0, uav_enu_m=_enu(HOME))
+    k = held.kernel(HOME)
+    late = (1 - 1.0 / 720.0) ** 1440
+    np.testing.assert_allclose(held.maps["G_p"][:, :21], k[:, :21], rtol=1e-12)  # as reported
+    assert held.maps["G_p"][d] == pytest.approx(late, rel=1e-9)  # the sighting decays
+    assert late > k[d]  # still above the report's kernel there
+    np.testing.assert_allclose(decayed.maps["G_p"][:, :21], late * k[:, :21], rtol=1e-9)
+    # ruling the sighting out leaves the held kernel
+    assert held.rule_out(_enu(d)) is True
+    assert held.maps["G_p"][d] == pytest.approx(k[d], rel=1e-12)
+
+
+def test_visits_recover_with_their_own_time_constant():
+    s = _search(SearchParams(visit_tau_s=3600.0))
+    c = (7, 22)
+    s.visit(_enu(c))
+    for _ in range(720):
+        s.step(1.0, uav_enu_m=_enu(c))
+    assert s.maps["G_l"][c] == pytest.approx(1 - (1 - 1 / 3600) ** 720, rel=1e-9)  # 0.18
+    assert s.maps["G_l"][c] < 0.5 < 1 - math.exp(-1)  # where one tau_s would give 0.63
+    with pytest.raises(ConfigError, match=r"^dt_s = 0.5: must be < visit_tau_s = 0.5"):
+        SearchParams(visit_tau_s=0.5, dt_s=0.5)
+    with pytest.raises(ConfigError, match=r"^report_memory = 'hold': needs pulse"):
+        SearchParams(pulse="euler")
+
+
+def test_a_sighted_cell_is_searched_next_unless_searched_lately():
+    s = _search()
+    s.set_reliable_views(True)
+    s.report(_enu(HOME))
+    s.visit(_enu(HOME))
+    s.step(0.1, uav_enu_m=_enu(HOME))
+    far = (19, 17)  # 4.5 cells out: the calm spiral would come here after dozens of cells
+    assert s.next_vantage_point().cell != far
+    s.sighting(_enu(far))
+    assert s.next_vantage_point().cell == far
+    s.step(0.1, uav_enu_m=_enu((16, 15)))
+    assert s.next_vantage_point().cell == far  # until it is searched
+    s.visit(_enu(far))
+    assert s.next_vantage_point().cell != far
+    s.sighting(_enu(HOME))  # searched lately: G_p only
+    assert s.next_vantage_point().cell != HOME
+    off = _search(SearchParams(search_sighted_cell=False))
+    off.set_reliable_views(True)
+    off.report(_enu(HOME))
+    off.sighting(_enu(far))
+    assert off.next_vantage_point().cell != far
+
+
+def _spiral_with_sightings(params, seed, n_sites=60):
+    """The calm spiral from home after a 300 s task, a sighting near the UAV's vantage
+    point at every third one (whitecaps: never inspected, never ruled out)."""
+    s = _search(params, seed=seed)
+    s.set_reliable_views(True)
+    s.report(_enu(HOME))
+    for _ in range(300):
+        s.step(1.0, uav_enu_m=(200.0, 150.0))
+    rng = np.random.default_rng(seed)
+    uav, cells = _enu(HOME), [HOME]
+    s.visit(uav)
+    for site in range(n_sites):
+        cell = s.next_vantage_point().cell
+        dest = _enu(cell)
+        hops = max(1, math.ceil(math.dist(uav, dest) / 5.0))
+        for k in range(1, hops + 1):
+            s.step(1.0, uav_enu_m=uav + (dest - uav) * k / hops)
+        uav = dest
+        s.visit(uav)
+        cells.append(cell)
+        for _ in range(8):
+            s.step(1.0, uav_enu_m=uav)
+        if site % 3 == 2:
+            s.sighting(uav + rng.uniform(-45.0, 45.0, 2))
+    return cells
+
+
+def test_held_reports_keep_the_spiral_round_the_last_known_position_despite_sightings():
+    # With eq. (4)'s decay the report's pull has faded by the time sightings come, and
+    # each one draws the spiral off; held, the spiral closes its rings round home.
+    ring3 = _near_home(3.0)  # 29 cells
+    held = [len(ring3 - set(_spiral_with_sightings(None, seed))) for seed in range(6)]
+    old = SearchParams(report_memory="decay", visit_tau_s=0.0, search_sighted_cell=False)
+    decayed = [len(ring3 - set(_spiral_with_sightings(old, seed))) for seed in range(6)]
+    assert max(held) == 0
+    assert sum(decayed) > 0
+
+
+def test_ruling_a_sighted_object_out_undoes_its_cells_turn():
+    s = _search(SearchParams(search_ruled_out_cell=False))
+    s.report(_enu(HOME))
+    far = (19, 17)
+    s.sighting(_enu(far))
+    assert s.next_vantage_point().cell == far
+    s.rule_out(_enu(far))
+    assert s.next_vantage_point().cell != far  # the argmax again

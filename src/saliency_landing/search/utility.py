@@ -22,7 +22,10 @@ How the instants kappa = 1 (a position report) and phi = 1 (a visit) act is
   only, so a report adds ``dt/tau (K_d - G_p)`` and a visit removes ``dt/tau G_l``.
 
 Between instants both maps follow the Euler steps of eq. (4)-(5):
-``G_p <- G_p - dt/tau G_p`` and ``G_l <- G_l + dt/tau (1 - G_l)``.
+``G_p <- G_p - dt/tau G_p`` and ``G_l <- G_l + dt/tau_l (1 - G_l)``, with tau_l =
+``SearchParams.visit_tau_s`` (default 1 h; 0: tau), except that with
+``SearchParams.report_memory = "hold"`` (default) G_p does not decay below what the
+position reports put there: a report made at takeoff still says where the drift started.
 
 Every strategy (this one and the baselines of :mod:`.patterns`) has the same small
 interface, :class:`SearchStrategy`; :func:`rollout` flies any of them kinematically,
@@ -232,7 +235,7 @@ class GlobalSearch:
         self._pending_kernel: np.ndarray | None = None  # euler mode: kappa = 1 next step
         self._pending_visits: set[tuple[int, int]] = set()  # euler mode: phi = 1 next step
         self._last_known_cell = grid.home_cell
-        self._next_cell: tuple[int, int] | None = None  # a ruled-out object's (rule_out)
+        self._next_cell: tuple[int, int] | None = None  # rule_out, sighting
         #: the sightings in G_p (rule_out): (cell, _decay_log when it was made); a
         #: sighting's kernel has decayed since by exp(_decay_log - that)
         self._sightings: list[tuple[tuple[int, int], float]] = []
@@ -270,9 +273,12 @@ class GlobalSearch:
         confirmed: positive information on the helipad's presence there, kappa = 1 (eq. 4).
 
         Unlike a position report it does not move the last known cell, and its kernel is
-        ``sighting_sigma`` cells wide (a sighting says "here", not "around here"): the next
-        vantage point is the sighting's cell unless that was searched. Returns ``False``
-        when sightings are off (``sighting_sigma = 0``) or the position is outside the grid.
+        ``sighting_sigma`` cells wide (a sighting says "here", not "around here"). With
+        ``search_sighted_cell`` (default) its cell, unless searched lately (G_l < 0.5), is
+        the next vantage point until it is visited or flown over, as a ruled-out object's
+        is (:meth:`rule_out`): with the reports held (``report_memory = "hold"``) its kernel
+        stands out little near the last known position. Returns ``False`` when sightings
+        are off (``sighting_sigma = 0``) or the position is outside the grid.
         """
         cell = self._sighting_cell(enu_m)
         if cell is None:
@@ -281,6 +287,8 @@ class GlobalSearch:
         if self.params.pulse == "impulse":
             self._sightings.append((cell, self._decay_log))
         self.sightings_applied += 1
+        if self.params.search_sighted_cell and self._gl[cell] >= 0.5:
+            self._next_cell = cell
         return True
 
     def rule_out(self, enu_m) -> bool:
@@ -320,6 +328,8 @@ class GlobalSearch:
             self._gp *= 1.0 - self.kernel(cell, sigma)
         np.maximum(self._gp, floor, out=self._gp)
         self._psi_fresh = False
+        if self._next_cell == cell:  # sighted (search_sighted_cell): the sighting is undone
+            self._next_cell = None
         if self.params.search_ruled_out_cell and self._gl[cell] >= 0.5:
             self._next_cell = cell
         return True
@@ -371,21 +381,26 @@ class GlobalSearch:
         is drawn afresh.
         """
         p = self.params
-        dt = check_dt(dt_s, p.tau_s)
+        dt = check_dt(dt_s, min(p.tau_s, p.visit_tau_s or p.tau_s))
         xy = enu_xy("uav_enu_m", uav_enu_m)
         r = dt / p.tau_s
         gp, gl = self._gp, self._gl
-        self._gp_reports *= 1.0 - r
+        hold = p.report_memory == "hold"  # (only with impulses: SearchParams)
+        if not hold:
+            self._gp_reports *= 1.0 - r
         self._decay_log += math.log1p(-r)
         if self._pending_kernel is not None:
             gp += r * (self._pending_kernel - gp)  # kappa = 1 during this step
             self._pending_kernel = None
         else:
             gp *= 1.0 - r
-        gl *= 1.0 - r
-        gl += r
+        if hold:  # the sightings decay, the reports' part stays
+            np.maximum(gp, self._gp_reports, out=gp)
+        rl = dt / (p.visit_tau_s or p.tau_s)
+        gl *= 1.0 - rl
+        gl += rl
         for cell in self._pending_visits:  # phi = 1 during this step
-            gl[cell] -= r
+            gl[cell] -= rl
         self._pending_visits.clear()
         g = self.grid  # GridSpec.enu_to_cell_float, inline: xy is already checked
         self._uav_cell = (float(xy[0] / g.cell_m + g.n // 2), float(xy[1] / g.cell_m + g.m // 2))
