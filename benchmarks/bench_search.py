@@ -370,6 +370,20 @@ def _fly(search, uav, dest, dt, speed):
     return n * dt
 
 
+def _side_trip(search, grid, at, rng, dt, speed, inspect_s):
+    """From the vantage point ``at``: a decoy in a random neighbouring cell is sighted,
+    flown to, inspected for ``inspect_s`` and ruled out. Returns (UAV position, seconds)."""
+    ci, cj = grid.enu_to_cell(*at)
+    di, dj = [(a, b) for a in (-1, 0, 1) for b in (-1, 0, 1) if (a, b) != (0, 0)][rng.integers(8)]
+    decoy = np.array(grid.cell_to_enu(ci + di, cj + dj)) + rng.uniform(-10, 10, 2)
+    search.sighting(decoy)
+    spent = _fly(search, at, decoy, dt, speed)
+    for _ in range(round(inspect_s / dt)):
+        search.step(dt, uav_enu_m=decoy)
+    search.rule_out(decoy)
+    return decoy, spent + inspect_s
+
+
 def _side_trip_run(name, extra, seed, p_side, n_sites, dt=0.5):
     """The time each cell is first searched in one calm-sea search with side trips."""
     grid = GridSpec(cell_m=25.0)
@@ -396,18 +410,8 @@ def _side_trip_run(name, extra, seed, p_side, n_sites, dt=0.5):
             s.step(dt, uav_enu_m=uav)
         t += dwell
         if rng.random() < p_side:
-            ci, cj = grid.enu_to_cell(*dest)
-            di, dj = [(a, b) for a in (-1, 0, 1) for b in (-1, 0, 1) if (a, b) != (0, 0)][
-                rng.integers(8)
-            ]
-            decoy = np.array(grid.cell_to_enu(ci + di, cj + dj)) + rng.uniform(-10, 10, 2)
-            s.sighting(decoy)
-            t += _fly(s, uav, decoy, dt, speed)
-            uav = decoy
-            for _ in range(round(inspect_s / dt)):
-                s.step(dt, uav_enu_m=uav)
-            t += inspect_s
-            s.rule_out(decoy)
+            uav, spent = _side_trip(s, grid, dest, rng, dt, speed, inspect_s)
+            t += spent
     return first
 
 
@@ -480,18 +484,8 @@ def _sighting_run(name, params, seed, target, true_sighting, budget_s=1350.0, dt
         if rng.random() < 0.15:
             s.sighting(dest + rng.uniform(-37.5, 37.5, 2))
         if rng.random() < 0.1:
-            ci, cj = grid.enu_to_cell(*dest)
-            di, dj = [(a, b) for a in (-1, 0, 1) for b in (-1, 0, 1) if (a, b) != (0, 0)][
-                rng.integers(8)
-            ]
-            decoy = np.array(grid.cell_to_enu(ci + di, cj + dj)) + rng.uniform(-10, 10, 2)
-            s.sighting(decoy)
-            t += _fly(s, uav, decoy, dt, speed)
-            uav = decoy
-            for _ in range(round(inspect_s / dt)):
-                s.step(dt, uav_enu_m=uav)
-            t += inspect_s
-            s.rule_out(decoy)
+            uav, spent = _side_trip(s, grid, dest, rng, dt, speed, inspect_s)
+            t += spent
     return math.inf
 
 
