@@ -370,6 +370,18 @@ def _fly(search, uav, dest, dt, speed):
     return n * dt
 
 
+def _back_from_task(name, grid, params, seed, dt, speed):
+    """A calm-sea search told of the helipad at home at takeoff, stepped through 270 s at
+    the task, 250 m out, and the flight home. Returns (search, seconds of the flight)."""
+    s = make_search(name, grid, params, rng=np.random.default_rng(seed))
+    s.set_reliable_views(True)
+    s.report((0.0, 0.0))
+    uav = np.array([200.0, 150.0])
+    for _ in range(round(270.0 / dt)):
+        s.step(dt, uav_enu_m=uav)
+    return s, _fly(s, uav, np.zeros(2), dt, speed)
+
+
 def _side_trip(search, grid, at, rng, dt, speed, inspect_s):
     """From the vantage point ``at``: a decoy in a random neighbouring cell is sighted,
     flown to, inspected for ``inspect_s`` and ruled out. Returns (UAV position, seconds)."""
@@ -390,13 +402,7 @@ def _side_trip_run(name, extra, seed, p_side, n_sites, dt=0.5):
     speed, dwell, inspect_s = 5.0, 4.0, 40.0
     rng = np.random.default_rng(seed)
     params = SearchParams(grid_n=grid.n, grid_m=grid.m, cell_m=grid.cell_m, **extra)
-    s = make_search(name, grid, params, rng=np.random.default_rng(seed))
-    s.set_reliable_views(True)
-    s.report((0.0, 0.0))
-    uav = np.array([200.0, 150.0])  # at the task, 250 m out, for 270 s
-    for _ in range(round(270.0 / dt)):
-        s.step(dt, uav_enu_m=uav)
-    t = _fly(s, uav, np.zeros(2), dt, speed)
+    s, t = _back_from_task(name, grid, params, seed, dt, speed)
     uav = np.zeros(2)
     first = {grid.home_cell: t}
     s.visit(uav)
@@ -457,13 +463,7 @@ def _sighting_run(name, params, seed, target, true_sighting, budget_s=1350.0, dt
     grid = GridSpec(cell_m=25.0)
     speed, dwell, inspect_s = 5.0, 8.0, 25.0
     rng = np.random.default_rng(seed)
-    s = make_search(name, grid, params, rng=np.random.default_rng(seed))
-    s.set_reliable_views(True)
-    s.report((0.0, 0.0))
-    uav = np.array([200.0, 150.0])  # at the task, 250 m out, for 270 s
-    for _ in range(round(270.0 / dt)):
-        s.step(dt, uav_enu_m=uav)
-    t0 = _fly(s, uav, np.zeros(2), dt, speed)
+    s, t0 = _back_from_task(name, grid, params, seed, dt, speed)
     if true_sighting:
         s.sighting(target + rng.normal(0.0, 3.0, 2))
     goal = grid.enu_to_cell(*target)
