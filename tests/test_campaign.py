@@ -754,3 +754,59 @@ def test_cli_help_describes_each_command(capsys):
         with pytest.raises(SystemExit):
             parser.parse_args([command, "--help"])
         assert phrase in " ".join(capsys.readouterr().out.split())
+
+
+# --------------------------------------------------------------------------- replay
+
+
+def test_replay_rebuilds_a_mission_and_spots_a_changed_summary(tmp_path):
+    scenario = FakeScenario()
+    cp.run_campaign(scenario, 6, out=tmp_path, seed=9, workers=1, **RUN)
+    lines = {ln["index"]: ln for ln in map(json.loads, sorted_lines(tmp_path))}
+    landed = next(i for i, ln in lines.items() if ln["outcome"] != "error")
+    replay = cp.replay_task(tmp_path, landed, scenario=scenario, draw=fake_draw)
+    task = replay.task
+    assert (task.index, task.seed, task.search) == (
+        landed,
+        cp.mission_seeds(9, 6)[landed],
+        "utility",
+    )
+    assert task.variation == lines[landed]["variation"] and task.scenario != scenario
+    summary = fake_mission(task.scenario, seed=task.seed, params=task.params, search=task.search)
+    assert replay.differences(summary) == []  # wall-clock keys are not compared
+    changed = {**summary, "sites_visited": summary["sites_visited"] + 1, "outcome": "timeout"}
+    assert replay.differences(changed) == ["outcome", "sites_visited"]
+
+
+def test_replay_names_what_does_not_match(tmp_path):
+    scenario = FakeScenario()
+    with pytest.raises(ConfigError, match=r"no run\.json"):
+        cp.replay_task(tmp_path, 0, scenario=scenario, draw=fake_draw)
+    cp.run_campaign(scenario, 3, out=tmp_path, seed=2, workers=1, **RUN)
+    with pytest.raises(ConfigError, match=r"mission = 7: is not in .* 3 missions, 0\.\.2"):
+        cp.replay_task(tmp_path, 7, scenario=scenario, draw=fake_draw)
+    other = dataclasses.replace(scenario, duration_s=999.0)
+    with pytest.raises(ConfigError, match=r"not the scenario the campaign .* flew"):
+        cp.replay_task(tmp_path, 0, scenario=other, draw=fake_draw)
+
+    def other_draw(s, rng):
+        varied, variation = fake_draw(s, rng)
+        return varied, {**variation, "sea_state": variation["sea_state"] + 1}
+
+    with pytest.raises(ConfigError, match="variation drawn now differs"):
+        cp.replay_task(tmp_path, 0, scenario=scenario, draw=other_draw)
+    path = tmp_path / "missions.jsonl"
+    line = json.loads(path.read_text().splitlines()[1])
+    path.write_text(path.read_text().replace(f'"seed": {line["seed"]}', '"seed": 5', 1))
+    with pytest.raises(ConfigError, match=rf"mission {line['index']}: seed 5 in missions.jsonl"):
+        cp.replay_task(tmp_path, line["index"], scenario=scenario, draw=fake_draw)
+
+
+def test_replay_leaves_a_campaign_that_is_still_writing_alone(tmp_path):
+    scenario = FakeScenario()
+    cp.run_campaign(scenario, 3, out=tmp_path, seed=2, workers=1, **RUN)
+    path = tmp_path / "missions.jsonl"
+    torn = path.read_bytes() + b'{"index": 3, "outc'  # a line being written right now
+    path.write_bytes(torn)
+    assert cp.replay_task(tmp_path, 1, scenario=scenario, draw=fake_draw).task.index == 1
+    assert path.read_bytes() == torn

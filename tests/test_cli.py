@@ -87,3 +87,25 @@ def test_bad_params_file_is_one_line_and_exit_2(tmp_path, capsys):
 def test_unknown_scenario_name_is_exit_2(tmp_path, capsys):
     assert main(["simulate", "--scenario", "no-such-scenario", "--out", str(tmp_path / "o")]) == 2
     assert "no-such-scenario" in capsys.readouterr().err
+
+
+def test_replay_flies_a_campaign_mission_again_identically(tmp_path, capsys):
+    from saliency_landing import campaign as cp
+
+    folder = tmp_path / "c"
+    cp.run_campaign(
+        load_scenario("quick"), 1, out=folder, seed=5, workers=1, figures=False, progress=False
+    )
+    line = json.loads((folder / "missions.jsonl").read_text())
+    out = tmp_path / "r"
+    assert main(["replay", str(folder), "0", "--out", str(out), "--no-figures"]) == 0
+    printed = capsys.readouterr().out
+    assert "identical to line 0" in printed
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["seed"] == line["seed"] and summary["outcome"] == line["outcome"]
+    assert summary["time_to_find_s"] == line["time_to_find_s"]
+    assert (out / "events.jsonl").stat().st_size > 0
+    assert main(["replay", str(folder), "4", "--out", str(out)]) == 2
+    assert "mission = 4: is not in" in capsys.readouterr().err
+    assert main(["replay", str(tmp_path / "nowhere"), "0"]) == 2
+    assert "no run.json" in capsys.readouterr().err

@@ -674,6 +674,114 @@ def _prepare_job(
     return _Job(label, log, indices, tasks)
 
 
+def _finished_lines(path: Path) -> dict[int, dict[str, Any]]:
+    """The complete lines of a ``missions.jsonl`` by index, read only: a campaign may still
+    be writing it, so a torn last line is skipped, not cut off as :func:`_read_jsonl` does."""
+    if not path.exists():
+        return {}
+    data = path.read_bytes()
+    out: dict[int, dict[str, Any]] = {}
+    for k, raw in enumerate(data[: data.rfind(b"\n") + 1].splitlines(), start=1):
+        if raw.strip():
+            try:
+                row = json.loads(raw)
+            except json.JSONDecodeError:
+                raise ConfigError(f"{path} line {k}: not valid JSON") from None
+            out.setdefault(int(row["index"]), row)
+    return out
+
+
+@dataclass(frozen=True)
+class Replay:
+    """Mission ``task.index`` of a campaign folder, ready to fly again, with its recorded line."""
+
+    task: MissionTask
+    line: Mapping[str, Any]  #: what ``missions.jsonl`` holds for it
+
+    def differences(self, summary: Mapping[str, Any]) -> list[str]:
+        """The recorded keys a new ``summary`` of this mission disagrees with ("" when same).
+
+        Timing keys are left out; values are compared as JSON, as they were written.
+        """
+        fresh = json.loads(_dumps(jsonable(summary)))
+        skip = {"index", "seed", "search", "variation", "error", "traceback"}
+        return sorted(
+            key
+            for key, old in self.line.items()
+            if key not in skip and not is_timing_key(key) and fresh.get(key) != old
+        )
+
+
+def replay_task(
+    directory: str | Path,
+    index: int,
+    *,
+    scenario: Any = None,
+    draw: DrawFn | None = None,
+) -> Replay:
+    """Rebuild mission ``index`` of the campaign in ``directory`` from its ``run.json``.
+
+    The scenario is the built-in one the manifest names unless ``scenario`` (a loaded
+    scenario, for a campaign run from a file) is given; it must match the manifest's
+    digest. The mission's seed and drawn variation are recomputed from the campaign seed
+    and checked against the recorded line, so a replay flies exactly what the campaign
+    flew. Raises :class:`ConfigError` naming what does not match.
+    """
+    from .config import params_from_dict
+
+    folder = Path(directory)
+    manifest = folder / "run.json"
+    if not manifest.is_file():
+        raise ConfigError(f"campaign = {str(folder)!r}: no run.json there (not a campaign folder)")
+    try:
+        identity = json.loads(manifest.read_text(encoding="utf-8"))
+    except json.JSONDecodeError:
+        raise ConfigError(f"{manifest}: not valid JSON") from None
+    lines = _finished_lines(folder / "missions.jsonl")
+    check(
+        isinstance(index, int) and not isinstance(index, bool) and index in lines,
+        "mission",
+        index,
+        f"is not in {folder / 'missions.jsonl'}"
+        + (f" (it holds {len(lines)} missions, {min(lines)}..{max(lines)})" if lines else ""),
+    )
+    line = lines[index]
+    if scenario is None:
+        from .sim.scenario import load_scenario
+
+        scenario = load_scenario(identity["scenario"])
+    digest = _scenario_digest(scenario)
+    if digest != identity.get("scenario_digest"):
+        raise ConfigError(
+            f"scenario = {getattr(scenario, 'name', None)!r}: not the scenario the campaign in "
+            f"{str(folder)!r} flew (digest {digest}, not {identity.get('scenario_digest')}); "
+            "pass the scenario file it was run with"
+        )
+    (mission_seed,) = mission_seeds(int(identity["seed"]), 1, start=index)
+    if mission_seed != line.get("seed"):
+        raise ConfigError(
+            f"mission {index}: seed {line.get('seed')} in missions.jsonl, but campaign seed "
+            f"{identity['seed']} gives {mission_seed}"
+        )
+    varied, variation = (draw or _default_draw)(scenario, variation_rng(mission_seed))
+    variation = json.loads(_dumps(jsonable(variation)))
+    if variation != line.get("variation"):
+        raise ConfigError(
+            f"mission {index}: the variation drawn now differs from the recorded one "
+            "(the scenario's [randomize] draw changed since the campaign ran)"
+        )
+    task = MissionTask(
+        index,
+        mission_seed,
+        identity["search"],
+        varied,
+        variation,
+        params_from_dict(identity["params"]),
+        identity.get("mission", DEFAULT_MISSION),
+    )
+    return Replay(task, line)
+
+
 def _progress_bar(total: int, initial: int, desc: str, enabled: bool | None):
     from tqdm import tqdm
 
