@@ -782,6 +782,10 @@ def test_replay_names_what_does_not_match(tmp_path):
     scenario = FakeScenario()
     with pytest.raises(ConfigError, match=r"no run\.json"):
         cp.replay_task(tmp_path, 0, scenario=scenario, draw=fake_draw)
+    (tmp_path / "run.json").write_text('{"seed": 2}')
+    with pytest.raises(ConfigError, match="no 'scenario_digest'"):
+        cp.replay_task(tmp_path, 0, scenario=scenario, draw=fake_draw)
+    (tmp_path / "run.json").unlink()
     cp.run_campaign(scenario, 3, out=tmp_path, seed=2, workers=1, **RUN)
     with pytest.raises(ConfigError, match=r"mission = 7: is not in .* 3 missions, 0\.\.2"):
         cp.replay_task(tmp_path, 7, scenario=scenario, draw=fake_draw)

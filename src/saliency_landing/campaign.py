@@ -737,6 +737,9 @@ def replay_task(
         identity = json.loads(manifest.read_text(encoding="utf-8"))
     except json.JSONDecodeError:
         raise ConfigError(f"{manifest}: not valid JSON") from None
+    for key in ("scenario_digest", "seed", "search", "params"):
+        if not isinstance(identity, dict) or key not in identity:
+            raise ConfigError(f"{manifest}: no {key!r} (not a campaign's manifest)")
     lines = _finished_lines(folder / "missions.jsonl")
     check(
         isinstance(index, int) and not isinstance(index, bool) and index in lines,
@@ -749,6 +752,8 @@ def replay_task(
     if scenario is None:
         from .sim.scenario import load_scenario
 
+        if not identity.get("scenario"):
+            raise ConfigError(f"{manifest}: names no scenario; pass the scenario it was run with")
         scenario = load_scenario(identity["scenario"])
     digest = _scenario_digest(scenario)
     if digest != identity.get("scenario_digest"):
