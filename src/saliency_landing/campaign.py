@@ -272,13 +272,14 @@ def _dumps(obj: Any) -> str:
     return json.dumps(obj, sort_keys=True, allow_nan=False)
 
 
-def _read_jsonl(path: Path) -> list[dict[str, Any]]:
-    """Lines of ``path``; a torn last line (no newline: killed mid-write) is cut off the file."""
+def _read_jsonl(path: Path, *, repair: bool = True) -> list[dict[str, Any]]:
+    """Lines of ``path``; a torn last line (no newline: killed mid-write) is cut off the file,
+    or with ``repair=False`` (a campaign may still be writing it) skipped."""
     if not path.exists():
         return []
     data = path.read_bytes()
     end = data.rfind(b"\n") + 1
-    if end < len(data):
+    if repair and end < len(data):
         with path.open("r+b") as fh:
             fh.truncate(end)
     out = []
@@ -674,23 +675,6 @@ def _prepare_job(
     return _Job(label, log, indices, tasks)
 
 
-def _finished_lines(path: Path) -> dict[int, dict[str, Any]]:
-    """The complete lines of a ``missions.jsonl`` by index, read only: a campaign may still
-    be writing it, so a torn last line is skipped, not cut off as :func:`_read_jsonl` does."""
-    if not path.exists():
-        return {}
-    data = path.read_bytes()
-    out: dict[int, dict[str, Any]] = {}
-    for k, raw in enumerate(data[: data.rfind(b"\n") + 1].splitlines(), start=1):
-        if raw.strip():
-            try:
-                row = json.loads(raw)
-            except json.JSONDecodeError:
-                raise ConfigError(f"{path} line {k}: not valid JSON") from None
-            out.setdefault(int(row["index"]), row)
-    return out
-
-
 @dataclass(frozen=True)
 class Replay:
     """Mission ``task.index`` of a campaign folder, ready to fly again, with its recorded line."""
@@ -699,7 +683,7 @@ class Replay:
     line: Mapping[str, Any]  #: what ``missions.jsonl`` holds for it
 
     def differences(self, summary: Mapping[str, Any]) -> list[str]:
-        """The recorded keys a new ``summary`` of this mission disagrees with ("" when same).
+        """The recorded keys a new ``summary`` of this mission disagrees with (none: the same).
 
         Timing keys are left out; values are compared as JSON, as they were written.
         """
@@ -740,7 +724,9 @@ def replay_task(
     for key in ("scenario_digest", "seed", "search", "params"):
         if not isinstance(identity, dict) or key not in identity:
             raise ConfigError(f"{manifest}: no {key!r} (not a campaign's manifest)")
-    lines = _finished_lines(folder / "missions.jsonl")
+    lines: dict[int, dict[str, Any]] = {}
+    for row in _read_jsonl(folder / "missions.jsonl", repair=False):
+        lines.setdefault(int(row["index"]), row)
     check(
         isinstance(index, int) and not isinstance(index, bool) and index in lines,
         "mission",
