@@ -340,6 +340,13 @@ class MissionLog:
         return [self.lines[i] for i in sorted(indices) if i in self.lines]
 
 
+def _read_manifest(manifest: Path) -> Any:
+    try:
+        return json.loads(manifest.read_text(encoding="utf-8"))
+    except json.JSONDecodeError:
+        raise ConfigError(f"{manifest}: not valid JSON") from None
+
+
 def claim_folder(directory: Path, identity: Mapping[str, Any], what: str) -> None:
     """Create ``directory`` and its ``run.json`` manifest, or check that the manifest there
     is ``identity``; else raise :class:`ConfigError` naming the first differing key."""
@@ -352,11 +359,7 @@ def claim_folder(directory: Path, identity: Mapping[str, Any], what: str) -> Non
     if not manifest.exists():
         manifest.write_text(_dumps(identity) + "\n", encoding="utf-8")
         return
-    try:
-        held = json.loads(manifest.read_text(encoding="utf-8"))
-    except json.JSONDecodeError:
-        raise ConfigError(f"{manifest}: not valid JSON") from None
-    difference = _first_difference(held, identity)
+    difference = _first_difference(_read_manifest(manifest), identity)
     if difference is not None:
         key, old, new = difference
         raise ConfigError(
@@ -717,10 +720,7 @@ def replay_task(
     manifest = folder / "run.json"
     if not manifest.is_file():
         raise ConfigError(f"campaign = {str(folder)!r}: no run.json there (not a campaign folder)")
-    try:
-        identity = json.loads(manifest.read_text(encoding="utf-8"))
-    except json.JSONDecodeError:
-        raise ConfigError(f"{manifest}: not valid JSON") from None
+    identity = _read_manifest(manifest)
     for key in ("scenario_digest", "seed", "search", "params"):
         if not isinstance(identity, dict) or key not in identity:
             raise ConfigError(f"{manifest}: no {key!r} (not a campaign's manifest)")
