@@ -615,6 +615,14 @@ class MissionParams:
     #: looking, once per vantage point, so that the object can be confirmed (not where the
     #: glint covers the nadir: clear sightings there are mostly whitecaps); 0: off
     confirm_hop_m: float = 10.0
+    #: at the last known position (the search's first site, its most likely cell), where
+    #: the glint leaves the nadir clear but hides the sun's side of the hover's footprint
+    #: (it starts Z - 2R past the nadir, towards the sun), fly sunward, looking, until the
+    #: cell's sunward corner is at the glint's edge, then take the site's frames there:
+    #: a hull a few metres sunward of the datum is otherwise seen only in the glint, and the
+    #: next vantage points' footprints do not reach it (quick campaign seed 0 mission 3).
+    #: Once a mission; False: off
+    datum_glint_look: bool = True
     #: a soft rejection (no detector decision: the track left the object, or it was not
     #: re-found) is passed to the global search as a sighting (eq. 4), so that the search
     #: comes back once soft_reject_memory_s is over; False: the rejection is all

@@ -293,3 +293,65 @@ def test_the_camera_learns_the_glint_at_the_task_site_only_with_glint_learn_task
     assert not task_camera(on, on.glint.min_frames)  # learned: the camera goes off
     for off in (controller(glint_learn=True), controller(glint_learn=False, glint_learn_task=True)):
         assert not task_camera(off, 0)
+
+
+def _at_the_datum(ctrl, monkeypatch, frames=40):
+    """Fly the return's arrival at the last known position (home), then its local search
+    for up to ``frames`` ticks, the UAV at its hold point; returns the commanded positions."""
+    from saliency_landing.mission.controller import Phase
+
+    monkeypatch.setattr(ctrl, "_look_for_objects", lambda *a, **k: None)
+    frame = np.zeros((480, 640, 3), np.uint8)
+    ctrl._do_return(100.0, state(0.0, 0.0), None, PerceptionDebug())
+    assert ctrl.phase is Phase.LOCAL_SEARCH and ctrl.sites_visited == 1
+    holds = []
+    for k in range(frames):
+        if ctrl.phase is not Phase.LOCAL_SEARCH:
+            break
+        hold = ctrl._vantage_enu.copy()
+        ctrl._do_local_search(101.0 + 0.2 * k, state(*hold), frame, PerceptionDebug())
+        holds.append(hold)
+    return holds
+
+
+def _datum_looks(ctrl):
+    return [e for e in ctrl._events if e.get("event") == "datum_look"]
+
+
+def test_at_the_last_known_position_the_sun_side_hidden_by_the_glint_is_looked_at_once(
+    monkeypatch,
+):
+    from saliency_landing.mission.controller import Phase
+
+    ctrl = controller()  # 18 deg, sun 50 deg up: the glint starts 4 deg sunward of the nadir
+    holds = _at_the_datum(ctrl, monkeypatch)
+    (look,) = _datum_looks(ctrl)
+    # the cell reaches c/2 (|s_x| + |s_y|) along the sun's axis; 30 m tan(4 deg) of it is clear
+    s = np.array([np.sin(np.radians(135.0)), np.cos(np.radians(135.0))])
+    hidden = 0.5 * ctrl.grid.cell_m * np.abs(s).sum() - 30.0 * np.tan(np.radians(4.0))
+    assert look["hidden_m"] == pytest.approx(hidden, abs=0.01)
+    assert look["to_enu_m"] == pytest.approx(list(hidden * s), abs=0.01)
+    assert any(np.allclose(h, hidden * s) for h in holds)  # the site's frames are taken there
+    assert ctrl.phase is Phase.GLOBAL_SEARCH
+    # the next site is an ordinary vantage point: no look there
+    _local_search(ctrl, monkeypatch, (25.0, 0.0), 12)
+    assert len(_datum_looks(ctrl)) == 1 and ctrl.phase is Phase.GLOBAL_SEARCH
+
+
+def test_no_datum_look_when_off_in_the_glint_where_little_is_hidden_or_at_other_sites(
+    monkeypatch,
+):
+    from saliency_landing.mission.controller import Phase
+
+    cases = {
+        "off": controller(datum_glint_look=False),
+        "nadir in the glint": controller(26.0),  # hovers beside the point instead
+        "glint far off": controller(5.0),  # clear 30 m tan(40 - 10 deg) = 17 m sunward
+    }
+    for name, ctrl in cases.items():
+        _at_the_datum(ctrl, monkeypatch)
+        assert not _datum_looks(ctrl), name
+        assert ctrl.phase is Phase.GLOBAL_SEARCH, name
+    vantage = controller()  # a vantage point of the search, not the last known position
+    _local_search(vantage, monkeypatch, (0.0, 0.0), 12)
+    assert not _datum_looks(vantage) and vantage.phase is Phase.GLOBAL_SEARCH

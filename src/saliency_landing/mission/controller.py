@@ -236,6 +236,7 @@ class MissionController:
         self._overflown_cell: tuple[int, int] | None = None  #: the latest cell overflown
         self.sightings = 0  #: objects seen clear but unconfirmed (:meth:`_sighting`)
         self.hops = 0  #: confirmation hops flown (:meth:`_confirm_hop`)
+        self._datum_site: int | None = None  #: the site of the last known position, until looked
         self._retry: Candidate | None = None  # a soft-rejected candidate to inspect again
         self._hop_state: str | None = None
         self._hop_deadline_s = 0.0  #: a hop or sweep still flying then ends (:meth:`_start_hop`)
@@ -545,6 +546,7 @@ class MissionController:
             self._overfly(state)
         if dist < 2.5:
             self._arrive_at_site(t, dest, "reached the last known helipad position")
+            self._datum_site = self.sites_visited
         return self._goto(dest, mp.a_h, camera=look)
 
     def _arrive_at_site(self, t, enu, reason: str, *, cell_enu=None) -> None:
@@ -959,7 +961,7 @@ class MissionController:
             if queued:
                 self._vantage_enu = None
                 self._start_inspection(t, queued[0])
-            elif self._confirm_hop(t, state):
+            elif self._confirm_hop(t, state) or self._datum_look(t):
                 return self._goto(self._vantage_enu, mp.a_h, camera=True)
             else:
                 self._vantage_enu = None
@@ -1010,6 +1012,41 @@ class MissionController:
             enu_m=[round(float(v), 2) for v in best.enu_m],
             to_enu_m=[round(float(v), 2) for v in self._vantage_enu],
             baseline_m=round(best.baseline_m, 2),
+        )
+        return True
+
+    def _datum_look(self, t: float) -> bool:
+        """At the last known position's site, once: where the glint leaves the nadir clear
+        but starts Z - 2R short of it on the sun's side (``datum_glint_look``), fly sunward,
+        looking, until the cell's sunward corner is at the glint's edge, and take the
+        site's frames there. Returns whether the UAV flies.
+
+        Seen from the hover, a point x metres sunward of it needs a facet tilted by
+        (Z - atan(x / a_h)) / 2, in the glint once x > a_h tan(Z - 2R). The cell reaches
+        ``half`` = c/2 (|s_x| + |s_y|) along the sun's axis s; from ``half - clear`` further
+        sunward all of it lies on the clear side. Not where little is hidden (< 3 m) or
+        the glint covers the nadir (sweeps and sunward hovers see the cell then)."""
+        if self._datum_site is None or self._datum_site != self.sites_visited:
+            return False
+        self._datum_site = None
+        mp = self.params.mission
+        if not mp.datum_glint_look or self._sun_xy is None or self._nadir_in_glint():
+            return False
+        _, sun_xy, sun_h = self._sun_xy
+        s = sun_xy / sun_h
+        clear_deg = min(80.0, max(0.0, -self._glint_past_nadir_deg()))
+        clear_m = mp.a_h * math.tan(math.radians(clear_deg))
+        cell = self.grid.cell_m
+        hidden_m = 0.5 * cell * (abs(float(s[0])) + abs(float(s[1]))) - clear_m
+        if hidden_m < 3.0:
+            return False
+        length = min(hidden_m, 0.7 * cell)
+        self._start_hop(t, self._vantage_enu + length * s, "flying", length)
+        self._event(
+            t,
+            "datum_look",
+            to_enu_m=[round(float(v), 2) for v in self._vantage_enu],
+            hidden_m=round(hidden_m, 2),
         )
         return True
 
