@@ -121,6 +121,7 @@ def test_the_paper_search_file_turns_off_what_the_project_adds():
     assert p.mission.glint_search_weights == "paper" != d.mission.glint_search_weights
     assert not p.mission.sweep_proximity_at_cell and d.mission.sweep_proximity_at_cell
     assert p.mission.search_yaw == "grid" != d.mission.search_yaw
+    assert not p.mission.datum_glint_look and d.mission.datum_glint_look
     # everything else is the defaults
     mission = dataclasses.replace(
         p.mission,
@@ -133,6 +134,7 @@ def test_the_paper_search_file_turns_off_what_the_project_adds():
         glint_search_weights=d.mission.glint_search_weights,
         sweep_proximity_at_cell=d.mission.sweep_proximity_at_cell,
         search_yaw=d.mission.search_yaw,
+        datum_glint_look=d.mission.datum_glint_look,
     )
     search = dataclasses.replace(
         p.search,
