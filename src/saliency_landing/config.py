@@ -623,6 +623,13 @@ class MissionParams:
     #: next vantage points' footprints do not reach it (quick campaign seed 0 mission 3).
     #: Once a mission; False: off
     datum_glint_look: bool = True
+    #: which queued object a vantage point (or the climb after a rejection) inspects next:
+    #: of those whose value is within this margin of the best, the nearest to the UAV.
+    #: Values hardly tell a sister ship from the ASV, and the queue holds objects confirmed
+    #: on the way, which can be 200 m off (campaign seed 7 mission 44: flown to, rejected,
+    #: and the ASV beside the vantage point inspected too late). 0: best value first,
+    #: whatever the distance
+    inspect_value_margin: float = 0.0
     #: a soft rejection (no detector decision: the track left the object, or it was not
     #: re-found) is passed to the global search as a sighting (eq. 4), so that the search
     #: comes back once soft_reject_memory_s is over; False: the rejection is all
@@ -703,6 +710,7 @@ class MissionParams:
         check_nonnegative("overfly_radius_m", self.overfly_radius_m)
         check_nonnegative("sighting_rate", self.sighting_rate)
         check_nonnegative("confirm_hop_m", self.confirm_hop_m)
+        check_nonnegative("inspect_value_margin", self.inspect_value_margin)
         check_nonnegative("glint_sweep_baseline_m", self.glint_sweep_baseline_m)
         check(self.soft_retries >= 0, "soft_retries", self.soft_retries, "must be >= 0")
         check_positive("phase_timeout_s", self.phase_timeout_s)

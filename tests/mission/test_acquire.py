@@ -82,7 +82,7 @@ def test_a_candidate_not_found_again_is_retried_then_becomes_a_sighting(monkeypa
         assert ctrl.sub == "climb" and ctrl.phase is Phase.CLOSE_IN
         if attempt == 0:
             assert not ctrl.book.is_rejected(205.0, first.enu_m)  # once more
-            ctrl._next_after_rejection(206.0)  # after the climb
+            ctrl._next_after_rejection(206.0, (0.0, 0.0, 30.0))  # after the climb
             assert ctrl._current.retries == 1
     assert ctrl.book.is_rejected(215.0, first.enu_m)
     assert ctrl.search.sightings_applied == 1  # the search should come back

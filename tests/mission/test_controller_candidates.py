@@ -1,9 +1,12 @@
 """The controller's handling of queued candidates, on synthetic frames (no simulator)."""
 
+import dataclasses
+
 import numpy as np
 import pytest
 
 from saliency_landing.camera import downward_camera
+from saliency_landing.config import MissionParams, Params
 from saliency_landing.mission.candidates import Candidate
 from saliency_landing.mission.controller import MissionController, MissionPlan, Phase
 from saliency_landing.mission.messages import VehicleState
@@ -98,3 +101,36 @@ def test_the_sun_is_given_whole_and_in_range():
             sun_elevation_deg=95.0,
             sun_azimuth_deg=0.0,
         )
+
+
+def _after_rejection(margin: float, queued: list[Candidate], uav_xy) -> np.ndarray:
+    """Which of ``queued`` (values, positions) the climb after a rejection inspects next."""
+    base = Params()
+    params = dataclasses.replace(
+        base, mission=dataclasses.replace(base.mission, inspect_value_margin=margin)
+    )
+    plan = MissionPlan(0.0, 0.0, (300.0, 0.0), task_s=10.0, budget_s=1800.0)
+    ctrl = MissionController(plan, params, camera=downward_camera(), rng=np.random.default_rng(0))
+    ctrl.book.queue = lambda t: sorted(queued, key=lambda c: -c.value)  # the book's order
+    ctrl._next_after_rejection(300.0, (*uav_xy, 30.0))
+    assert ctrl.phase is Phase.CLOSE_IN
+    return ctrl._current.enu_m
+
+
+def test_the_next_inspection_is_the_nearest_of_similar_value_only_with_a_margin():
+    far_twin = Candidate(np.array([90.0, 21.5]), 0.903, 290.0, "en-route")  # a sister ship
+    near = Candidate(np.array([-95.6, -55.2]), 0.839, 299.0, "site")  # beside the UAV
+    buoy = Candidate(np.array([-90.0, -60.0]), 0.70, 299.0, "site")  # nearer, much weaker
+    uav = (-84.0, -66.0)
+    # the paper's ranking (margin 0): the best value first, 190 m away
+    assert np.array_equal(_after_rejection(0.0, [near, far_twin, buoy], uav), far_twin.enu_m)
+    # within 0.1 of the best: the nearest of those, not the weak buoy nearer still
+    assert np.array_equal(_after_rejection(0.1, [near, far_twin, buoy], uav), near.enu_m)
+    # a margin that takes the buoy in picks it; from beside the twin, the twin
+    assert np.array_equal(_after_rejection(0.25, [near, far_twin, buoy], uav), buoy.enu_m)
+    assert np.array_equal(_after_rejection(0.1, [near, far_twin], (85.0, 20.0)), far_twin.enu_m)
+
+
+def test_a_negative_inspect_value_margin_is_refused_by_name():
+    with pytest.raises(ValueError, match="inspect_value_margin"):
+        MissionParams(inspect_value_margin=-0.1)

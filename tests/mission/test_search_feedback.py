@@ -191,7 +191,7 @@ def test_a_soft_rejection_is_retried_then_holds_and_becomes_a_sighting():
     first = _inspecting(ctrl)
     ctrl._finish_inspection(210.0, False, "wandered off", soft=True)
     assert not ctrl.book.is_rejected(211.0, first.enu_m)  # not yet: once more
-    ctrl._next_after_rejection(215.0)  # after the climb
+    ctrl._next_after_rejection(215.0, (60.0, 40.0, 30.0))  # after the climb
     assert ctrl._current is not None and ctrl._current.retries == 1
     assert np.array_equal(ctrl._current.enu_m, first.enu_m)
     ctrl._finish_inspection(230.0, False, "wandered off", soft=True)
@@ -234,7 +234,9 @@ def test_after_a_detector_rejection_the_objects_cell_is_the_next_vantage_point()
         ctrl.search.sighting((60.0, 40.0))
         _inspecting(ctrl)
         ctrl._finish_inspection(210.0, False, "not the helipad", hits=0, frames=25)
-        ctrl._next_after_rejection(215.0)  # after the climb: nothing else queued
+        ctrl._next_after_rejection(
+            215.0, (60.0, 40.0, 30.0)
+        )  # after the climb: nothing else queued
         assert ctrl.phase is Phase.GLOBAL_SEARCH
         ctrl._do_global_search(215.1, state(60.0, 40.0), None, PerceptionDebug())
         chosen = [e["cell"] for e in ctrl._events if e.get("event") == "vantage_point"]

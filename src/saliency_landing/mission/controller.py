@@ -960,7 +960,7 @@ class MissionController:
             queued = [c for c in self.book.queue(t) if self._still_there(t, state, c)]
             if queued:
                 self._vantage_enu = None
-                self._start_inspection(t, queued[0])
+                self._start_inspection(t, self._pick(queued, state.position_enu_m))
             elif self._confirm_hop(t, state) or self._datum_look(t):
                 return self._goto(self._vantage_enu, mp.a_h, camera=True)
             else:
@@ -1154,7 +1154,7 @@ class MissionController:
                 ):
                     self.book.reject(t, c.enu_m, memory_s=mp.soft_reject_memory_s)
                     self._event(t, "gone", enu_m=[round(float(v), 2) for v in c.enu_m])
-                    self._next_after_rejection(t)
+                    self._next_after_rejection(t, pos)
                     return self._goto(pos[:2], mp.a_h, camera=True)
             dest = c.enu_m + self._sunward_offset()  # see it out of the glint
             if np.hypot(*(dest - pos[:2])) < 2.0:
@@ -1162,7 +1162,7 @@ class MissionController:
             return self._goto(dest, mp.a_h, camera=mp.en_route_detection)
         if self.sub == "climb":
             if a >= mp.a_h - 0.5:
-                self._next_after_rejection(t)
+                self._next_after_rejection(t, pos)
             return self._velocity(
                 state,
                 self._target_xy if self._target_xy is not None else pos[:2],
@@ -1288,7 +1288,25 @@ class MissionController:
             return self._velocity(state, self._target_xy, vz=0.0)
         return self._velocity(state, self._target_xy, vz=-mp.descent_speed_mps, vmax=2.0)
 
-    def _next_after_rejection(self, t) -> None:
+    def _pick(self, queued: list[Candidate], uav_enu_m) -> Candidate:
+        """The candidate to inspect next of ``queued`` (best value first): the nearest to
+        the UAV of those within ``inspect_value_margin`` of the best value (ties: the higher
+        value, then east, north); the best when the margin is 0."""
+        margin = self.params.mission.inspect_value_margin
+        if margin <= 0.0 or len(queued) < 2:
+            return queued[0]
+        xy = np.asarray(uav_enu_m, dtype=np.float64)[:2]
+        near = [c for c in queued if c.value >= queued[0].value - margin]
+        return min(
+            near,
+            key=lambda c: (
+                float(np.hypot(*(c.enu_m[:2] - xy))),
+                -c.value,
+                *map(float, c.enu_m[:2]),
+            ),
+        )
+
+    def _next_after_rejection(self, t, uav_enu_m) -> None:
         self._current = None
         self._target_xy = None
         if self._retry is not None:
@@ -1297,7 +1315,7 @@ class MissionController:
             return
         queued = self.book.queue(t)
         if queued:
-            self._start_inspection(t, queued[0])
+            self._start_inspection(t, self._pick(queued, uav_enu_m))
         else:
             self._go(t, Phase.GLOBAL_SEARCH, "every object of interest here was rejected")
 
