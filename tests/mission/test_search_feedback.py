@@ -10,7 +10,12 @@ import pytest
 
 from saliency_landing.camera import downward_camera
 from saliency_landing.config import Params
-from saliency_landing.mission.controller import MissionController, MissionPlan, PerceptionDebug
+from saliency_landing.mission.controller import (
+    MissionController,
+    MissionPlan,
+    PerceptionDebug,
+    Phase,
+)
 from saliency_landing.mission.messages import VehicleState
 from saliency_landing.perception.objects import SalientObject
 
@@ -129,8 +134,6 @@ def test_the_search_is_told_its_views_are_reliable_unless_the_glint_covers_the_n
 def _local_search(ctrl, monkeypatch, xy, frames):
     """Run the local search at the vantage point ``xy`` for ``frames`` ticks with a frame,
     the UAV held at its hold point; returns the commanded positions."""
-    from saliency_landing.mission.controller import Phase
-
     monkeypatch.setattr(ctrl, "_look_for_objects", lambda *a, **k: None)
     ctrl._arrive_at_site(100.0, np.array(xy, dtype=float), "test")
     frame = np.zeros((480, 640, 3), np.uint8)
@@ -145,8 +148,6 @@ def _local_search(ctrl, monkeypatch, xy, frames):
 
 
 def test_an_object_short_of_its_baseline_gets_one_confirmation_hop_towards_it(monkeypatch):
-    from saliency_landing.mission.controller import Phase
-
     ctrl = controller(confirm_hop_m=10.0)
     _see(ctrl, monkeypatch, [(55.0 + k, 40.0) for k in range(5)])  # seen clear, 4 m baseline
     (track,) = ctrl.book.tracks
@@ -160,8 +161,6 @@ def test_an_object_short_of_its_baseline_gets_one_confirmation_hop_towards_it(mo
 
 
 def test_no_confirmation_hop_when_off_stale_over_the_allowance_or_in_the_glint(monkeypatch):
-    from saliency_landing.mission.controller import Phase
-
     cases = {
         "off": (controller(confirm_hop_m=0.0), 100.5, {}),
         "stale": (controller(confirm_hop_m=10.0), 80.0, {}),  # not seen at this point
@@ -223,8 +222,6 @@ def test_a_detector_rejection_rules_out_the_objects_sightings():
 
 
 def test_after_a_detector_rejection_the_objects_cell_is_the_next_vantage_point():
-    from saliency_landing.mission.controller import Phase
-
     for ruled_out_cell, expect in ((True, True), (False, False)):
         ctrl = controller()
         ctrl.search.params = dataclasses.replace(
@@ -234,9 +231,8 @@ def test_after_a_detector_rejection_the_objects_cell_is_the_next_vantage_point()
         ctrl.search.sighting((60.0, 40.0))
         _inspecting(ctrl)
         ctrl._finish_inspection(210.0, False, "not the helipad", hits=0, frames=25)
-        ctrl._next_after_rejection(
-            215.0, (60.0, 40.0, 30.0)
-        )  # after the climb: nothing else queued
+        # after the climb: nothing else queued
+        ctrl._next_after_rejection(215.0, (60.0, 40.0, 30.0))
         assert ctrl.phase is Phase.GLOBAL_SEARCH
         ctrl._do_global_search(215.1, state(60.0, 40.0), None, PerceptionDebug())
         chosen = [e["cell"] for e in ctrl._events if e.get("event") == "vantage_point"]
@@ -244,8 +240,6 @@ def test_after_a_detector_rejection_the_objects_cell_is_the_next_vantage_point()
 
 
 def test_a_hop_that_cannot_get_there_ends_in_time(monkeypatch):
-    from saliency_landing.mission.controller import Phase
-
     ctrl = controller(confirm_hop_m=10.0)
     _see(ctrl, monkeypatch, [(55.0 + k, 40.0) for k in range(5)])
     ctrl.book.tracks[0].last_s = 100.5
@@ -283,8 +277,6 @@ def test_the_return_looks_for_objects_within_return_look_m_of_the_last_known_pos
 
 
 def test_the_camera_learns_the_glint_at_the_task_site_only_with_glint_learn_task():
-    from saliency_landing.mission.controller import Phase
-
     def task_camera(ctrl, frames):
         ctrl.phase, ctrl.phase_start_s = Phase.TASK, 0.0
         ctrl.glint.frames = frames
@@ -300,8 +292,6 @@ def test_the_camera_learns_the_glint_at_the_task_site_only_with_glint_learn_task
 def _at_the_datum(ctrl, monkeypatch, frames=40):
     """Fly the return's arrival at the last known position (home), then its local search
     for up to ``frames`` ticks, the UAV at its hold point; returns the commanded positions."""
-    from saliency_landing.mission.controller import Phase
-
     monkeypatch.setattr(ctrl, "_look_for_objects", lambda *a, **k: None)
     frame = np.zeros((480, 640, 3), np.uint8)
     ctrl._do_return(100.0, state(0.0, 0.0), None, PerceptionDebug())
@@ -323,8 +313,6 @@ def _datum_looks(ctrl):
 def test_at_the_last_known_position_the_sun_side_hidden_by_the_glint_is_looked_at_once(
     monkeypatch,
 ):
-    from saliency_landing.mission.controller import Phase
-
     ctrl = controller()  # 18 deg, sun 50 deg up: the glint starts 4 deg sunward of the nadir
     holds = _at_the_datum(ctrl, monkeypatch)
     (look,) = _datum_looks(ctrl)
@@ -343,8 +331,6 @@ def test_at_the_last_known_position_the_sun_side_hidden_by_the_glint_is_looked_a
 def test_no_datum_look_when_off_in_the_glint_where_little_is_hidden_or_at_other_sites(
     monkeypatch,
 ):
-    from saliency_landing.mission.controller import Phase
-
     cases = {
         "off": controller(datum_glint_look=False),
         "nadir in the glint": controller(26.0),  # hovers beside the point instead

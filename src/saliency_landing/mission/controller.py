@@ -1026,7 +1026,7 @@ class MissionController:
         ``half`` = c/2 (|s_x| + |s_y|) along the sun's axis s; from ``half - clear`` further
         sunward all of it lies on the clear side. Not where little is hidden (< 3 m) or
         the glint covers the nadir (sweeps and sunward hovers see the cell then)."""
-        if self._datum_site is None or self._datum_site != self.sites_visited:
+        if self._datum_site != self.sites_visited:  # None after the look, or elsewhere
             return False
         self._datum_site = None
         mp = self.params.mission
