@@ -8,7 +8,7 @@ for each, the median per-mission wall and CPU time (over all missions, >= 50 by 
 CPU well below wall means the machine was busy with other work), the
 median campaign throughput over the repeats (pool start-up included) and missions per hour
 per core, then the 2-worker/1-worker throughput ratio (the issue asks for >= 1.7 on
-2 cores). It flies the real mission (``saliency_landing.sim.runner.run_mission_summary``)
+2 cores). It flies the real mission (``saliency_landing.runner.run_mission_summary``)
 when it exists; otherwise, or with ``--synthetic``, a CPU-bound stand-in of about 0.3 s,
 and says so loudly: those figures are not the real mission's. A real mission takes about a
 minute, so the default run (50 missions on each executor) takes over an hour; pass
@@ -78,7 +78,7 @@ def _setup(args):
     real_mission = None
     if not args.synthetic:
         try:
-            from saliency_landing.sim.runner import run_mission_summary  # noqa: F401
+            from saliency_landing.runner import run_mission_summary  # noqa: F401
 
             real_mission = cp.DEFAULT_MISSION
         except ImportError as exc:

@@ -20,7 +20,7 @@ import time
 import cv2
 import numpy as np
 
-from saliency_landing.mission.messages import AutopilotCommand, CommandKind
+from saliency_landing.interfaces.ports import AutopilotCommand, CommandKind
 from saliency_landing.sim.dynamics import MultirotorModel, WindModel
 
 BUDGET_US = 50.0
@@ -56,8 +56,8 @@ def bench_model(dt: float, runs: int, batch: int) -> float:
 
 
 def bench_simulation(runs: int, batch: int) -> float:
-    from saliency_landing.sim.runner import Simulation
     from saliency_landing.sim.scenario import load_scenario
+    from saliency_landing.sim.simulation import Simulation
 
     sim = Simulation(load_scenario("quick"))
     sim.reset(0)

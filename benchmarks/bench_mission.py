@@ -15,7 +15,7 @@ import statistics
 
 import cv2
 
-from saliency_landing.sim.runner import run_mission_summary
+from saliency_landing.runner import run_mission_summary
 from saliency_landing.sim.scenario import load_scenario
 
 

@@ -124,7 +124,7 @@ def main() -> None:
 
 def landing_frames(seeds) -> None:
     """Time every upward frame that the ``paper-moving-asv`` missions ``seeds`` render."""
-    from saliency_landing.sim.runner import run_mission
+    from saliency_landing.runner import run_mission
 
     times: list[float] = []
     render = UpCameraRenderer.render

@@ -5,7 +5,7 @@ import json
 import pytest
 
 from saliency_landing.cli import main
-from saliency_landing.sim.runner import run_mission_summary
+from saliency_landing.runner import run_mission_summary
 from saliency_landing.sim.scenario import builtin_scenarios, load_scenario
 
 VOLATILE = {"wall_time_s", "phase_wall_s"}

@@ -59,6 +59,13 @@ def zenith_rotation(heading_rad: float) -> np.ndarray:
     return np.array([[-s, c, 0.0], [-c, -s, 0.0], [0.0, 0.0, 1.0]])
 
 
+#: Deck frame (x bow, y port, z up) -> upward camera frame (x port, y stern, z zenith): the
+#: deck camera's mounting. On a level deck, ``CAM_FROM_DECK @ Rz(heading).T`` is
+#: :func:`zenith_rotation` of the heading.
+CAM_FROM_DECK = np.array([[0.0, 1.0, 0.0], [-1.0, 0.0, 0.0], [0.0, 0.0, 1.0]])
+CAM_FROM_DECK.setflags(write=False)
+
+
 @dataclass(frozen=True, eq=False)
 class PinholeCamera:
     """A pinhole camera with OpenCV's radial-tangential distortion ``dist`` (zeros by default)."""

@@ -40,7 +40,7 @@ def _cmd_scenarios(args: argparse.Namespace) -> int:
 
 def _cmd_simulate(args: argparse.Namespace) -> int:
     from .config import load_params
-    from .sim.runner import run_mission
+    from .runner import run_mission
     from .sim.scenario import load_scenario
 
     scenario = load_scenario(args.scenario)
@@ -94,7 +94,7 @@ def _write_and_print(result, out_dir: Path, args: argparse.Namespace) -> None:
 
 def _cmd_replay(args: argparse.Namespace) -> int:
     from .campaign import DEFAULT_MISSION, replay_task
-    from .sim.runner import run_mission
+    from .runner import run_mission
     from .sim.scenario import load_scenario
 
     scenario = load_scenario(args.scenario) if args.scenario else None

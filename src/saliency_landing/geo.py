@@ -144,6 +144,15 @@ class LocalFrame:
         return self.utm_to_enu(*self.latlon_to_utm(lat_deg, lon_deg))
 
 
+def sun_direction_enu(elevation_deg: float, azimuth_deg: float) -> np.ndarray:
+    """Unit ENU vector (3,) towards the sun from its elevation and compass azimuth, in degrees.
+
+    The azimuth is a compass bearing, clockwise from north: 90 deg is east.
+    """
+    el, az = math.radians(elevation_deg), math.radians(azimuth_deg)
+    return np.array([math.cos(el) * math.sin(az), math.cos(el) * math.cos(az), math.sin(el)])
+
+
 def cell_size_from_camera(camera: PinholeCamera, altitude_m: float) -> float:
     """Cell side (metres) from the nadir camera's footprint at the search altitude.
 

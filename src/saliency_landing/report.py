@@ -2,7 +2,7 @@
 
 Single missions: :func:`write_mission_outputs` writes ``summary.json``, ``events.jsonl``
 and ``figures/`` (trajectory map, the global search's maps as the paper's Fig. 8, and
-perception snapshots as its Figs. 2, 3, 9-11) for a :class:`~.sim.runner.MissionResult`.
+perception snapshots as its Figs. 2, 3, 9-11) for a :class:`~.runner.MissionResult`.
 
 The figure functions take missions.jsonl lines (dicts; see :mod:`.campaign`), write one PNG
 and return its path. The statistics they plot are plain functions (:func:`empirical_cdf`,
@@ -22,7 +22,7 @@ from typing import Any
 
 import numpy as np
 
-from .campaign import is_success
+from .metrics import is_success
 
 Line = Mapping[str, Any]
 

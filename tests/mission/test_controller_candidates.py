@@ -7,9 +7,9 @@ import pytest
 
 from saliency_landing.camera import downward_camera
 from saliency_landing.config import MissionParams, Params
+from saliency_landing.interfaces.ports import VehicleState
 from saliency_landing.mission.candidates import Candidate
 from saliency_landing.mission.controller import MissionController, MissionPlan, Phase
-from saliency_landing.mission.messages import VehicleState
 
 SEA = np.full((480, 640, 3), (90, 60, 20), np.uint8)  # an empty, flat sea (BGR)
 

@@ -8,13 +8,13 @@ import pytest
 
 from saliency_landing.camera import downward_camera
 from saliency_landing.config import Params
+from saliency_landing.interfaces.ports import VehicleState
 from saliency_landing.mission.controller import (
     MissionController,
     MissionPlan,
     PerceptionDebug,
     Phase,
 )
-from saliency_landing.mission.messages import VehicleState
 
 
 def controller(radius_deg: float, *, sun=(50.0, 135.0), **mission):

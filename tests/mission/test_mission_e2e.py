@@ -2,7 +2,7 @@
 
 import pytest
 
-from saliency_landing.sim.runner import run_mission
+from saliency_landing.runner import run_mission
 from saliency_landing.sim.scenario import scenario_from_dict
 
 LOST = {

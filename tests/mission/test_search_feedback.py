@@ -10,13 +10,13 @@ import pytest
 
 from saliency_landing.camera import downward_camera
 from saliency_landing.config import Params
+from saliency_landing.interfaces.ports import VehicleState
 from saliency_landing.mission.controller import (
     MissionController,
     MissionPlan,
     PerceptionDebug,
     Phase,
 )
-from saliency_landing.mission.messages import VehicleState
 from saliency_landing.perception.objects import SalientObject
 
 

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from saliency_landing.camera import zenith_rotation
-from saliency_landing.mission.messages import AsvState
+from saliency_landing.interfaces.ports import AsvState
 from saliency_landing.mission.station import camera_to_enu, world_from_deck
 
 

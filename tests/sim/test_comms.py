@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from saliency_landing.mission.messages import PositionReport
+from saliency_landing.interfaces.ports import PositionReport
 from saliency_landing.sim.comms import Link, LinkParams
 from saliency_landing.sim.faults import FaultInjector
 from saliency_landing.sim.scenario import Comms, Faults

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from saliency_landing.errors import ConfigError
-from saliency_landing.mission.messages import AutopilotCommand, CommandKind
+from saliency_landing.interfaces.ports import AutopilotCommand, CommandKind
 from saliency_landing.sim.dynamics import (
     GRAVITY_MPS2,
     ContactModel,

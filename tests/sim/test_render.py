@@ -6,11 +6,10 @@ import cv2
 import numpy as np
 import pytest
 
-from saliency_landing.camera import PinholeCamera, downward_camera, nadir_rotation
+from saliency_landing.camera import CAM_FROM_DECK, PinholeCamera, downward_camera, nadir_rotation
 from saliency_landing.perception.helipad import RING_OUTER, helipad_pattern
 from saliency_landing.sim import render as render_module
 from saliency_landing.sim.render import (
-    CAM_FROM_DECK,
     DownCameraRenderer,
     UpCameraRenderer,
     main,

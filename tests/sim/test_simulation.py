@@ -9,14 +9,14 @@ import cv2
 import numpy as np
 import pytest
 
-from saliency_landing.mission.messages import (
+from saliency_landing.interfaces.ports import (
     AssistRequest,
     AutopilotCommand,
     CommandKind,
     PositionReport,
 )
-from saliency_landing.sim.runner import Simulation, StepOutput
 from saliency_landing.sim.scenario import Faults, builtin_scenarios, load_scenario
+from saliency_landing.sim.simulation import Simulation, StepOutput
 
 DT = 0.1
 

@@ -4,7 +4,7 @@ import math
 import numpy as np
 import pytest
 
-from saliency_landing.camera import zenith_rotation
+from saliency_landing.camera import CAM_FROM_DECK, zenith_rotation
 from saliency_landing.sim.scenario import load_scenario
 from saliency_landing.sim.world import (
     SEA_STATES,
@@ -12,9 +12,6 @@ from saliency_landing.sim.world import (
     rotation_rpy,
     sea_state_params,
 )
-
-# Deck frame (x bow, y port, z up) -> upward camera frame (x port, y stern, z zenith).
-CAM_FROM_DECK = np.array([[0.0, 1, 0], [-1, 0, 0], [0, 0, 1]])
 
 
 def test_target_follows_its_route_at_speed_then_holds():

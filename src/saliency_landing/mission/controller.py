@@ -29,6 +29,16 @@ import numpy as np
 from ..camera import PinholeCamera
 from ..config import Params
 from ..geo import LocalFrame, grid_from_params
+from ..interfaces.ports import (
+    AssistRequest,
+    AutopilotCommand,
+    CommandKind,
+    Message,
+    MissionPlan,
+    PositionReport,
+    RelativePoseReport,
+    VehicleState,
+)
 from ..perception.appearance import AppearanceMemory
 from ..perception.helipad import RING_OUTER, HelipadDetection, HelipadDetector, InspectionDecision
 from ..perception.objects import SalientObject, find_objects
@@ -37,15 +47,6 @@ from ..perception.tracking import SaliencyTracker, TrackResult
 from ..search.patterns import make_search
 from .candidates import Candidate, CandidateBook
 from .glint import GlintZone
-from .messages import (
-    AssistRequest,
-    AutopilotCommand,
-    CommandKind,
-    Message,
-    PositionReport,
-    RelativePoseReport,
-    VehicleState,
-)
 
 
 class Phase(enum.Enum):
@@ -89,48 +90,6 @@ class Transition:
             "reason": self.reason,
             **self.data,
         }
-
-
-@dataclass(frozen=True)
-class MissionPlan:
-    """What the mission planner tells the UAV before takeoff (never the helipad's future)."""
-
-    home_lat_deg: float
-    home_lon_deg: float
-    remote_site_enu_m: tuple[float, float]
-    task_s: float
-    budget_s: float
-    cruise_speed_mps: float = 5.0
-    #: the sun's position during the mission (the planner's ephemeris for the mission's place
-    #: and time), to tell objects in its glint; None when unknown
-    sun_elevation_deg: float | None = None
-    sun_azimuth_deg: float | None = None  #: compass bearing, clockwise from north
-
-    def __post_init__(self):
-        for name in ("task_s", "budget_s", "cruise_speed_mps"):
-            v = getattr(self, name)
-            if not (math.isfinite(v) and v >= 0):
-                raise ValueError(f"{name} must be a finite number >= 0, got {v!r}")
-        if self.cruise_speed_mps <= 0:
-            raise ValueError(f"cruise_speed_mps must be > 0, got {self.cruise_speed_mps!r}")
-        if (self.sun_elevation_deg is None) != (self.sun_azimuth_deg is None):
-            raise ValueError(
-                "sun_elevation_deg and sun_azimuth_deg are given together or not at all"
-            )
-        if self.sun_elevation_deg is not None:
-            el, az = self.sun_elevation_deg, self.sun_azimuth_deg
-            if not (math.isfinite(el) and 0 < el <= 90):
-                raise ValueError(f"sun_elevation_deg must be in (0, 90], got {el!r}")
-            if not math.isfinite(az):
-                raise ValueError(f"sun_azimuth_deg must be finite, got {az!r}")
-
-    @property
-    def sun_enu(self) -> np.ndarray | None:
-        """Unit vector towards the sun (ENU), or None."""
-        if self.sun_elevation_deg is None:
-            return None
-        el, az = math.radians(self.sun_elevation_deg), math.radians(self.sun_azimuth_deg)
-        return np.array([math.sin(az) * math.cos(el), math.cos(az) * math.cos(el), math.sin(el)])
 
 
 @dataclass

@@ -13,12 +13,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..camera import FisheyeCamera
+from ..camera import CAM_FROM_DECK, FisheyeCamera
+from ..interfaces.ports import AssistRequest, AsvState, Message, PositionReport, RelativePoseReport
 from ..perception.marker import MarkerPose, MarkerPoseEstimator
-from .messages import AssistRequest, AsvState, Message, PositionReport, RelativePoseReport
-
-#: Deck (x bow, y port, z up) -> upward camera (x port, y stern, z zenith); see camera.zenith_rotation.
-_CAM_FROM_DECK = np.array([[0.0, 1.0, 0.0], [-1.0, 0.0, 0.0], [0.0, 0.0, 1.0]])
 
 
 def world_from_deck(roll_rad: float, pitch_rad: float, heading_rad: float) -> np.ndarray:
@@ -34,7 +31,7 @@ def world_from_deck(roll_rad: float, pitch_rad: float, heading_rad: float) -> np
 
 def camera_to_enu(position_cam_m: np.ndarray, asv: AsvState) -> np.ndarray:
     """A vector seen by the deck camera (OpenCV camera frame), rotated into ENU with the deck attitude."""
-    r = world_from_deck(asv.roll_rad, asv.pitch_rad, asv.heading_rad) @ _CAM_FROM_DECK.T
+    r = world_from_deck(asv.roll_rad, asv.pitch_rad, asv.heading_rad) @ CAM_FROM_DECK.T
     return r @ np.asarray(position_cam_m, dtype=np.float64)
 
 

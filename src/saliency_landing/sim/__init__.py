@@ -11,7 +11,7 @@ Start here::
 Modules: :mod:`.scenario` (TOML scenarios), :mod:`.world` (ASV route, deck motion,
 surfaces), :mod:`.render` (down and up cameras), :mod:`.dynamics` (the multirotor at
 the autopilot level, wind, touchdown), :mod:`.sensors` (GPS, baro, range finder,
-compass), :mod:`.comms` (the link), :mod:`.faults` and :mod:`.runner`
+compass), :mod:`.comms` (the link), :mod:`.faults` and :mod:`.simulation`
 (:class:`Simulation`). The renderers are imported on first use.
 """
 
@@ -20,7 +20,9 @@ from __future__ import annotations
 from .comms import Link, LinkParams
 from .dynamics import ContactModel, MultirotorModel, MultirotorParams, Touchdown, WindModel
 from .faults import FaultInjector, FrameFault
-from .runner import (
+from .scenario import Scenario, builtin_scenarios, draw_variation, load_scenario, scenario_from_dict
+from .sensors import AsvSensors, SensorParams, UavSensors
+from .simulation import (
     STREAMS,
     AsvObservation,
     GroundTruth,
@@ -28,8 +30,6 @@ from .runner import (
     StepOutput,
     UavObservation,
 )
-from .scenario import Scenario, builtin_scenarios, draw_variation, load_scenario, scenario_from_dict
-from .sensors import AsvSensors, SensorParams, UavSensors
 from .world import Pose2D, SurfaceHit, World
 
 __all__ = [

@@ -41,7 +41,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..config import check, check_nonnegative, check_positive
-from ..mission.messages import AutopilotCommand, CommandKind
+from ..interfaces.ports import AutopilotCommand, CommandKind
 from .world import rotation_rpy
 
 GRAVITY_MPS2 = 9.80665

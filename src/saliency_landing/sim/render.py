@@ -55,13 +55,17 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-from ..camera import FisheyeCamera, PinholeCamera, downward_camera, nadir_rotation, upward_camera
+from ..camera import (
+    CAM_FROM_DECK,
+    FisheyeCamera,
+    PinholeCamera,
+    downward_camera,
+    nadir_rotation,
+    upward_camera,
+)
 from ..perception.helipad import RING_OUTER, helipad_pattern
 from .scenario import Scenario, load_scenario
 from .world import SeaState, World, hull_outline, rotation_rpy
-
-#: Deck frame (x bow, y port, z up) -> upward camera frame (x port, y stern, z zenith).
-CAM_FROM_DECK = np.array([[0.0, 1.0, 0.0], [-1.0, 0.0, 0.0], [0.0, 0.0, 1.0]])
 
 _DETAIL_TEXEL_M = 0.01  # fine layer: 2048 texels = 20.48 m period
 _DETAIL_TILE = 2048

@@ -1,7 +1,7 @@
 """Navigation sensors: what the autopilots report, built from the truth plus their errors.
 
-The controller and the station only ever see :class:`~..mission.messages.VehicleState`
-and :class:`~..mission.messages.AsvState` built here, never the truth.
+The controller and the station only ever see :class:`~..interfaces.ports.VehicleState`
+and :class:`~..interfaces.ports.AsvState` built here, never the truth.
 
 * **GPS / navigation estimate** (per horizontal axis): white noise plus a first-order
   Gauss-Markov bias ``b <- b phi + sigma sqrt(1 - phi^2) n``, ``phi = exp(-dt / tau)``
@@ -24,7 +24,7 @@ import numpy as np
 
 from ..config import check_nonnegative, check_positive
 from ..geo import LocalFrame
-from ..mission.messages import AsvState, VehicleState
+from ..interfaces.ports import AsvState, VehicleState
 from .dynamics import wrap_angle
 
 

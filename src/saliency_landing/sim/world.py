@@ -26,7 +26,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..geo import LocalFrame
+from ..geo import LocalFrame, sun_direction_enu
 from .scenario import Decoy, Scenario, hull_outline, hull_shape
 
 __all__ = [
@@ -196,10 +196,9 @@ class World:
         self.is_sea = surface.kind == "sea"
         self.sea = sea_state_params(surface.sea_state) if self.is_sea else None
         self.hull_shape = hull_shape(surface.kind)
-        el, az = math.radians(surface.sun_elevation_deg), math.radians(surface.sun_azimuth_deg)
         #: Unit ENU vector towards the sun (azimuth is a compass bearing).
-        self.sun_direction_enu = np.array(
-            [math.cos(el) * math.sin(az), math.cos(el) * math.cos(az), math.sin(el)]
+        self.sun_direction_enu = sun_direction_enu(
+            surface.sun_elevation_deg, surface.sun_azimuth_deg
         )
         wind = np.asarray(scenario.wind.mean_mps, dtype=np.float64)
         #: Direction the waves travel (downwind), ENU rad; east in calm air.

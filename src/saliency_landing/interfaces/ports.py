@@ -1,10 +1,16 @@
-"""What crosses the ports between the world (simulator or real robots) and the pure logic.
+"""The ports: the typed contract between the pure core and a world (simulator or real robots).
 
 * :class:`VehicleState` is what an autopilot reports (estimates, never ground truth).
 * :class:`AutopilotCommand` is what the controller asks of the autopilot.
 * :class:`AsvState` is what the ASV's own navigation reports to its station.
+* :class:`Frame` is one camera image with its timestamp and the camera that took it.
 * :class:`PositionReport` and :class:`RelativePoseReport` travel over the lossy
   UAV-ASV link; :class:`AssistRequest` asks the station to start its camera.
+* :class:`MissionPlan` is what the planner tells the UAV before takeoff.
+* :class:`Outcome` and :class:`Surface` say how a mission ended and where it touched down.
+
+The in-process simulator (:mod:`saliency_landing.sim`) is one implementation of these
+ports; the mission logic (:mod:`saliency_landing.mission`) depends on them alone.
 
 All positions are local ENU metres (origin = helipad at takeoff) unless the name says
 latitude/longitude; times are seconds of mission time.
@@ -13,9 +19,13 @@ latitude/longitude; times are seconds of mission time.
 from __future__ import annotations
 
 import enum
+import math
 from dataclasses import dataclass
 
 import numpy as np
+
+from ..camera import FisheyeCamera, PinholeCamera
+from ..geo import sun_direction_enu
 
 
 @dataclass(frozen=True, eq=False)
@@ -106,3 +116,72 @@ class AssistRequest:
 
 
 Message = PositionReport | RelativePoseReport | AssistRequest
+
+
+@dataclass(frozen=True, eq=False)
+class Frame:
+    """One camera image, stamped with the vehicle's clock, and the camera model that took it."""
+
+    time_s: float
+    image: np.ndarray  #: HxWx3 uint8 BGR
+    camera: PinholeCamera | FisheyeCamera
+
+
+@dataclass(frozen=True)
+class MissionPlan:
+    """What the mission planner tells the UAV before takeoff (never the helipad's future)."""
+
+    home_lat_deg: float
+    home_lon_deg: float
+    remote_site_enu_m: tuple[float, float]
+    task_s: float
+    budget_s: float
+    cruise_speed_mps: float = 5.0
+    #: the sun's position during the mission (the planner's ephemeris for the mission's place
+    #: and time), to tell objects in its glint; None when unknown
+    sun_elevation_deg: float | None = None
+    sun_azimuth_deg: float | None = None  #: compass bearing, clockwise from north
+
+    def __post_init__(self):
+        for name in ("task_s", "budget_s", "cruise_speed_mps"):
+            v = getattr(self, name)
+            if not (math.isfinite(v) and v >= 0):
+                raise ValueError(f"{name} must be a finite number >= 0, got {v!r}")
+        if self.cruise_speed_mps <= 0:
+            raise ValueError(f"cruise_speed_mps must be > 0, got {self.cruise_speed_mps!r}")
+        if (self.sun_elevation_deg is None) != (self.sun_azimuth_deg is None):
+            raise ValueError(
+                "sun_elevation_deg and sun_azimuth_deg are given together or not at all"
+            )
+        if self.sun_elevation_deg is not None:
+            el, az = self.sun_elevation_deg, self.sun_azimuth_deg
+            if not (math.isfinite(el) and 0 < el <= 90):
+                raise ValueError(f"sun_elevation_deg must be in (0, 90], got {el!r}")
+            if not math.isfinite(az):
+                raise ValueError(f"sun_azimuth_deg must be finite, got {az!r}")
+
+    @property
+    def sun_enu(self) -> np.ndarray | None:
+        """Unit vector towards the sun (ENU), or None."""
+        if self.sun_elevation_deg is None:
+            return None
+        return sun_direction_enu(self.sun_elevation_deg, self.sun_azimuth_deg)
+
+
+class Outcome(enum.Enum):
+    """How a mission ended (the ``outcome`` of a summary)."""
+
+    LANDED = "landed"  #: touched down softly on a deck
+    ABORTED = "aborted"  #: the controller gave up (time or battery budget, search exhausted)
+    TIMEOUT = "timeout"  #: the scenario's time ran out in the air
+    CRASHED = "crashed"  #: touched down too hard, on the water or on the ground
+    ERROR = "error"  #: the mission raised (campaigns record it and go on)
+
+
+class Surface(enum.Enum):
+    """What the UAV touched down on (the ``landed_on`` of a summary)."""
+
+    TARGET = "target"  #: the helipad's ASV
+    DECOY = "decoy"  #: another vessel
+    WATER = "water"
+    GROUND = "ground"
