@@ -213,6 +213,9 @@ def test_cell_size_from_the_camera_footprint():
         cell = cell_size_from_camera(camera, altitude)
         assert cell % 5 == 0 and abs(cell - side) <= 2.5
     assert grid_from_params(SearchParams()) == GridSpec(30, 30, 25.0)
+    # GridSpec() is the paper's grid: SearchParams' 30 x 30 cells of 900 m^2.
+    assert GridSpec() == GridSpec(SearchParams().grid_n, SearchParams().grid_m, 30.0)
+    assert GridSpec().cell_m ** 2 == 900.0 and GridSpec().shape == (30, 30)
     assert grid_from_params(SearchParams(grid_n=8, grid_m=6, cell_m=12.5)) == GridSpec(8, 6, 12.5)
     assert grid_from_params(SearchParams(), altitude_m=60.0).cell_m == cell_size_from_camera(
         camera, 60.0

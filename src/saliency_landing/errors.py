@@ -20,7 +20,7 @@ class MissingExtraError(SaliencyLandingError, ImportError):
 
 
 def require(module: str, extra: str):
-    """Import ``module`` lazily, or raise ``MissingExtraError`` naming ``pip install saliency-landing[extra]``."""
+    """Import ``module`` lazily, or raise ``MissingExtraError`` naming the extra to install."""
     import importlib
 
     try:

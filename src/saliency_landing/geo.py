@@ -13,27 +13,23 @@ on a round trip (1.7 mm at Bergen, 26 mm at 56 N 3.5 E). Within a regular zone a
 round trip ENU -> lat/lon -> ENU over the grid stays well under 1 mm.
 
 The grid (paper Sec. IV) is ``n x m`` square cells of side ``cell_m``, centred on home
-(METHOD_NOTES: the helipad may drift in any direction). Home is the centre of cell
-``(n // 2, m // 2)``, so the last known position is a cell centre; for an even ``n`` the
-grid therefore reaches half a cell further west than east (-465 m .. +435 m for 30 cells
-of 30 m). Cell ``(i, j)`` is 0-based with
-``i`` counting east and ``j`` counting north; maps over the grid are arrays of shape
-``(n, m)`` indexed ``[i, j]``.
+(the paper puts its origin there; the helipad may drift in any direction). Home is the
+centre of cell ``(n // 2, m // 2)``, so the last known position is a cell centre; for an
+even ``n`` the grid therefore reaches half a cell further west than east (-465 m .. +435 m
+for 30 cells of 30 m). Cell ``(i, j)`` is 0-based with ``i`` counting east and ``j``
+counting north; maps over the grid are arrays of shape ``(n, m)`` indexed ``[i, j]``.
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
 
 import numpy as np
 import utm
 
 from .camera import PinholeCamera, downward_camera
-
-if TYPE_CHECKING:
-    from .config import SearchParams
+from .config import PAPER_CELL_M, SearchParams, declaration
 
 
 def _finite(name: str, value) -> np.ndarray:
@@ -51,7 +47,7 @@ def _is_number(value) -> bool:
 
 
 def regular_utm_zone(lon_deg: float) -> int:
-    """The regular 6-degree UTM zone number (1..60) of a longitude in degrees, no exception zones."""
+    """The regular 6-degree UTM zone (1..60) of a longitude in degrees, no exception zones."""
     lon = (float(lon_deg) + 180.0) % 360.0
     return int(lon // 6.0) % 60 + 1
 
@@ -169,11 +165,15 @@ def cell_size_from_camera(camera: PinholeCamera, altitude_m: float) -> float:
 
 @dataclass(frozen=True)
 class GridSpec:
-    """An ``n x m`` grid of square cells of side ``cell_m``, centred on the ENU origin."""
+    """An ``n x m`` grid of square cells of side ``cell_m`` metres, centred on the ENU origin.
 
-    n: int = 30
-    m: int = 30
-    cell_m: float = 30.0
+    The defaults are the paper's grid (Sec. VII): ``SearchParams``' ``grid_n`` x ``grid_m``
+    cells of :data:`~saliency_landing.config.PAPER_CELL_M` (900 m^2).
+    """
+
+    n: int = declaration(SearchParams, "grid_n").default
+    m: int = declaration(SearchParams, "grid_m").default
+    cell_m: float = PAPER_CELL_M
 
     def __post_init__(self):
         for name in ("n", "m"):
@@ -216,7 +216,7 @@ class GridSpec:
         return bool(inside) if inside.ndim == 0 else inside
 
     def enu_to_cell(self, x_m: float, y_m: float) -> tuple[int, int] | None:
-        """The cell ``(i, j)`` holding an ENU point, or ``None`` when the point is outside the grid."""
+        """The cell ``(i, j)`` holding an ENU point (m), or ``None`` outside the grid."""
         if not self.contains(x_m, y_m):
             return None
         fi, fj = self.enu_to_cell_float(x_m, y_m)

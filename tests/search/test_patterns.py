@@ -210,9 +210,10 @@ def test_make_search_by_name():
     for name, cls in kinds.items():
         s = make_search(name, GRID, params, rng=np.random.default_rng(0))
         assert type(s) is cls and s.name == name
-    # The parameter file's choices are exactly the strategies make_search knows.
+    # The parameter file's choices are exactly the strategies make_search builds.
     hint = typing.get_type_hints(SearchParams)["strategy"]
-    assert typing.get_args(hint) == STRATEGIES and SearchParams().strategy == "utility"
+    assert typing.get_args(hint) == STRATEGIES == tuple(kinds)
+    assert SearchParams().strategy == "utility"
     with pytest.raises(ValueError) as info:
         make_search("spiral", GRID, params, rng=np.random.default_rng(0))
     assert str(info.value) == (

@@ -2,8 +2,9 @@
 
 The helipad is a black square of side L with a white ring (outer radius 0.45 L, width
 0.05 L) around a white H (bars 0.10 L wide and 0.50 L tall centred at x = +-0.17 L,
-crossbar 0.10 L tall). :func:`helipad_pattern` is the single definition of that
-geometry: the simulator draws it and the detector's reference moments come from it.
+crossbar 0.10 L tall). The constants below are the single definition of that geometry:
+:func:`helipad_pattern` draws it (for the simulator and the detector's reference moments)
+and the ring's outer radius r of gamma = f r / a is ``RING_OUTER * HelipadParams.size_m``.
 """
 
 from __future__ import annotations
@@ -19,12 +20,12 @@ from ..config import HelipadParams
 from .saliency import check_bgr_image
 
 #: Geometry in units of the helipad's side L (centre at 0, x right, y down).
-RING_OUTER = 0.45
-RING_WIDTH = 0.05
-BAR_WIDTH = 0.10
-BAR_HEIGHT = 0.50
-BAR_OFFSET = 0.17
-CROSS_HEIGHT = 0.10
+RING_OUTER = 0.45  #: outer radius of the white ring
+RING_WIDTH = 0.05  #: radial width of the ring
+BAR_WIDTH = 0.10  #: width of each of the H's two vertical bars
+BAR_HEIGHT = 0.50  #: height of the bars
+BAR_OFFSET = 0.17  #: x of the bars' centre lines, +-
+CROSS_HEIGHT = 0.10  #: height of the crossbar, which spans the bars' centre lines
 
 
 def helipad_pattern(size_px: int, *, supersample: int = 4) -> np.ndarray:
@@ -71,7 +72,7 @@ def helipad_pattern(size_px: int, *, supersample: int = 4) -> np.ndarray:
 
 
 def hu_log_moments(binary: np.ndarray, floor: float = 1e-4) -> np.ndarray:
-    """``m_i = -log10(max(|h_i|, floor))`` of the 7 Hu moments of a binary image (METHOD_NOTES).
+    """``m_i = -log10(max(|h_i|, floor))`` of the 7 Hu moments of a binary image (eq. 12).
 
     ``binary``: 2-D array, non-zero = foreground. Returns float64 ``(7,)``; an empty image
     gives the floor's value everywhere.
@@ -92,7 +93,7 @@ def _otsu(values: np.ndarray) -> float:
 
 @dataclass(frozen=True)
 class HelipadDetection:
-    """An accepted circle: the helipad's centre and ring radius (full-image px) and d_q of eq. (13)."""
+    """An accepted circle q(t) of eq. (13): centre and ring radius (full-image px) and d_q."""
 
     center_px: tuple[float, float]
     radius_px: float  #: outer radius of the white ring
@@ -126,8 +127,7 @@ class HelipadDetector:
        bright ring must surround it (``min_ring_contrast``, so buoys fail), its centroid
        must be near the circle's centre (``max_center_shift``) and its area fraction
        near the template's (``fill_tolerance``).
-    5. Eq. (13): the candidate with the smallest d_c < xi wins, with the effective
-       ``xi = min(params.xi, params.max_dissimilarity)`` (see :class:`HelipadParams`).
+    5. Eq. (13): the candidate with the smallest d_c < ``params.xi`` wins.
     """
 
     def __init__(self, camera: PinholeCamera, params: HelipadParams | None = None):
@@ -158,15 +158,16 @@ class HelipadDetector:
 
     @property
     def threshold(self) -> float:
-        """The effective xi of eq. (13): ``min(xi, max_dissimilarity)``."""
-        return min(self.params.xi, self.params.max_dissimilarity)
+        """Xi of eq. (13): a circle is accepted only with a dissimilarity below it."""
+        return self.params.xi
 
     def expected_radius_px(self, altitude_m: float) -> float:
-        """gamma = f r / a: the ring's expected outer radius in pixels at ``altitude_m``."""
-        return self.camera.focal_px * self.params.circle_radius_m / check_altitude(altitude_m)
+        """gamma = f r / a, r = ``RING_OUTER * size_m``: the ring's outer radius in px."""
+        radius_m = RING_OUTER * self.params.size_m
+        return self.camera.focal_px * radius_m / check_altitude(altitude_m)
 
     def circles(self, grey: np.ndarray, altitude_m: float) -> list[tuple[float, float, float]]:
-        """Hough circles ``(x, y, r)`` in full-image px with radii in ``gamma (1 +- delta)``, strongest first."""
+        """Hough circles ``(x, y, r)`` in full-image px, radii in gamma (1 +- delta), best first."""
         p = self.params
         gamma = self.expected_radius_px(altitude_m)
         level = max(0, round(math.log2(gamma / p.hough_target_radius_px)))
@@ -315,10 +316,9 @@ class InspectionVerdict:
 class InspectionDecision:
     """Accumulates D(t) (eq. 14) over phase 2 of a close-in inspection and decides with eq. (15).
 
-    As clarified in METHOD_NOTES: ``s = 1 - mean(D) / xi`` and the helipad is accepted when
-    ``(1 - alpha) s + alpha |D| / frames > 0.5`` (and ``|D| / frames >= min_hit_ratio``);
-    an empty D means "absent". ``xi`` is the detector's effective threshold
-    ``min(xi, max_dissimilarity)``.
+    Eq. (15) mixes a dissimilarity with a success ratio; it is read with the similarity
+    ``s = 1 - mean(D) / xi``: the helipad is accepted when ``(1 - alpha) s + alpha |D| /
+    frames > 0.5`` (and ``|D| / frames >= min_hit_ratio``); an empty D means "absent".
     """
 
     def __init__(self, params: HelipadParams | None = None):
@@ -327,7 +327,7 @@ class InspectionDecision:
         if not isinstance(params, HelipadParams):
             raise ValueError(f"params must be a HelipadParams, got {params!r}")
         self.params = params
-        self._xi = min(params.xi, params.max_dissimilarity)
+        self._xi = params.xi
         self.reset()
 
     def reset(self) -> None:
@@ -337,10 +337,12 @@ class InspectionDecision:
 
     @property
     def frames(self) -> int:
+        """Frames processed since :meth:`reset` (t - t_d of eq. 15, in frames)."""
         return self._frames
 
     @property
     def hits(self) -> int:
+        """|D|: frames with an accepted circle since :meth:`reset` (eq. 14)."""
         return len(self._dissimilarities)
 
     def add(self, detection: HelipadDetection | None) -> None:

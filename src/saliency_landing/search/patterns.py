@@ -22,10 +22,11 @@ starts over (a new lap).
 from __future__ import annotations
 
 import math
+import typing
 
 import numpy as np
 
-from ..config import SearchParams
+from ..config import SearchParams, StrategyName
 from ..geo import GridSpec, LocalFrame
 from .utility import (
     CellGeoreference,
@@ -37,15 +38,15 @@ from .utility import (
     resolve_params,
 )
 
-#: Strategy names accepted by :func:`make_search`.
-STRATEGIES = ("utility", "lawnmower", "expanding-square", "hover")
+#: Strategy names accepted by :func:`make_search`: those of ``SearchParams.strategy``.
+STRATEGIES: tuple[str, ...] = typing.get_args(StrategyName)
 
 #: Expanding-square leg directions (di, dj): north, east, south, west (right turns).
 _CLOCKWISE = ((0, 1), (1, 0), (0, -1), (-1, 0))
 
 
 def lawnmower_cells(grid: GridSpec, origin: tuple[int, int]) -> np.ndarray:
-    """The lawnmower's cells from ``origin``: ``(n * m, 2)`` int array of ``(i, j)``, each cell once.
+    """The lawnmower's cells from ``origin``: ``(n * m, 2)`` int array of ``(i, j)``, each once.
 
     Lanes are rows of constant j. Order: lane j0 from i0 east to the edge; lanes
     j0+1 .. m-1, the first westwards, alternating; lane j0 from i0-1 west to the edge;
@@ -172,12 +173,12 @@ class _PatternSearch:
         return self.grid.enu_to_cell(*enu_xy("enu_m", enu_m)) is not None
 
     def sighting(self, enu_m) -> bool:
-        """An unconfirmed sighting at ENU ``enu_m`` (m): a fixed pattern has no use for it (False)."""
+        """An unconfirmed sighting at ENU ``enu_m`` (m): a fixed pattern ignores it (False)."""
         enu_xy("enu_m", enu_m)
         return False
 
     def rule_out(self, enu_m) -> bool:
-        """An object at ENU ``enu_m`` (m) is not the helipad: a fixed pattern has no use for it (False)."""
+        """An object at ENU ``enu_m`` (m) is not the helipad: a fixed pattern ignores it (False)."""
         enu_xy("enu_m", enu_m)
         return False
 
@@ -203,7 +204,7 @@ class _PatternSearch:
 
     @property
     def pattern(self) -> np.ndarray:
-        """The current pattern, ``(K, 2)`` int array of cells ``(i, j)`` in flying order (a copy)."""
+        """The current pattern: ``(K, 2)`` int cells ``(i, j)`` in flying order (a copy)."""
         return self._pattern.copy()
 
     def _current(self) -> tuple[int, int]:
