@@ -1,6 +1,6 @@
 """Speed of the simulator's dynamics: one thread, medians over many runs.
 
-Goal (issue 4): a dynamics step <= 50 us median. Measured here:
+Budget: a dynamics step <= 50 us median. Measured here:
 
 * ``MultirotorModel.step`` for one 10 Hz control tick (dt = 0.1 s, five 20 ms substeps), in
   gusty wind, cruising to a far setpoint;

@@ -1,4 +1,4 @@
-"""Render speed of the simulated cameras, one thread (issue 4: down <= 2 ms, up <= 1 ms).
+"""Render speed of the simulated cameras, one thread (budget: down <= 2 ms, up <= 1 ms).
 
 Prints the median wall time per frame over ``--frames`` renders (>= 50) for the downward
 camera at 30, 15 and 4 m over the target (sea state 2; the sun 50 deg up puts its glint in

@@ -10,9 +10,9 @@ import pytest
 
 from saliency_landing.errors import ConfigError
 from saliency_landing.interfaces.ports import AutopilotCommand, CommandKind
+from saliency_landing.sim.contact import ContactModel
 from saliency_landing.sim.dynamics import (
     GRAVITY_MPS2,
-    ContactModel,
     MultirotorModel,
     MultirotorParams,
     WindModel,
@@ -67,7 +67,10 @@ def test_bad_dt_and_bad_command_are_named():
 
 
 def _critical_settling_time(k_p: float, band: float) -> float:
-    """Settling time of tau p'' + p' + k p = k p_sp with k tau = 1/4: (1 + w t) e^-wt = band, w = 2k."""
+    """Settling time of tau p'' + p' + k p = k p_sp with k tau = 1/4.
+
+    It solves (1 + w t) e^-wt = band, w = 2k.
+    """
     lo, hi = 1.0, 20.0  # bracket of x = w t
     for _ in range(100):
         mid = 0.5 * (lo + hi)
@@ -322,7 +325,10 @@ class BoxDeckWorld:
 
 
 def flight(world, commands, dt=0.1, params=None):
-    """Fly ``commands`` [(command, seconds)] from the helipad; return (model, contact, touchdowns)."""
+    """Fly ``commands`` [(command, seconds)] from the helipad.
+
+    Returns (model, contact, touchdowns).
+    """
     params = params or MultirotorParams()
     m = MultirotorModel(params)
     contact = ContactModel(world, params)

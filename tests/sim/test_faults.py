@@ -1,4 +1,4 @@
-"""Faults: GPS glitches, gust spikes, windows, and frame drops/corruption at the configured rates."""
+"""Faults: GPS glitches, gust spikes, windows, frame drops and corruption at their rates."""
 
 from __future__ import annotations
 

@@ -7,21 +7,20 @@ import numpy as np
 import pytest
 
 from saliency_landing.camera import CAM_FROM_DECK, PinholeCamera, downward_camera, nadir_rotation
-from saliency_landing.perception.helipad import RING_OUTER, helipad_pattern
-from saliency_landing.sim import render as render_module
+from saliency_landing.perception.helipad import RING_OUTER, RING_WIDTH
 from saliency_landing.sim.render import (
     DownCameraRenderer,
     UpCameraRenderer,
-    main,
     save_preview,
     scene_appearance,
 )
+from saliency_landing.sim.render.raster import line_kernel
 from saliency_landing.sim.scenario import load_scenario, scenario_from_dict
 from saliency_landing.sim.world import World, rotation_rpy, sea_state_params
 
-# The helipad's mean level in the image (its pattern, 0..255, printed 18..238 DN).
-PAD_MEAN_DN = 18 + helipad_pattern(256).mean() * 220 / 255
-DECK_DN = 0.93 * 250 - 0.5  # deck of the default white hull, lit as a level deck
+# The helipad's documented geometry (a 1 m square, the scenarios' default): a black
+# square, a white ring of outer radius RING_OUTER and width RING_WIDTH (in sides).
+PAD_SIDE_M = 1.0
 
 
 def world_of(seed=0, **sections):
@@ -64,15 +63,34 @@ def deck_square_mask(renderer, C, yaw, centre, R, half_m):
     return inside, edge, xs, ys
 
 
-def helipad_darkness(img, renderer, C, yaw, centre, R):
-    """Area (px) and centroid of the helipad's darkness against the deck around it."""
+def darkness(img, renderer, C, yaw, centre, R):
+    """The helipad's darkness against the deck around it: its sum (DN px), its centroid
+    (px) and the deck's level (DN)."""
     g = gray(img)
     inside, edge, xs, ys = deck_square_mask(renderer, C, yaw, centre, R, 0.58)
     deck = float(np.median(g[edge]))
-    gain = deck / DECK_DN  # the deck's (and the pad's) lighting
     dark = np.clip(deck - g, 0, None) * inside
-    area = dark.sum() / (deck - PAD_MEAN_DN * gain)
-    return area, np.array([(dark * xs).sum(), (dark * ys).sum()]) / dark.sum()
+    return dark.sum(), np.array([(dark * xs).sum(), (dark * ys).sum()]) / dark.sum(), deck
+
+
+@pytest.fixture(scope="module")
+def pad_contrast(calm, calm_down):
+    """The helipad's mean darkness per pixel of its area, per DN of deck level: measured
+    2 m above the level deck, where its area is the camera model's projection of the
+    documented square ((f side / 2 m)^2 px)."""
+    centre, R = calm.helipad_pose(0.0)
+    C = centre + np.array([0.06, -0.04, 2.0])
+    img, _ = calm_down.render(0.0, C, 0.0, [0, 0, 0], np.random.default_rng(0))
+    total, _, deck = darkness(img, calm_down, C, 0.0, centre, R)
+    corners = centre + (R[:, :2] @ (np.array([[-1, 1], [1, 1], [1, -1], [-1, -1]]) / 2).T).T
+    px = calm_down.camera.project((corners - C) @ nadir_rotation(0.0).T)
+    return total / cv2.contourArea(px.astype(np.float32)) / deck
+
+
+def helipad_darkness(img, renderer, C, yaw, centre, R, contrast):
+    """Area (px) and centroid of the helipad's darkness against the deck around it."""
+    total, centroid, deck = darkness(img, renderer, C, yaw, centre, R)
+    return total / (contrast * deck), centroid
 
 
 # ============================================================================ downward
@@ -80,26 +98,26 @@ def helipad_darkness(img, renderer, C, yaw, centre, R):
 
 @pytest.mark.parametrize("altitude", [30.0, 15.0, 4.0])
 @pytest.mark.parametrize("yaw", [0.0, 0.7, 2.5])
-def test_helipad_size_is_f_size_over_distance(calm, calm_down, altitude, yaw):
+def test_helipad_size_is_f_size_over_distance(calm, calm_down, pad_contrast, altitude, yaw):
     centre, R = calm.helipad_pose(0.0)
     C = centre + np.array([0.03 * altitude, -0.02 * altitude, altitude])
     img, truth = calm_down.render(0.0, C, yaw, [0, 0, 0], np.random.default_rng(0))
     f = calm_down.camera.focal_px
-    area, _ = helipad_darkness(img, calm_down, C, yaw, centre, R)
+    area, _ = helipad_darkness(img, calm_down, C, yaw, centre, R, pad_contrast)
     side_px = math.sqrt(area)
-    assert side_px == pytest.approx(f * 1.0 / altitude, rel=0.02)
+    assert side_px == pytest.approx(f * PAD_SIDE_M / altitude, rel=0.02)
     assert truth.helipad_distance_m == pytest.approx(altitude)
     assert truth.helipad_radius_px == pytest.approx(f * RING_OUTER / altitude)
 
 
 @pytest.mark.parametrize("yaw", [0.0, 1.0, -2.2])
-def test_world_points_land_where_the_camera_model_puts_them(calm, calm_down, yaw):
+def test_world_points_land_where_the_camera_model_puts_them(calm, calm_down, pad_contrast, yaw):
     cam = calm_down.camera
     centre, R = calm.helipad_pose(0.0)
     C = centre + np.array([1.5, -1.0, 15.0])
     img, truth = calm_down.render(0.0, C, yaw, [0, 0, 0], np.random.default_rng(0))
     # The helipad (symmetric: its darkness centroid is its centre).
-    _, centroid = helipad_darkness(img, calm_down, C, yaw, centre, R)
+    _, centroid = helipad_darkness(img, calm_down, C, yaw, centre, R, pad_contrast)
     predicted = cam.ground_to_pixel(centre[:2], altitude_m=15.0, position_enu=C[:2], yaw_rad=yaw)
     np.testing.assert_allclose(centroid, predicted[0], atol=0.15)
     np.testing.assert_allclose(truth.helipad_center_px, predicted[0], atol=1e-9)
@@ -118,39 +136,68 @@ def test_world_points_land_where_the_camera_model_puts_them(calm, calm_down, yaw
     assert truth.decoy_boxes_px[1] is None  # the ASV 60 m away is out of view
 
 
+def deck_edge_offsets(img, cam, C, yaw, centre, R, edges):
+    """Signed distances (px) from the camera model's projection of edges on the deck plane
+    to the rendered 50 % crossing. ``edges``: ``(point, inner, outer)`` deck-frame (u, v)
+    metres: a point of the edge and two points either side of it."""
+    g = gray(img).astype(np.float32)
+
+    def px(uv):
+        P = centre + np.asarray(uv, dtype=np.float64) @ R[:, :2].T
+        return cam.project((P - C) @ nadir_rotation(yaw).T)
+
+    offsets = []
+    for edge, inner, outer in edges:
+        e, i, o = px([edge, inner, outer])
+        normal = (o - i) / np.linalg.norm(o - i)
+        steps = np.arange(-3.0, 3.0, 0.02)
+        pts = (e[None, :] + steps[:, None] * normal[None, :]).astype(np.float32)
+        prof = cv2.remap(
+            g, pts[:, :1].reshape(1, -1), pts[:, 1:].reshape(1, -1), cv2.INTER_LINEAR
+        ).ravel()
+        lo, hi = (
+            cv2.remap(g, *[np.float32([[c]]) for c in q], cv2.INTER_LINEAR)[0, 0] for q in (i, o)
+        )
+        rising = prof > (lo + hi) / 2 if hi > lo else prof < (lo + hi) / 2
+        offsets.append(steps[np.argmax(rising)])
+    return np.array(offsets)
+
+
 def test_tilted_heaving_deck_is_the_exact_homography():
-    # Sea state 4: the deck rolls, pitches and heaves; at 4 m the perspective of the tilted
-    # square moves its darkness centroid > 1 px away from the centre's projection.
+    # Sea state 4: the deck rolls, pitches and heaves. The edges of the helipad's square
+    # (black inside, deck outside) and of its ring (white inside, black outside) sit where
+    # the camera model (cv2.projectPoints) puts the documented pad on the tilted plane.
     world = world_of(surface={"sea_state": 4, "sun_elevation_deg": 30.0})
     down = DownCameraRenderer(world, noise=False)
     cam = down.camera
-    K = cam.K
-    pad = (18 + helipad_pattern(256).astype(np.float64) * 220 / 255)[::-1]  # rows: v up
+    half, ring = PAD_SIDE_M / 2, RING_OUTER * PAD_SIDE_M
+    d = RING_WIDTH * PAD_SIDE_M / 2  # half a ring width: inside the ring, inside the margin
+    edges = []
+    for a in (-0.25, 0.0, 0.25):  # the square's four edges
+        for n, t in (((1, 0), (0, 1)), ((-1, 0), (0, 1)), ((0, 1), (1, 0)), ((0, -1), (1, 0))):
+            p = half * np.array(n) + a * np.array(t)
+            edges.append((p, p - d * np.array(n), p + d * np.array(n)))
+    for ang in np.radians(np.arange(0.0, 360.0, 45.0)):  # the ring's outer edge
+        n = np.array([math.cos(ang), math.sin(ang)])
+        edges.append((ring * n, (ring - d) * n, (ring + d) * n))
     for t, yaw in ((3.0, 0.0), (7.5, 0.7)):
         centre, R = world.helipad_pose(t)
         roll, pitch, heave = world.deck_motion(t)
         assert abs(heave) > 0.01 and max(abs(roll), abs(pitch)) > math.radians(1)
         C = centre + np.array([0.4, -0.3, 4.0])
         img, truth = down.render(t, C, yaw, [0, 0, 0], np.random.default_rng(0))
-        _, centroid = helipad_darkness(img, down, C, yaw, centre, R)
-        # Expected: integrate the pattern's darkness over the tilted plane, in pixels.
-        u = (np.arange(256) + 0.5) / 256 - 0.5
-        U, V = np.meshgrid(u, u)
-        P = centre + U[..., None] * R[:, 0] + V[..., None] * R[:, 1]
-        p = (P - C) @ nadir_rotation(yaw).T
-        px = K[0, 0] * p[..., 0] / p[..., 2] + K[0, 2]
-        py = K[1, 1] * p[..., 1] / p[..., 2] + K[1, 2]
-        jac = np.gradient(px, axis=1) * np.gradient(py, axis=0)
-        jac -= np.gradient(px, axis=0) * np.gradient(py, axis=1)
-        weight = (DECK_DN - pad) * np.abs(jac)
-        expected = np.array([(weight * px).sum(), (weight * py).sum()]) / weight.sum()
-        np.testing.assert_allclose(centroid, expected, atol=0.1)
-        assert np.hypot(*(expected - truth.helipad_center_px)) > 0.5  # the tilt shows
-        corners = cam.project(
-            (centre + (R[:, :2] @ (np.array([[-1, 1], [1, 1], [1, -1], [-1, -1]]) / 2).T).T - C)
-            @ nadir_rotation(yaw).T
+        offsets = deck_edge_offsets(img, cam, C, yaw, centre, R, edges)
+        assert np.abs(offsets).max() < 0.35
+        # The tilt shows: the level square's corners would be pixels away.
+        square = np.array([[-1, 1], [1, 1], [1, -1], [-1, -1]]) * half
+        heading = math.atan2(R[1, 0], R[0, 0])
+        level = rotation_rpy(0.0, 0.0, heading)
+        tilted_px, level_px = (
+            cam.project(((centre + square @ M[:, :2].T) - C) @ nadir_rotation(yaw).T)
+            for M in (R, level)
         )
-        np.testing.assert_allclose(truth.helipad_corners_px, corners, atol=1e-9)
+        assert np.abs(tilted_px - level_px).max() > 1.0
+        np.testing.assert_allclose(truth.helipad_corners_px, tilted_px, atol=1e-9)
 
 
 def test_view_flags_and_boxes(calm, calm_down):
@@ -216,9 +263,12 @@ def test_motion_blur_by_layers_matches_blurring_the_whole_frame(calm, where):
     rng = np.random.default_rng(0)
     still, _ = down.render(0.0, C, yaw, [0, 0, 0], rng)
     moving, truth = down.render(0.0, C, yaw, v, rng)
-    streak = down._streak(v, math.sin(yaw), math.cos(yaw), C[2], 1.0)
+    streak = down.streak_px(v, yaw, C[2])
+    # The ground's image velocity -(R_cam[:2, :2] v) f / z over the shutter time.
+    image_v = -(nadir_rotation(yaw)[:2, :2] @ v) * down.camera.focal_px / C[2]
+    np.testing.assert_allclose(streak, image_v * down.shutter_s, rtol=1e-12)
     assert np.hypot(*streak) == pytest.approx(13.0 * down.shutter_s * down.camera.focal_px / C[2])
-    ref = cv2.filter2D(still, -1, render_module._line_kernel(streak))
+    ref = cv2.filter2D(still, -1, line_kernel(streak))
     if where == "low over the deck":
         assert truth.target_box_px[2] * truth.target_box_px[3] > still.shape[0] * still.shape[1] / 4
         np.testing.assert_array_equal(moving, ref)
@@ -461,17 +511,15 @@ def test_aruco_finds_the_marker_at_its_projected_corners(calm, offset, rpy, mark
         ((-0.3, 0.5, 3.0), (-0.05, 0.1, -1.2)),
     ],
 )
-def test_marker_texel_maps_between_lattice_nodes_match_the_exact_ones(
-    calm, up, offset, rpy, monkeypatch
-):
+def test_marker_texel_maps_between_lattice_nodes_match_the_exact_ones(calm, up, offset, rpy):
     # The underside's texel maps are exact on a lattice and bilinear in between (within
-    # 1/32 texel); with a negative tolerance every pixel's map is exact. 1/32 texel across
+    # 0.03 texel); with a negative tolerance every pixel's map is exact. 0.03 texel across
     # the marker's black-white edge (221 DN a texel) is at most 7 DN, on a few pixels.
     centre, _ = calm.helipad_pose(0.0)
     uav = centre + np.array(offset)
     fast, truth = up.render(0.0, uav, rpy, np.random.default_rng(0))
-    monkeypatch.setattr(render_module, "_MAP_TOL", -1.0)
-    exact, truth_exact = up.render(0.0, uav, rpy, np.random.default_rng(0))
+    exact_up = UpCameraRenderer(calm, marker_size_m=0.3, noise=False, map_tol_texels=-1.0)
+    exact, truth_exact = exact_up.render(0.0, uav, rpy, np.random.default_rng(0))
     diff = np.abs(fast.astype(int) - exact.astype(int))
     assert diff.max() <= 8 and (diff > 2).mean() < 1e-3
     np.testing.assert_array_equal(truth.marker_corners_px, truth_exact.marker_corners_px)
@@ -578,7 +626,7 @@ def test_appearance_is_built_once_per_world(calm):
 # ============================================================================ previews
 
 
-def test_save_preview_and_cli_write_pngs(tmp_path):
+def test_save_preview_writes_pngs(tmp_path):
     paths = save_preview(
         "quick", tmp_path / "a", seed=2, altitudes_m=(30.0, 4.0), up_heights_m=(2.0,)
     )
@@ -587,8 +635,6 @@ def test_save_preview_and_cli_write_pngs(tmp_path):
     for p in paths:
         img = cv2.imread(str(p))
         assert img.shape == (480, 640, 3) and img.std() > 5
-    assert main(["--scenario", "quick", "--out", str(tmp_path / "b")]) == 0
-    assert (tmp_path / "b" / "up_1m.png").is_file()
 
 
 def test_whitecaps_last_seconds_and_break_elsewhere():

@@ -80,7 +80,8 @@ def test_dict_round_trip():
         ({"target": {"route": []}}, "target.route = (): must hold at least one waypoint"),
         (
             {"target": {"route": [[5, 0]]}},
-            "target.route[0] = (5.0, 0.0): must be [0, 0], the helipad's position at takeoff (home)",
+            "target.route[0] = (5.0, 0.0): must be [0, 0], "
+            "the helipad's position at takeoff (home)",
         ),
         (
             {"target": {"route": [[0, 0], [1, "x"]]}},
@@ -104,7 +105,8 @@ def test_dict_round_trip():
         ({"uav": {"marker_id": 50}}, "uav.marker_id = 50: must be in 0..49 for DICT_4X4_50"),
         (
             {"uav": {"marker_dictionary": "DICT_FOO"}},
-            "uav.marker_dictionary = 'DICT_FOO': must name a cv2.aruco predefined dictionary such as 'DICT_4X4_50'",
+            "uav.marker_dictionary = 'DICT_FOO': "
+            "must name a cv2.aruco predefined dictionary such as 'DICT_4X4_50'",
         ),
         (
             {"randomize": {"sea_state": [2, 7]}},
@@ -129,8 +131,8 @@ def test_dict_round_trip():
                 "target": {"route": [[0, 0], [49, 50]]},
                 "decoys": [{"kind": "buoy", "position": [50, 50], "radius_m": 0.5}],
             },
-            "decoys[0].position = (50.0, 50.0): overlaps the target at its end position (49.0, 50.0) "
-            "(1.00 m apart, must be >= 2.30 m)",
+            "decoys[0].position = (50.0, 50.0): overlaps the target at its end position "
+            "(49.0, 50.0) (1.00 m apart, must be >= 2.30 m)",
         ),
         (
             {"decoys": [{"kind": "buoy", "position": [50, 50]}, {"position": [50.5, 50]}]},

@@ -1,4 +1,4 @@
-"""The Simulation runner: scripted missions, touchdown outcomes, link policy, faults, determinism."""
+"""The Simulation: scripted missions, touchdown outcomes, link policy, faults, determinism."""
 
 from __future__ import annotations
 
@@ -67,7 +67,7 @@ class Script:
         raise AssertionError(f"not done after {max_s} s at t = {self.sim.time_s:.1f}")
 
     def over_deck(self, height_m: float, offset_deck=(0.0, 0.0)):
-        """Setpoint ``height_m`` above the true helipad (plus a deck-frame offset), moving with it."""
+        """A setpoint ``height_m`` above the moving true helipad, plus a deck-frame offset."""
         truth = self.out.truth
         _, R = self.sim.world.helipad_pose(truth.time_s)
         target = truth.helipad_enu + R @ np.array([*offset_deck, 0.0])

@@ -10,15 +10,17 @@ Start here::
 
 Modules: :mod:`.scenario` (TOML scenarios), :mod:`.world` (ASV route, deck motion,
 surfaces), :mod:`.render` (down and up cameras), :mod:`.dynamics` (the multirotor at
-the autopilot level, wind, touchdown), :mod:`.sensors` (GPS, baro, range finder,
-compass), :mod:`.comms` (the link), :mod:`.faults` and :mod:`.simulation`
-(:class:`Simulation`). The renderers are imported on first use.
+the autopilot level, wind), :mod:`.contact` (riding a deck, touchdown),
+:mod:`.sensors` (GPS, baro, range finder, compass), :mod:`.comms` (the link),
+:mod:`.faults` and :mod:`.simulation` (:class:`Simulation`). The renderers are imported
+on first use.
 """
 
 from __future__ import annotations
 
 from .comms import Link, LinkParams
-from .dynamics import ContactModel, MultirotorModel, MultirotorParams, Touchdown, WindModel
+from .contact import ContactModel, Touchdown
+from .dynamics import MultirotorModel, MultirotorParams, WindModel
 from .faults import FaultInjector, FrameFault
 from .scenario import Scenario, builtin_scenarios, draw_variation, load_scenario, scenario_from_dict
 from .sensors import AsvSensors, SensorParams, UavSensors

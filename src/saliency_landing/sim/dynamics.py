@@ -22,9 +22,7 @@ not a rigid-body simulation; it reproduces what the mission controller can obser
 * **Battery**: ``battery_fraction = 1 - airborne time / endurance`` (the scenario's
   ``duration_s``); at 0 the motors stop.
 
-:class:`ContactModel` puts the vehicle on whatever is under it (``World.surface_under``):
-it rides the deck before takeoff, and records the first :class:`Touchdown` after it has
-flown (crashed in the water or above ``crash_speed_mps``).
+Contact with the surface (riding a deck, touchdown) is :mod:`.contact`'s.
 
 Attitude convention: ``rpy = (roll, pitch, yaw)`` with body axes x forward (heading),
 y left, z up and ``R_body_to_world = Rz(yaw) Ry(pitch) Rx(roll)`` (:func:`~.world.rotation_rpy`);
@@ -42,7 +40,6 @@ import numpy as np
 
 from ..config import check, check_nonnegative, check_positive
 from ..interfaces.ports import AutopilotCommand, CommandKind
-from .world import rotation_rpy
 
 GRAVITY_MPS2 = 9.80665
 
@@ -160,7 +157,10 @@ def step_response(params: MultirotorParams, times_s) -> np.ndarray:
 
 
 def rpy_from_matrix(R) -> tuple[float, float, float]:
-    """(roll, pitch, yaw) radians of a body-to-world rotation: the inverse of :func:`~.world.rotation_rpy`."""
+    """(roll, pitch, yaw) radians of a body-to-world rotation ``R`` (3, 3).
+
+    The inverse of :func:`~.world.rotation_rpy`.
+    """
     R = np.asarray(R, dtype=np.float64)
     pitch = -math.asin(max(-1.0, min(1.0, float(R[2, 0]))))
     roll = math.atan2(float(R[2, 1]), float(R[2, 2]))
@@ -232,6 +232,35 @@ class WindModel:
 
 
 # --------------------------------------------------------------------------- vehicle
+
+
+class _Substep:
+    """The constants of one substep of ``h`` seconds: the gains and limits of ``prm`` and the
+    exact solutions of dv/dt = (v_inf - v) / T over it (v decays by ``phi``, the position
+    gains v_inf h + (v - v_inf) T (1 - phi)), for the loop (``tau``), the horizontal drag
+    (``phid``) and the vertical drag (``phiz``); ``obs`` the disturbance estimate's gain."""
+
+    __slots__ = (
+        "adn", "amax", "aup", "cd", "cdz", "h", "kxy", "kz", "obs", "phi", "phid", "phiz",
+        "pint", "pintd", "pintz", "tan_tilt", "tau", "vclimb", "vdesc",
+    )  # fmt: skip
+
+    def __init__(self, prm: MultirotorParams, h: float):
+        self.h = h
+        self.tau = tau = prm.velocity_tau_s
+        self.kxy, self.kz = prm.position_gain_xy, prm.position_gain_z
+        self.cd, self.cdz = cd, cdz = prm.drag_xy_per_s, prm.drag_z_per_s
+        self.amax, self.aup = prm.max_accel_xy_mps2, prm.max_accel_up_mps2
+        self.adn = prm.max_accel_down_mps2
+        self.vclimb, self.vdesc = prm.max_climb_mps, prm.max_descent_mps
+        self.tan_tilt = math.tan(prm.max_tilt_rad)
+        self.phi = math.exp(-h / tau)
+        self.pint = tau * (1.0 - self.phi)
+        self.phid = math.exp(-h * cd)
+        self.pintd = (1.0 - self.phid) / cd if cd > 0 else h
+        self.phiz = math.exp(-h * cdz)
+        self.pintz = (1.0 - self.phiz) / cdz if cdz > 0 else h
+        self.obs = 1.0 - math.exp(-h / prm.disturbance_tau_s) if prm.disturbance_tau_s > 0 else 0.0
 
 
 class MultirotorModel:
@@ -316,114 +345,135 @@ class MultirotorModel:
         if not (isinstance(dt, int | float) and math.isfinite(dt) and dt > 0):
             raise ValueError(f"dt must be a finite number > 0, got {dt!r}")
         prm = self.params
-        kind = command.kind
-        if kind is CommandKind.DISARM:
+        if command.kind is CommandKind.DISARM:
             self.armed = False
-        wx, wy = float(wind_enu[0]), float(wind_enu[1])
-        ex, ey, ez = (float(e) for e in nav_error_enu)
-        mode, sp, ff, yaw_sp, vmax = self._setpoint(command, ex, ey, ez)
+        wind = (float(wind_enu[0]), float(wind_enu[1]))
+        err = tuple(float(e) for e in nav_error_enu)
+        mode, sp, ff, yaw_sp, vmax = self._setpoint(command, *err)
         if self.landed:
             if not self.motors_on:
                 return
             vz_wanted = ff[2]
             if mode == 0:
-                vz_wanted += prm.position_gain_z * (sp[2] - self._p[2] - ez)
+                vz_wanted += prm.position_gain_z * (sp[2] - self._p[2] - err[2])
             if vz_wanted <= prm.takeoff_speed_mps:
                 return  # the landed detector keeps the motors at idle
             self.landed = False
         n = max(1, math.ceil(dt / prm.max_substep_s - 1e-9))
-        h = dt / n
-        tau = prm.velocity_tau_s
-        kxy, kz = prm.position_gain_xy, prm.position_gain_z
-        cd, cdz = prm.drag_xy_per_s, prm.drag_z_per_s
-        amax, aup, adn = prm.max_accel_xy_mps2, prm.max_accel_up_mps2, prm.max_accel_down_mps2
-        vclimb, vdesc = prm.max_climb_mps, prm.max_descent_mps
-        tan_tilt = math.tan(prm.max_tilt_rad)
-        # Exact solutions over a substep of dv/dt = (v_inf - v) / T: v decays by phi, and
-        # the position gains v_inf h + (v - v_inf) T (1 - phi).
-        phi = math.exp(-h / tau)
-        pint = tau * (1.0 - phi)
-        phid = math.exp(-h * cd)
-        pintd = (1.0 - phid) / cd if cd > 0 else h
-        phiz = math.exp(-h * cdz)
-        pintz = (1.0 - phiz) / cdz if cdz > 0 else h
-        obs = 1.0 - math.exp(-h / prm.disturbance_tau_s) if prm.disturbance_tau_s > 0 else 0.0
-        p, v, dist = self._p, self._v, self._dist
+        c = _Substep(prm, dt / n)
         for _ in range(n):
-            vx, vy, vz = v
-            if not self.motors_on:  # free fall with drag, towards the wind and terminal speed
-                vt = -GRAVITY_MPS2 / cdz if cdz > 0 else None
-                nvx, nvy = wx + (vx - wx) * phid, wy + (vy - wy) * phid
-                p[0] += wx * h + (vx - wx) * pintd
-                p[1] += wy * h + (vy - wy) * pintd
-                if vt is None:
-                    nvz = vz - GRAVITY_MPS2 * h
-                    p[2] += vz * h - 0.5 * GRAVITY_MPS2 * h * h
-                else:
-                    nvz = vt + (vz - vt) * phiz
-                    p[2] += vt * h + (vz - vt) * pintz
-                v[0], v[1], v[2] = nvx, nvy, nvz
+            if not self.motors_on:
+                self._fall(c, wind)
                 continue
-            if mode == 1:  # velocity setpoint
-                sx, sy, sz = ff
-            else:
-                sx = kxy * (sp[0] - p[0] - ex) + ff[0]
-                sy = kxy * (sp[1] - p[1] - ey) + ff[1]
-                sz = kz * (sp[2] - p[2] - ez) + ff[2]
-            s = math.hypot(sx, sy)
-            if s > vmax:
-                sx, sy = sx * vmax / s, sy * vmax / s
-            sz = min(vclimb, max(-vdesc, sz))
-            # vertical: the loop compensates gravity and drag exactly
-            dz = (sz - vz) / tau
-            if -adn <= dz <= aup:
-                nvz = sz + (vz - sz) * phi
-                p[2] += sz * h + (vz - sz) * pint
-            else:
-                dz = aup if dz > aup else -adn
-                nvz = vz + h * dz
-                p[2] += 0.5 * h * (vz + nvz)
-            thrust_z = dz + cdz * vz + GRAVITY_MPS2
-            if horizontal_control:
-                dx, dy = (sx - vx) / tau, (sy - vy) / tau
-                tx, ty = dx + cd * vx - dist[0], dy + cd * vy - dist[1]
-                lim = thrust_z * tan_tilt
-                if math.hypot(dx, dy) <= amax and math.hypot(tx, ty) <= lim:
-                    # unsaturated: dv/dt = (s - v) / tau + (c_d w - estimate), exactly
-                    ix = sx + tau * (cd * wx - dist[0])
-                    iy = sy + tau * (cd * wy - dist[1])
-                    nvx, nvy = ix + (vx - ix) * phi, iy + (vy - iy) * phi
-                    p[0] += ix * h + (vx - ix) * pint
-                    p[1] += iy * h + (vy - iy) * pint
-                else:
-                    a = math.hypot(dx, dy)
-                    if a > amax:
-                        dx, dy = dx * amax / a, dy * amax / a
-                        tx, ty = dx + cd * vx - dist[0], dy + cd * vy - dist[1]
-                    t = math.hypot(tx, ty)
-                    if t > lim:
-                        tx, ty = tx * lim / t, ty * lim / t
-                    nvx = vx + h * (tx - cd * (vx - wx))
-                    nvy = vy + h * (ty - cd * (vy - wy))
-                    p[0] += 0.5 * h * (vx + nvx)
-                    p[1] += 0.5 * h * (vy + nvy)
-            else:  # level, no horizontal thrust: relaxes to the wind at rate c_d
-                tx = ty = 0.0
-                nvx, nvy = wx + (vx - wx) * phid, wy + (vy - wy) * phid
-                p[0] += wx * h + (vx - wx) * pintd
-                p[1] += wy * h + (vy - wy) * pintd
-            if obs:
-                # The IMU-measured external acceleration is the wind's drag c_d w; the
-                # estimate (PX4's velocity integrator) converges to it.
-                dist[0] += (cd * wx - dist[0]) * obs
-                dist[1] += (cd * wy - dist[1]) * obs
-            self._tilt_from_thrust(tx, ty, thrust_z)
-            if yaw_sp is not None:
-                rate = prm.yaw_gain * wrap_angle(yaw_sp - self._yaw)
-                rate = min(prm.max_yaw_rate_rps, max(-prm.max_yaw_rate_rps, rate))
-                self._yaw = wrap_angle(self._yaw + rate * h)
-            self.flight_time_s += h
-            v[0], v[1], v[2] = nvx, nvy, nvz
+            sx, sy, sz = self._velocity_setpoint(c, mode, sp, ff, vmax, err)
+            self._fly(c, (sx, sy, sz), wind, yaw_sp, horizontal_control)
+
+    def _fall(self, c: _Substep, wind: tuple[float, float]) -> None:
+        """One substep with the motors off: free fall with drag, towards the wind and the
+        terminal speed ``-g / c_dz``."""
+        p, v, h = self._p, self._v, c.h
+        wx, wy = wind
+        vx, vy, vz = v
+        vt = -GRAVITY_MPS2 / c.cdz if c.cdz > 0 else None
+        nvx, nvy = wx + (vx - wx) * c.phid, wy + (vy - wy) * c.phid
+        p[0] += wx * h + (vx - wx) * c.pintd
+        p[1] += wy * h + (vy - wy) * c.pintd
+        if vt is None:
+            nvz = vz - GRAVITY_MPS2 * h
+            p[2] += vz * h - 0.5 * GRAVITY_MPS2 * h * h
+        else:
+            nvz = vt + (vz - vt) * c.phiz
+            p[2] += vt * h + (vz - vt) * c.pintz
+        v[0], v[1], v[2] = nvx, nvy, nvz
+
+    def _velocity_setpoint(self, c: _Substep, mode: int, sp, ff, vmax: float, err):
+        """The velocity setpoint (m/s) of this substep: the command's velocity (mode 1) or
+        ``k_p (p_sp - p_est) + v_ff``, limited to ``vmax`` horizontally and to the climb and
+        descent limits."""
+        p = self._p
+        ex, ey, ez = err
+        if mode == 1:  # velocity setpoint
+            sx, sy, sz = ff
+        else:
+            sx = c.kxy * (sp[0] - p[0] - ex) + ff[0]
+            sy = c.kxy * (sp[1] - p[1] - ey) + ff[1]
+            sz = c.kz * (sp[2] - p[2] - ez) + ff[2]
+        s = math.hypot(sx, sy)
+        if s > vmax:
+            sx, sy = sx * vmax / s, sy * vmax / s
+        sz = min(c.vclimb, max(-c.vdesc, sz))
+        return sx, sy, sz
+
+    def _fly(self, c: _Substep, setpoint, wind, yaw_sp, horizontal_control: bool) -> None:
+        """One powered substep towards the velocity ``setpoint`` (3,) m/s: the vertical and
+        horizontal velocity loops, the disturbance estimate, tilt, yaw and flight time."""
+        p, v, h, tau = self._p, self._v, c.h, c.tau
+        sx, sy, sz = setpoint
+        vz = v[2]
+        # vertical: the loop compensates gravity and drag exactly
+        dz = (sz - vz) / tau
+        if -c.adn <= dz <= c.aup:
+            nvz = sz + (vz - sz) * c.phi
+            p[2] += sz * h + (vz - sz) * c.pint
+        else:
+            dz = c.aup if dz > c.aup else -c.adn
+            nvz = vz + h * dz
+            p[2] += 0.5 * h * (vz + nvz)
+        thrust_z = dz + c.cdz * vz + GRAVITY_MPS2
+        if horizontal_control:
+            nvx, nvy, tx, ty = self._horizontal(c, sx, sy, thrust_z, wind)
+        else:  # level, no horizontal thrust: relaxes to the wind at rate c_d
+            wx, wy = wind
+            vx, vy = v[0], v[1]
+            tx = ty = 0.0
+            nvx, nvy = wx + (vx - wx) * c.phid, wy + (vy - wy) * c.phid
+            p[0] += wx * h + (vx - wx) * c.pintd
+            p[1] += wy * h + (vy - wy) * c.pintd
+        if c.obs:
+            # The IMU-measured external acceleration is the wind's drag c_d w; the
+            # estimate (PX4's velocity integrator) converges to it.
+            dist = self._dist
+            dist[0] += (c.cd * wind[0] - dist[0]) * c.obs
+            dist[1] += (c.cd * wind[1] - dist[1]) * c.obs
+        self._tilt_from_thrust(tx, ty, thrust_z)
+        if yaw_sp is not None:
+            prm = self.params
+            rate = prm.yaw_gain * wrap_angle(yaw_sp - self._yaw)
+            rate = min(prm.max_yaw_rate_rps, max(-prm.max_yaw_rate_rps, rate))
+            self._yaw = wrap_angle(self._yaw + rate * h)
+        self.flight_time_s += h
+        v[0], v[1], v[2] = nvx, nvy, nvz
+
+    def _horizontal(self, c: _Substep, sx: float, sy: float, thrust_z: float, wind):
+        """The horizontal velocity loop over one substep (moves ``p``): the new velocity
+        (m/s) and the horizontal thrust acceleration (m/s^2), within the acceleration and
+        tilt limits; exact when unsaturated, trapezoidal otherwise."""
+        p, v, h, tau, cd, dist = self._p, self._v, c.h, c.tau, c.cd, self._dist
+        wx, wy = wind
+        vx, vy = v[0], v[1]
+        dx, dy = (sx - vx) / tau, (sy - vy) / tau
+        tx, ty = dx + cd * vx - dist[0], dy + cd * vy - dist[1]
+        lim = thrust_z * c.tan_tilt
+        if math.hypot(dx, dy) <= c.amax and math.hypot(tx, ty) <= lim:
+            # unsaturated: dv/dt = (s - v) / tau + (c_d w - estimate), exactly
+            ix = sx + tau * (cd * wx - dist[0])
+            iy = sy + tau * (cd * wy - dist[1])
+            nvx, nvy = ix + (vx - ix) * c.phi, iy + (vy - iy) * c.phi
+            p[0] += ix * h + (vx - ix) * c.pint
+            p[1] += iy * h + (vy - iy) * c.pint
+            return nvx, nvy, tx, ty
+        a = math.hypot(dx, dy)
+        if a > c.amax:
+            dx, dy = dx * c.amax / a, dy * c.amax / a
+            tx, ty = dx + cd * vx - dist[0], dy + cd * vy - dist[1]
+        t = math.hypot(tx, ty)
+        if t > lim:
+            tx, ty = tx * lim / t, ty * lim / t
+        nvx = vx + h * (tx - cd * (vx - wx))
+        nvy = vy + h * (ty - cd * (vy - wy))
+        p[0] += 0.5 * h * (vx + nvx)
+        p[1] += 0.5 * h * (vy + nvy)
+        return nvx, nvy, tx, ty
 
     def _setpoint(self, command: AutopilotCommand, ex: float, ey: float, ez: float):
         """(mode, position setpoint, feed-forward/velocity, yaw setpoint, speed limit)."""
@@ -476,161 +526,3 @@ def _vec3(name: str, value) -> list[float]:
     if not (math.isfinite(x) and math.isfinite(y) and math.isfinite(z)):
         raise ValueError(f"{name} must be finite, got {value!r}")
     return [x, y, z]
-
-
-# --------------------------------------------------------------------------- contact
-
-
-@dataclass(frozen=True, eq=False)
-class Touchdown:
-    """The first contact with a surface after the UAV has flown.
-
-    ``position_enu`` (3,) is the contact point; ``helipad_error_m`` the horizontal distance
-    from it to the true helipad centre; ``impact_speed_mps`` the sink rate relative to the
-    surface at contact; ``crashed`` when the surface is the water or the sink rate exceeds
-    ``MultirotorParams.crash_speed_mps``.
-    """
-
-    time_s: float
-    position_enu: np.ndarray
-    surface: str  #: "target" | "decoy" | "water" | "ground"
-    helipad_error_m: float | None
-    impact_speed_mps: float
-    crashed: bool
-
-
-class ContactModel:
-    """Keeps the UAV on the surface under it and detects touchdown, using a ``World``.
-
-    ``world`` needs ``surface_under(t, x, y)``, ``helipad_pose(t)`` and, for landings on
-    decoys, ``decoy_pose3d(index, t)`` (:class:`~.world.World`). While in contact the UAV rides its carrier: the target's deck
-    (with heading, roll, pitch and heave), a decoy, or a fixed point of water/ground.
-    """
-
-    def __init__(self, world, params: MultirotorParams | None = None):
-        self.world = world
-        self.params = params if params is not None else MultirotorParams()
-        self.touchdown: Touchdown | None = None
-        self.height_above_surface_m = 0.0
-        self.surface_kind = "target"
-        self._cleared = False
-        self._carrier: tuple = ("target", None, np.zeros(3), np.eye(3))
-        self._prev_p = [0.0, 0.0, 0.0]
-        self._prev_v = [0.0, 0.0, 0.0]
-        self._prev_clearance = 0.0
-
-    def start_on_helipad(self, model: MultirotorModel, t: float) -> None:
-        """Reset ``model`` onto the helipad centre at time ``t``, yawed along the ASV's bow."""
-        c, R = self.world.helipad_pose(t)
-        yaw = rpy_from_matrix(R)[2]
-        model.reset(c, yaw, landed=True)
-        self.touchdown = None
-        self._cleared = False
-        self._carrier = ("target", None, np.zeros(3), np.eye(3))
-        self.surface_kind = "target"
-        self.height_above_surface_m = 0.0
-        p, rpy = self._carrier_pose(t)
-        model.place(p, (0.0, 0.0, 0.0), rpy)
-        self._prev_p = list(p)
-
-    def update(self, model: MultirotorModel, t0: float, t1: float) -> Touchdown | None:
-        """Resolve contact after ``model`` was stepped from ``t0`` to ``t1``.
-
-        Returns the :class:`Touchdown` if it happened in this step (it is also kept in
-        :attr:`touchdown`); later contacts are resolved the same way but not recorded.
-        """
-        dt = t1 - t0
-        if model.landed:  # idle on its carrier
-            self._ride(model, t1, dt, None)
-            return None
-        p1, v1 = model._p, model._v
-        hit = self.world.surface_under(t1, p1[0], p1[1])
-        c1 = p1[2] - hit.height_m
-        if c1 > 0:
-            if c1 >= self.params.takeoff_clearance_m:
-                self._cleared = True
-            self._remember(p1, v1, c1, hit.kind)
-            return None
-        c0 = self._prev_clearance
-        f = c0 / (c0 - c1) if c0 - c1 > 0 else 1.0
-        p0, v0 = self._prev_p, self._prev_v
-        xc = p0[0] + f * (p1[0] - p0[0])
-        yc = p0[1] + f * (p1[1] - p0[1])
-        vzc = v0[2] + f * (v1[2] - v0[2])
-        tc = t0 + f * dt
-        hit_c = self.world.surface_under(t1, xc, yc)
-        before = self.world.surface_under(t0, xc, yc)
-        surface_vz = (hit_c.height_m - before.height_m) / dt if before.kind == hit_c.kind else 0.0
-        sink = max(0.0, surface_vz - vzc)
-        result = None
-        if self._cleared and self.touchdown is None:
-            c, _ = self.world.helipad_pose(t1)
-            err = math.hypot(xc - float(c[0]), yc - float(c[1]))
-            result = Touchdown(
-                time_s=tc,
-                position_enu=np.array([xc, yc, hit_c.height_m]),
-                surface=hit_c.kind,
-                helipad_error_m=err,
-                impact_speed_mps=sink,
-                crashed=hit_c.kind == "water" or sink > self.params.crash_speed_mps,
-            )
-            self.touchdown = result
-        same = self._carrier[0] == hit_c.kind and (
-            hit_c.kind != "decoy" or self._carrier[1] == getattr(hit_c, "decoy_index", None)
-        )
-        if self._cleared or not same:
-            self._attach(model, t1, (xc, yc, hit_c.height_m), hit_c)
-        # else: a lift-off that the deck caught up with; stay where we were on it
-        model.landed = True
-        self._ride(model, t1, dt, v1[2])
-        return result
-
-    # -- carriers --------------------------------------------------------------------------
-    def _remember(self, p, v, clearance: float, kind: str) -> None:
-        self._prev_p = list(p)
-        self._prev_v = list(v)
-        self._prev_clearance = clearance
-        self.height_above_surface_m = clearance
-        self.surface_kind = kind
-
-    def _deck_pose(self, kind: str, index: int | None, t: float):
-        if kind == "target":
-            return self.world.helipad_pose(t)
-        return self.world.decoy_pose3d(index, t)
-
-    def _attach(self, model: MultirotorModel, t: float, point, hit) -> None:
-        kind = hit.kind
-        if kind in ("target", "decoy"):
-            # Fixed to the deck (it rolls, pitches, heaves and sails); land level on it,
-            # keeping only the yaw relative to its bow.
-            index = getattr(hit, "decoy_index", None)
-            c, R = self._deck_pose(kind, index, t)
-            offset = R.T @ (np.asarray(point, dtype=np.float64) - c)
-            offset[2] = 0.0
-            rel = R.T @ rotation_rpy(model._roll, model._pitch, model._yaw)
-            rel_yaw = math.atan2(float(rel[1, 0]), float(rel[0, 0]))
-            self._carrier = (kind, index, offset, rotation_rpy(0.0, 0.0, rel_yaw))
-        else:  # water or ground: stays where it came down
-            self._carrier = (kind, float(point[0]), float(point[1]), model._yaw)
-
-    def _carrier_pose(self, t: float) -> tuple[list[float], tuple[float, float, float]]:
-        car = self._carrier
-        if car[0] in ("target", "decoy"):
-            c, R = self._deck_pose(car[0], car[1], t)
-            p = c + R @ car[2]
-            return [float(p[0]), float(p[1]), float(p[2])], rpy_from_matrix(R @ car[3])
-        x, y = car[1], car[2]
-        return [x, y, self.world.surface_under(t, x, y).height_m], (0.0, 0.0, car[3])
-
-    def _ride(self, model: MultirotorModel, t1: float, dt: float, own_vz: float | None) -> None:
-        p, rpy = self._carrier_pose(t1)
-        prev = self._prev_p
-        v = [(p[k] - prev[k]) / dt for k in range(3)]
-        if own_vz is not None and own_vz > v[2]:
-            v[2] = own_vz  # still pushing upwards from the deck: keep the climb it built up
-        model.place(p, v, rpy)
-        self._prev_p = list(p)
-        self._prev_v = list(v)
-        self._prev_clearance = 0.0
-        self.height_above_surface_m = 0.0
-        self.surface_kind = self._carrier[0]

@@ -29,7 +29,10 @@ FRAME_FAULTS = ("black", "saturated", "torn")
 
 @dataclass(frozen=True)
 class FrameFault:
-    """What happened to one frame: ``kind`` in ``"dropped"``, ``"black"``, ``"saturated"``, ``"torn"``."""
+    """What happened to one frame.
+
+    ``kind`` is one of ``"dropped"``, ``"black"``, ``"saturated"``, ``"torn"``.
+    """
 
     kind: str
     tear_row: int | None = None  #: first shifted row of a torn frame
@@ -92,7 +95,7 @@ class FaultInjector:
 
     # -- scripted, functions of time ------------------------------------------------------
     def gps_glitch_offset(self, t: float) -> tuple[float, float]:
-        """Horizontal jump (east, north) m of the GPS position at time ``t`` (sum of active glitches)."""
+        """Horizontal jump (east, north) m of the GPS position at ``t`` s (glitches summed)."""
         dx = dy = 0.0
         for t0, (cx, cy) in zip(self._glitch_at, self._glitch_dir, strict=True):
             if t0 <= t < t0 + self._glitch_s:
@@ -101,7 +104,10 @@ class FaultInjector:
         return dx, dy
 
     def gust_spike(self, t: float) -> tuple[float, float]:
-        """Added wind (east, north) m/s at ``t``: ``U/2 (1 - cos(2 pi (t - t0) / T))`` inside each spike."""
+        """Added wind (east, north) m/s at ``t`` s.
+
+        Each spike adds ``U/2 (1 - cos(2 pi (t - t0) / T))`` from ``t0`` for ``T`` seconds.
+        """
         wx = wy = 0.0
         for t0, (cx, cy) in zip(self._spike_at, self._spike_dir, strict=True):
             if t0 <= t < t0 + self._spike_s:

@@ -1,4 +1,4 @@
-"""Scenario files: the simulated mission's world, vehicles, link and faults (DESIGN.md schema).
+"""Scenario files: the simulated mission's world, vehicles, link and faults.
 
 A scenario is a tree of frozen dataclasses built from TOML with
 :func:`saliency_landing.config.from_mapping`, so an unknown key, a wrong type or an
@@ -85,7 +85,7 @@ def _range(name: str, value, lo: float, hi: float) -> None:
 
 
 def hull_shape(surface_kind: str) -> str:
-    """The platform's planform: a pointed ``"boat"`` on the sea, a rectangular ``"box"`` on grass."""
+    """The platform's planform: a pointed ``"boat"`` on the sea, a ``"box"`` on grass."""
     return "boat" if surface_kind == "sea" else "box"
 
 
@@ -363,7 +363,7 @@ class Randomize:
 
 @dataclass(frozen=True)
 class Scenario:
-    """One simulated mission (DESIGN.md "Scenario files")."""
+    """One simulated mission: its world, vehicles, link, faults and campaign ranges."""
 
     name: str
     description: str = ""

@@ -34,14 +34,8 @@ from ..interfaces.ports import (
     VehicleState,
 )
 from .comms import Link, LinkParams
-from .dynamics import (
-    ContactModel,
-    MultirotorModel,
-    MultirotorParams,
-    Touchdown,
-    WindModel,
-    rpy_from_matrix,
-)
+from .contact import ContactModel, Touchdown
+from .dynamics import MultirotorModel, MultirotorParams, WindModel, rpy_from_matrix
 from .faults import FaultInjector
 from .scenario import Scenario
 from .sensors import AsvSensors, SensorParams, UavSensors

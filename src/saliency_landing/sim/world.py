@@ -1,6 +1,6 @@
 """The simulated world: the target ASV on its route, its deck motion, the decoys, the surface.
 
-Frames and conventions (DESIGN.md): local ENU metres with the origin at the helipad's
+Frames and conventions: local ENU metres with the origin at the helipad's
 position at takeoff, z up from the sea datum (or the ground); headings ENU,
 counter-clockwise from east. A platform's deck frame has x to the bow, y to port and
 z up; :func:`rotation_rpy` turns it (or a UAV's body frame, x forward, y left, z up)
