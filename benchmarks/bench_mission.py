@@ -34,8 +34,8 @@ def main() -> None:
         ratio = s["mission_time_s"] / s["wall_time_s"]
         ratios.append(ratio)
         print(
-            f"seed {seed}: {s['outcome']:8s} {s['mission_time_s']:7.1f} s simulated in {s['wall_time_s']:6.1f} s "
-            f"wall = {ratio:5.1f}x real time"
+            f"seed {seed}: {s['outcome']:8s} {s['mission_time_s']:7.1f} s simulated in "
+            f"{s['wall_time_s']:6.1f} s wall = {ratio:5.1f}x real time"
         )
         for k, v in s["phase_wall_s"].items():
             wall_split[k] = wall_split.get(k, 0.0) + v
@@ -51,7 +51,8 @@ def main() -> None:
         sim_s = mission_split.get(k, 0.0)
         speed = sim_s / wall_split[k] if wall_split[k] > 0 else float("inf")
         print(
-            f"{k:18s} {wall_split[k]:8.2f} {100 * wall_split[k] / total:5.1f}% {sim_s:8.1f} {speed:8.1f}x"
+            f"{k:18s} {wall_split[k]:8.2f} {100 * wall_split[k] / total:5.1f}% "
+            f"{sim_s:8.1f} {speed:8.1f}x"
         )
 
 

@@ -16,8 +16,9 @@ import numpy as np
 
 from .camera import downward_camera, upward_camera
 from .config import Params
-from .interfaces.ports import AutopilotCommand
+from .interfaces.ports import AutopilotCommand, Frame
 from .mission.controller import MissionController, Phase
+from .mission.phases import CloseInStep
 from .mission.station import HelipadStation
 from .sim.scenario import Scenario
 from .sim.simulation import CONTROL_EVERY, STATION_DT_S, Simulation, mission_plan
@@ -25,7 +26,7 @@ from .sim.simulation import CONTROL_EVERY, STATION_DT_S, Simulation, mission_pla
 
 @dataclass
 class MissionResult:
-    """Everything one simulated mission produced; ``summary`` holds the DESIGN.md keys."""
+    """Everything one simulated mission produced; ``summary`` holds the summary.json keys."""
 
     summary: dict[str, Any]
     events: list[dict[str, Any]]
@@ -57,6 +58,81 @@ def _outcome(touchdown) -> tuple[str, str | None]:
     return ("crashed" if touchdown.crashed else "landed"), touchdown.surface
 
 
+class _Recorder:
+    """What the runner keeps of a mission: events, trajectory, detector statistics,
+    snapshots of the search's maps and of perception, and the time spent in each phase."""
+
+    def __init__(self, snapshots: bool):
+        self.snapshots = snapshots
+        self.events: list[dict[str, Any]] = []
+        self.traj: dict[str, list] = {"t": [], "uav": [], "target": [], "decoys": [], "phase": []}
+        self.detector = {"frames": 0, "hits": 0}
+        self.phase_mission_s: dict[str, float] = {}
+        self.phase_wall_s: dict[str, float] = {}
+        self.search_snaps: list[tuple[str, dict[str, np.ndarray]]] = []
+        self.percep: list[dict[str, Any]] = []
+        self.seen_labels: set[str] = set()
+
+    def control(self, t: float, out, ctrl: MissionController, c, frame) -> None:
+        """Record one control step's output ``c`` (the simulator's output ``out`` before it)."""
+        down_truth = out.truth.down
+        for tr in c.transitions:
+            self.events.append({"kind": "transition", **tr.to_json()})
+            if tr.target == Phase.LOCAL_SEARCH or tr.target == Phase.PREP_DESCENT:
+                label = f"t = {t:.0f} s, site {ctrl.sites_visited}"
+                self.search_snaps.append((label, ctrl.search.maps))  # already copies
+        for ev in c.events:
+            self.events.append({"kind": "event", **ev})
+        dbg = c.perception
+        if dbg.detector_ran and down_truth is not None and down_truth.helipad_fully_in_view:
+            self.detector["frames"] += 1
+            self.detector["hits"] += int(_detector_hit(dbg.detection, down_truth))
+        if self.snapshots and frame is not None and dbg.maps is not None:
+            self._perception_snapshot(t, out, ctrl, dbg, frame)
+        tp = out.truth.target_pose
+        self.traj["t"].append(t)
+        self.traj["uav"].append(np.asarray(out.truth.uav_position_enu, dtype=np.float64).copy())
+        self.traj["target"].append((tp.x, tp.y, tp.heading_rad))
+        self.traj["decoys"].append([(d.x, d.y) for d in out.truth.decoy_poses])
+        self.traj["phase"].append(ctrl.phase.value)
+
+    def _perception_snapshot(self, t, out, ctrl, dbg, frame) -> None:
+        label = _snapshot_label(ctrl, dbg)
+        if label and label not in self.seen_labels:
+            self.seen_labels.add(label)
+            self.percep.append(
+                {
+                    "label": label,
+                    "time_s": t,
+                    "frame": frame.copy(),
+                    "saliency": dbg.maps.saliency.copy(),
+                    "scale": dbg.maps.scale,
+                    "track": dbg.track,
+                    "detection": dbg.detection,
+                    "objects": list(dbg.objects[:5]),
+                    "altitude_m": float(out.uav.state.position_enu_m[2]),
+                }
+            )
+
+    def tick(self, last_phase: Phase, phase: Phase, wall_s: float) -> None:
+        """Add one station tick's wall time to ``last_phase`` and its mission time to ``phase``."""
+        self.phase_wall_s[last_phase.value] = self.phase_wall_s.get(last_phase.value, 0.0) + wall_s
+        self.phase_mission_s[phase.value] = (
+            self.phase_mission_s.get(phase.value, 0.0) + STATION_DT_S
+        )
+
+    def trajectory(self) -> dict[str, np.ndarray]:
+        """The trajectory as arrays: t, uav (N, 3), target (N, 3), decoys (N, D, 2), phase."""
+        traj = self.traj
+        return {
+            "t": np.asarray(traj["t"]),
+            "uav": np.asarray(traj["uav"]).reshape(-1, 3),
+            "target": np.asarray(traj["target"]).reshape(-1, 3),
+            "decoys": np.asarray(traj["decoys"], dtype=np.float64).reshape(len(traj["t"]), -1, 2),
+            "phase": np.asarray(traj["phase"]),
+        }
+
+
 def run_mission(
     scenario: Scenario,
     *,
@@ -71,36 +147,14 @@ def run_mission(
     Returns a :class:`MissionResult` whose summary is computed from the simulator's
     ground truth (touchdown point, what was in view), never from the controller's beliefs.
     """
-    params = params or Params()
     wall0 = time.perf_counter()
-    down_camera, up_camera = downward_camera(), upward_camera()
-    sim = Simulation(scenario, down_camera=down_camera, up_camera=up_camera)
+    sim, ctrl, station = _compose(scenario, seed, params or Params(), search)
+    down_camera = ctrl.camera
     out = sim.reset(seed)
-    ctrl_rng = np.random.default_rng(np.random.SeedSequence([int(seed), 0x5EA7C4]))
-    ctrl = MissionController(
-        mission_plan(scenario), params, camera=down_camera, rng=ctrl_rng, search=search
-    )
-    station = HelipadStation(
-        up_camera,
-        marker_size_m=scenario.uav.marker_size_m,
-        marker_id=scenario.uav.marker_id,
-        dictionary=scenario.uav.marker_dictionary,
-    )
     command = AutopilotCommand.hold()
-    events: list[dict[str, Any]] = []
-    traj: dict[str, list] = {"t": [], "uav": [], "target": [], "decoys": [], "phase": []}
-    detector = {"frames": 0, "hits": 0}
-    phase_mission_s: dict[str, float] = {}
-    phase_wall_s: dict[str, float] = {}
-    search_snaps: list[tuple[str, dict[str, np.ndarray]]] = []
-    percep: list[dict[str, Any]] = []
-    seen_labels: set[str] = set()
+    rec = _Recorder(snapshots)
     outcome = None
-    bar = None
-    if progress:
-        from tqdm import tqdm
-
-        bar = tqdm(total=int(scenario.duration_s), unit="sim-s", desc=scenario.name, leave=False)
+    bar = _progress_bar(scenario) if progress else None
     tick = 0
     last_phase = ctrl.phase
     last_wall = time.perf_counter()
@@ -110,58 +164,18 @@ def run_mission(
         for msg in st.messages:
             sim.send("asv", msg)
         if tick % CONTROL_EVERY == 0:
-            down_truth = out.truth.down
-            frame = out.uav.frame
+            image = out.uav.frame
+            frame = None if image is None else Frame(t, image, down_camera)
             c = ctrl.step(t, out.uav.state, frame, sim.receive("uav"))
             for msg in c.messages:
                 sim.send("uav", msg)
             command = c.command
-            for tr in c.transitions:
-                events.append({"kind": "transition", **tr.to_json()})
-                if tr.target == Phase.LOCAL_SEARCH or tr.target == Phase.PREP_DESCENT:
-                    search_snaps.append(
-                        (
-                            f"t = {t:.0f} s, site {ctrl.sites_visited}",
-                            ctrl.search.maps,  # already copies
-                        )
-                    )
-            for ev in c.events:
-                events.append({"kind": "event", **ev})
-            dbg = c.perception
-            if dbg.detector_ran and down_truth is not None and down_truth.helipad_fully_in_view:
-                detector["frames"] += 1
-                detector["hits"] += int(_detector_hit(dbg.detection, down_truth))
-            if snapshots and frame is not None and dbg.maps is not None:
-                label = _snapshot_label(ctrl, dbg)
-                if label and label not in seen_labels:
-                    seen_labels.add(label)
-                    percep.append(
-                        {
-                            "label": label,
-                            "time_s": t,
-                            "frame": frame.copy(),
-                            "saliency": dbg.maps.saliency.copy(),
-                            "scale": dbg.maps.scale,
-                            "track": dbg.track,
-                            "detection": dbg.detection,
-                            "objects": list(dbg.objects[:5]),
-                            "altitude_m": float(out.uav.state.position_enu_m[2]),
-                        }
-                    )
-            tp = out.truth.target_pose
-            traj["t"].append(t)
-            traj["uav"].append(np.asarray(out.truth.uav_position_enu, dtype=np.float64).copy())
-            traj["target"].append((tp.x, tp.y, tp.heading_rad))
-            traj["decoys"].append([(d.x, d.y) for d in out.truth.decoy_poses])
-            traj["phase"].append(ctrl.phase.value)
+            rec.control(t, out, ctrl, c, image)
             if ctrl.phase == Phase.ABORT:
                 outcome = ("aborted", None)
         now = time.perf_counter()
-        phase_wall_s[last_phase.value] = phase_wall_s.get(last_phase.value, 0.0) + now - last_wall
+        rec.tick(last_phase, ctrl.phase, now - last_wall)
         last_wall = now
-        phase_mission_s[ctrl.phase.value] = (
-            phase_mission_s.get(ctrl.phase.value, 0.0) + STATION_DT_S
-        )
         last_phase = ctrl.phase
         if outcome is not None:
             break
@@ -181,7 +195,45 @@ def run_mission(
             break
     if bar is not None:
         bar.close()
-    td = out.truth.touchdown
+    summary = _summary(scenario, seed, ctrl, station, sim, rec, outcome, out.truth.touchdown)
+    summary["wall_time_s"] = round(time.perf_counter() - wall0, 3)
+    return MissionResult(
+        summary=summary,
+        events=rec.events,
+        trajectory=rec.trajectory(),
+        vantage_points=list(ctrl.vantage_points),
+        inspections=list(ctrl.inspection_log),
+        search_snapshots=rec.search_snaps,
+        perception_snapshots=rec.percep,
+        grid=ctrl.grid,
+    )
+
+
+def _compose(scenario: Scenario, seed: int, params: Params, search: str | None):
+    """The simulator, the controller (its own random stream of ``seed``) and the station."""
+    down_camera, up_camera = downward_camera(), upward_camera()
+    sim = Simulation(scenario, down_camera=down_camera, up_camera=up_camera)
+    ctrl_rng = np.random.default_rng(np.random.SeedSequence([int(seed), 0x5EA7C4]))
+    ctrl = MissionController(
+        mission_plan(scenario), params, camera=down_camera, rng=ctrl_rng, search=search
+    )
+    station = HelipadStation(
+        up_camera,
+        marker_size_m=scenario.uav.marker_size_m,
+        marker_id=scenario.uav.marker_id,
+        dictionary=scenario.uav.marker_dictionary,
+    )
+    return sim, ctrl, station
+
+
+def _progress_bar(scenario: Scenario):
+    from tqdm import tqdm
+
+    return tqdm(total=int(scenario.duration_s), unit="sim-s", desc=scenario.name, leave=False)
+
+
+def _summary(scenario, seed, ctrl, station, sim, rec: _Recorder, outcome, td) -> dict[str, Any]:
+    """The summary.json keys (``wall_time_s`` is set by the caller, in its place)."""
     summary = {
         "scenario": scenario.name,
         "seed": int(seed),
@@ -195,14 +247,14 @@ def run_mission(
         "inspections": ctrl.inspections,
         "time_to_find_s": None if ctrl.time_found_s is None else round(ctrl.time_found_s, 2),
         "mission_time_s": round(float(sim.time_s), 2),
-        "wall_time_s": round(time.perf_counter() - wall0, 3),
+        "wall_time_s": None,
         "frames_processed": ctrl.frames_processed,
         "station_frames": station.frames_processed,
-        "detector": detector,
+        "detector": rec.detector,
         "abort_reason": ctrl.abort_reason,
         "final_phase": ctrl.phase.value,
-        "phase_time_s": {k: round(v, 1) for k, v in phase_mission_s.items()},
-        "phase_wall_s": {k: round(v, 3) for k, v in phase_wall_s.items()},
+        "phase_time_s": {k: round(v, 1) for k, v in rec.phase_mission_s.items()},
+        "phase_wall_s": {k: round(v, 3) for k, v in rec.phase_wall_s.items()},
     }
     if td is not None:
         summary["touchdown"] = {
@@ -211,28 +263,12 @@ def run_mission(
             "surface": td.surface,
             "impact_speed_mps": round(float(td.impact_speed_mps), 3),
         }
-    trajectory = {
-        "t": np.asarray(traj["t"]),
-        "uav": np.asarray(traj["uav"]).reshape(-1, 3),
-        "target": np.asarray(traj["target"]).reshape(-1, 3),
-        "decoys": np.asarray(traj["decoys"], dtype=np.float64).reshape(len(traj["t"]), -1, 2),
-        "phase": np.asarray(traj["phase"]),
-    }
-    return MissionResult(
-        summary=summary,
-        events=events,
-        trajectory=trajectory,
-        vantage_points=list(ctrl.vantage_points),
-        inspections=list(ctrl.inspection_log),
-        search_snapshots=search_snaps,
-        perception_snapshots=percep,
-        grid=ctrl.grid,
-    )
+    return summary
 
 
 def _snapshot_label(ctrl, dbg) -> str | None:
     """Key moments worth a figure (the paper's Figs. 2, 3, 9-11)."""
-    phase, sub = ctrl.phase, ctrl.sub
+    phase, sub = ctrl.phase, ctrl.sub_state
     if phase == Phase.TAKEOFF_LEARN:
         if dbg.detection is not None:
             return "takeoff: detector guides learning"
@@ -240,7 +276,7 @@ def _snapshot_label(ctrl, dbg) -> str | None:
             return "takeoff: CamShift guides learning"
     if phase == Phase.LOCAL_SEARCH and dbg.objects:
         return "local search: objects of interest"
-    if phase == Phase.CLOSE_IN and sub == "phase1" and dbg.track is not None:
+    if phase == Phase.CLOSE_IN and sub is CloseInStep.PHASE1 and dbg.track is not None:
         return "close-in phase 1: CamShift"
     if phase == Phase.CLOSE_IN and dbg.detection is not None:
         return "close-in phase 2: moment detector"

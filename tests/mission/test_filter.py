@@ -1,12 +1,15 @@
+"""The relative-position filter of the assisted landing (Sec. VI) and the plan's validation."""
+
 import numpy as np
 import pytest
 
-from saliency_landing.mission.controller import MissionPlan, _RelativeFilter
+from saliency_landing.interfaces.ports import MissionPlan
+from saliency_landing.mission.states.landing import RelativeFilter
 
 
 def test_filter_tracks_a_moving_offset_from_noisy_reports():
     rng = np.random.default_rng(3)
-    f = _RelativeFilter(process_std_mps=0.05, meas_std_m=0.03)
+    f = RelativeFilter(process_std_mps=0.05, meas_std_m=0.03)
     true = np.array([1.0, -0.5, 2.0])
     vel = np.array([-0.2, 0.1, -0.3])  # relative velocity, known as an input
     errors = []
@@ -16,12 +19,12 @@ def test_filter_tracks_a_moving_offset_from_noisy_reports():
         if k % 3 == 0:  # reports at a third of the control rate, like a lossy link
             f.update(true + rng.normal(0, 0.03, 3))
         errors.append(np.linalg.norm(f.p - true))
-    # after convergence, the estimate is better than a single measurement's noise (0.03 * sqrt(3) = 0.052)
+    # converged, the estimate beats a single measurement's noise (0.03 sqrt(3) = 0.052)
     assert np.median(errors[20:]) < 0.04
 
 
 def test_filter_is_uninitialised_until_the_first_report():
-    f = _RelativeFilter()
+    f = RelativeFilter()
     f.predict(0.1, np.ones(3))
     assert not f.initialised
     f.update(np.array([0.1, 0.2, 0.3]))

@@ -6,7 +6,17 @@ import numpy as np
 import pytest
 
 from saliency_landing.camera import downward_camera
-from saliency_landing.mission.glint import GlintZone, facet_tilt_deg
+from saliency_landing.mission.glint import (
+    GlintZone,
+    SunGeometry,
+    facet_tilt_deg,
+    glint_past_nadir_deg,
+    glint_sweep,
+    nadir_in_glint,
+    sun_side_hidden_m,
+    sunward_offset,
+    view_glint_tilt_deg,
+)
 
 CAM = downward_camera()
 SUN = np.array([0.4545, -0.4545, 0.766])  # 50 deg up, in the south-east
@@ -103,3 +113,93 @@ def test_rendered_sea_rougher_sea_wider_glint():
         radii[state] = zone.radius_deg
     assert 6.0 <= radii[0] <= 15.0
     assert radii[3] >= radii[0] + 8.0
+
+
+# ---------------------------------------------------------------- the glint geometry
+
+
+def _sun(elevation_deg: float, east: float, north: float) -> np.ndarray:
+    """Unit vector to a sun ``elevation_deg`` up, its horizontal direction (east, north)."""
+    e = math.radians(elevation_deg)
+    h = math.hypot(east, north)
+    return np.array([math.cos(e) * east / h, math.cos(e) * north / h, math.sin(e)])
+
+
+def test_sun_geometry_is_the_zenith_angle_and_the_horizontal_direction():
+    sun = SunGeometry.from_enu(_sun(50.0, 1.0, 0.0))  # due east
+    assert sun.zenith_deg == pytest.approx(40.0)
+    assert sun.xy_norm == pytest.approx(math.cos(math.radians(50.0)))
+    assert sun.unit_xy == pytest.approx([1.0, 0.0])
+    assert SunGeometry.from_enu(np.array([0.0, 0.0, 1.0])) is None  # overhead
+    assert SunGeometry.from_enu(None) is None
+
+
+def test_the_glint_reaches_2r_minus_z_past_the_nadir():
+    # R = 26 deg, Z = 40 deg: 12 deg past the nadir, on the side away from the sun (west)
+    assert glint_past_nadir_deg(26.0, 40.0) == pytest.approx(12.0)
+    sun_enu = _sun(50.0, 1.0, 0.0)
+    west = -30.0 * math.tan(math.radians(12.0))
+    # there the mirroring facet bisects the sun (40 deg) and the camera (12 deg): 26 deg = R
+    assert view_glint_tilt_deg(sun_enu, np.array([0.0, 0.0, 30.0]), 0.0, (west, 0.0)) == (
+        pytest.approx(26.0)
+    )
+    sun = SunGeometry.from_enu(sun_enu)
+    assert nadir_in_glint(26.0, sun, nadir_deg=2.0)
+    assert not nadir_in_glint(21.0, sun, nadir_deg=2.0)  # 2 deg past: within the tolerance
+    assert not nadir_in_glint(26.0, None, nadir_deg=2.0)
+
+
+def test_the_sunward_offset_by_hand():
+    sun_enu = _sun(50.0, 1.0, 0.0)
+    sun = SunGeometry.from_enu(sun_enu)
+    kw = dict(altitude_m=30.0, hover_deg=6.0, nadir_deg=2.0, cell_m=25.0)
+    # theta = 2 x 26 - 40 + 6 = 18 deg towards the sun: 30 tan(18 deg) = 9.75 m east
+    offset = sunward_offset(sun, 26.0, **kw)
+    assert offset == pytest.approx([30.0 * math.tan(math.radians(18.0)), 0.0])
+    # from there the point is 18 deg on the anti-sun side: (40 + 18) / 2 = 29 deg = R + 3
+    hover = np.array([offset[0], offset[1], 30.0])
+    assert view_glint_tilt_deg(sun_enu, hover, 0.0, (0.0, 0.0)) == pytest.approx(29.0)
+    # half as high, half as far (the angles do not depend on the height)
+    assert sunward_offset(sun, 26.0, **{**kw, "altitude_m": 15.0}) == pytest.approx(offset / 2)
+    # a low sun (Z = 70) and a wide glint (60): theta = 56 deg, 44 m, capped at 0.45 cell
+    low = SunGeometry.from_enu(_sun(20.0, -1.0, 0.0))
+    assert sunward_offset(low, 60.0, **kw) == pytest.approx([-0.45 * 25.0, 0.0])
+    # no offset over a clear nadir (2 x 18 - 40 < 2) or with the hover off
+    assert not np.any(sunward_offset(sun, 18.0, **kw))
+    assert not np.any(sunward_offset(sun, 26.0, **{**kw, "hover_deg": -1.0}))
+
+
+def test_the_sweep_by_hand():
+    sun = SunGeometry.from_enu(_sun(50.0, 0.0, -1.0))  # due south
+    long_m, short_m = CAM.footprint_m(30.0)
+    start, end, yaw = glint_sweep(
+        sun, 26.0, camera=CAM, altitude_m=30.0, cell_m=25.0, baseline_m=6.0
+    )
+    near = 30.0 * math.tan(math.radians(12.0))  # the clear band starts 2 R - Z past the nadir
+    far = 0.5 * long_m - 0.1 * short_m  # and ends a tenth of the short side inside the view
+    s0 = 12.5 + near + 3.0  # the cell's half (12.5 m), the band's start, half a baseline
+    assert start == pytest.approx([0.0, -s0], abs=1e-9)  # sunward: south
+    assert end == pytest.approx([0.0, -min(far - 12.5 - 6.0, s0 - 6.0)], abs=1e-9)
+    assert end[1] > 0  # past the cell's centre, on the anti-sun side
+    assert yaw == pytest.approx(0.0)  # the image's u axis (east at yaw 0 + 90 deg) along s
+
+
+def test_the_sun_side_hidden_by_the_glint_by_hand():
+    sun = SunGeometry.from_enu(_sun(50.0, 1.0, -1.0))  # south-east
+    # R = 18: the glint starts Z - 2 R = 4 deg sunward, 30 tan(4 deg) = 2.1 m; the cell
+    # reaches 12.5 (sin 45 + cos 45) = 17.7 m along the diagonal
+    hidden = sun_side_hidden_m(sun, 18.0, altitude_m=30.0, cell_m=25.0)
+    assert hidden == pytest.approx(12.5 * math.sqrt(2.0) - 30.0 * math.tan(math.radians(4.0)))
+    # a glint reaching past the nadir hides it all: nothing of the cell is clear sunward
+    assert sun_side_hidden_m(sun, 26.0, altitude_m=30.0, cell_m=25.0) == pytest.approx(
+        12.5 * math.sqrt(2.0)
+    )
+
+
+def test_the_view_tilt_measures_the_height_from_the_deck_and_is_90_without_a_sun():
+    sun_enu = _sun(50.0, 1.0, 0.0)
+    high = view_glint_tilt_deg(sun_enu, np.array([0.0, 0.0, 32.0]), 2.0, (-5.0, 0.0))
+    assert high == pytest.approx(view_glint_tilt_deg(sun_enu, np.array([0, 0, 30.0]), 0, (-5, 0)))
+    # 5 m west of the nadir from 30 m: theta = atan(5 / 30); the facet bisects: (40 + theta) / 2
+    assert high == pytest.approx((40.0 + math.degrees(math.atan(5.0 / 30.0))) / 2)
+    assert view_glint_tilt_deg(None, np.array([0.0, 0.0, 30.0]), 0.0, (0.0, 0.0)) == 90.0

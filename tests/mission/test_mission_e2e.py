@@ -9,7 +9,7 @@ LOST = {
     "name": "helipad-leaves-the-grid",
     "duration_s": 420.0,
     "surface": {"kind": "sea", "sea_state": 1},
-    # the ASV runs south at 4 m/s right after takeoff: out of the 30x30 grid long before the UAV is back
+    # the ASV runs south at 4 m/s right after takeoff: off the 30x30 grid before the UAV is back
     "target": {
         "route": [[0, 0], [0, -2000]],
         "speed_mps": 4.0,

@@ -185,3 +185,30 @@ class Surface(enum.Enum):
     DECOY = "decoy"  #: another vessel
     WATER = "water"
     GROUND = "ground"
+
+
+class EventKind(enum.StrEnum):
+    """What a mission event reports (the ``event`` of an ``events.jsonl`` line)."""
+
+    GLINT = "glint"  #: the glint's radius is learned
+    VANTAGE_POINT = "vantage_point"  #: the global search chose a vantage point
+    OBJECT = "object"  #: an object of interest seen often enough to be tracked
+    SIGHTING = "sighting"  #: an object seen clear but unconfirmed, told to the search (eq. 4)
+    GONE = "gone"  #: a candidate well in view but no longer seen
+    CONFIRM_HOP = "confirm_hop"  #: a hop towards an object short of its baseline
+    DATUM_LOOK = "datum_look"  #: a look at the glint-hidden side of the last known position
+    RETRY = "retry"  #: a soft-rejected candidate to inspect once more
+    REJECTED = "rejected"  #: an inspection rejected its candidate
+    ACQUIRED = "acquired"  #: the close-in found its candidate again in the image
+    LOST_OBJECT = "lost_object"  #: the close-in did not find its candidate again
+    TRACK_LOST = "track_lost"  #: CamShift lost the candidate (close-in phase 1)
+    TRACK_REJECTED = "track_rejected"  #: the track jumped off the candidate
+    PHASE2 = "phase2"  #: the close-in reached a_m: the moment detector takes over
+
+
+class AbortReason(enum.Enum):
+    """Why the controller gave up (the cause behind a summary's ``abort_reason`` text)."""
+
+    TIME_BUDGET = "time budget"  #: not enough time left to get home with the reserve
+    BATTERY = "battery"  #: the battery below the share the way home needs
+    SEARCH_EXHAUSTED = "search exhausted"  #: ``max_sites`` vantage points searched

@@ -193,7 +193,7 @@ class CandidateBook:
         surround_ratio: float = 0.0,
         clear: bool = True,
     ) -> ObjectTrack | None:
-        """Add one frame's object at surface position ``enu_m``; returns its track (None if rejected there).
+        """Add one frame's object at surface position ``enu_m``; its track (None if rejected there).
 
         ``clear`` is False for a partial view (the box touches the image border) or one where
         the sun's glint can light the sea: it counts towards its track's position, but only

@@ -1,0 +1,148 @@
+"""The landing (Sec. VI): the preparatory descent on the detector, then the assisted landing
+on the station's relative pose, filtered (:class:`RelativeFilter`) and latency-compensated."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ...interfaces.ports import AutopilotCommand, CommandKind, VehicleState
+from .. import link, motion
+from ..context import MissionContext
+from ..phases import PerceptionDebug, Phase
+from ..relative_filter import RelativeFilter
+
+__all__ = ["AssistedLanding", "Landed", "PrepDescent", "RelativeFilter"]
+
+#: the control period the relative filter predicts over (the paper's 10 Hz)
+CONTROL_DT_S = 0.1
+#: without a report for this long (s), the UAV climbs back into the deck camera's view
+MARKER_LOST_S = 1.0
+#: ... and after this long (s) it goes back to the preparatory descent
+MARKER_GIVE_UP_S = 20.0
+#: the touchdown gate's horizontal offset from the deck camera (m)
+TOUCHDOWN_OFFSET_M = 0.06
+
+
+class PrepDescent:
+    """Descend to ``prep_altitude_m`` over the helipad on the detector, asking the station
+    for assistance; the station's first reports initialise the relative filter."""
+
+    def step(
+        self,
+        ctx: MissionContext,
+        t: float,
+        state: VehicleState,
+        image: np.ndarray | None,
+        debug: PerceptionDebug,
+    ) -> AutopilotCommand:
+        """One tick: at ``prep_altitude_m`` (+ 0.15 m) the assisted landing starts."""
+        mp = ctx.params.mission
+        ins, landing = ctx.inspection, ctx.landing
+        link.send_assist(ctx, t)
+        a = ctx.altitude(state)
+        if image is not None and a > mp.prep_altitude_m + 0.5:
+            debug.detector_ran = True
+            det = ctx.perception.detector.detect(image, a)
+            debug.detection = det
+            if det is not None:
+                ins.target_xy = motion.ground_point(ctx, state, det.center_px, a)
+        pose = link.fresh_pose(ctx)
+        if pose is not None:
+            landing.filter.update(np.asarray(pose.relative_enu_m, dtype=np.float64))
+        if a <= mp.prep_altitude_m + 0.15:
+            ctx.go(
+                t,
+                Phase.ASSISTED_LANDING,
+                f"{mp.prep_altitude_m:g} m above the helipad; following the "
+                "station's relative pose",
+            )
+            landing.lost_since_s = None
+        vz = -0.5 * mp.descent_speed_mps if a > mp.prep_altitude_m else 0.0
+        return motion.velocity(
+            ctx, state, ins.target_xy, vz=vz, vmax=1.0, feed_forward=landing.asv_velocity
+        )
+
+
+class AssistedLanding:
+    """Follow the filtered relative pose down, matching the deck's velocity; cut the motors
+    when a fresh report puts the marker within ``touchdown_altitude_m`` above the deck
+    camera and 6 cm of its axis."""
+
+    def step(
+        self,
+        ctx: MissionContext,
+        t: float,
+        state: VehicleState,
+        image: np.ndarray | None,
+        debug: PerceptionDebug,
+    ) -> AutopilotCommand:
+        """One tick: predict, fuse a report propagated over its latency, then descend,
+        climb (marker lost) or disarm (the touchdown gate)."""
+        mp = ctx.params.mission
+        ins, landing = ctx.inspection, ctx.landing
+        link.send_assist(ctx, t)
+        vel = np.asarray(state.velocity_enu_mps, dtype=np.float64)
+        landing.filter.predict(CONTROL_DT_S, vel - landing.asv_velocity)
+        pose = link.fresh_pose(ctx)
+        if pose is not None:
+            latency = max(0.0, t - pose.sent_time_s)
+            meas = (
+                np.asarray(pose.relative_enu_m, dtype=np.float64)
+                + (vel - landing.asv_velocity) * latency
+            )
+            landing.filter.update(meas)
+            landing.lost_since_s = None
+        elif landing.lost_since_s is None:
+            landing.lost_since_s = t
+        pos = np.asarray(state.position_enu_m, dtype=np.float64)
+        rel = landing.filter.p
+        lost_for = 0.0 if landing.lost_since_s is None else t - landing.lost_since_s
+        if not landing.filter.initialised or lost_for > MARKER_LOST_S:
+            # marker lost: climb to bring the UAV back into the deck camera's view (Sec. VI)
+            vz = 0.5 if ctx.altitude(state) < mp.prep_altitude_m + 3.0 else 0.0
+            target = ins.target_xy if ins.target_xy is not None else pos[:2]
+            if lost_for > MARKER_GIVE_UP_S:
+                ctx.go(
+                    t, Phase.PREP_DESCENT, "marker lost for 20 s; re-acquiring the helipad visually"
+                )
+            return motion.velocity(
+                ctx, state, target, vz=vz, vmax=0.8, feed_forward=landing.asv_velocity, camera=True
+            )
+        horiz = float(np.hypot(rel[0], rel[1]))
+        ins.target_xy = pos[:2] - rel[:2]
+        if pose is not None and rel[2] <= mp.touchdown_altitude_m and horiz <= TOUCHDOWN_OFFSET_M:
+            ctx.go(
+                t,
+                Phase.LANDED,
+                f"marker seen {rel[2]:.2f} m above the deck camera, {horiz:.3f} m off "
+                "centre: motors cut",
+                height_m=round(float(rel[2]), 3),
+                offset_m=round(horiz, 3),
+            )
+            return AutopilotCommand(CommandKind.DISARM, camera_on=False)
+        vz = -mp.landing_descent_mps if horiz < 0.1 + 0.05 * rel[2] else 0.0
+        return motion.velocity(
+            ctx,
+            state,
+            ins.target_xy,
+            vz=vz,
+            gain=1.0,
+            vmax=0.8,
+            feed_forward=landing.asv_velocity,
+            camera=False,
+        )
+
+
+class Landed:
+    """On the deck, motors cut."""
+
+    def step(
+        self,
+        ctx: MissionContext,
+        t: float,
+        state: VehicleState,
+        image: np.ndarray | None,
+        debug: PerceptionDebug,
+    ) -> AutopilotCommand:
+        """One tick: disarm, camera off."""
+        return AutopilotCommand(CommandKind.DISARM, camera_on=False)

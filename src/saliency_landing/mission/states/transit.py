@@ -1,0 +1,96 @@
+"""Transit to the task's site, the task, the return to the last known position, and the abort."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ...interfaces.ports import AutopilotCommand, VehicleState
+from .. import looking, motion, sites
+from ..context import MissionContext
+from ..phases import PerceptionDebug, Phase
+
+
+class Transit:
+    """Fly to the remote site at a_h."""
+
+    def step(
+        self,
+        ctx: MissionContext,
+        t: float,
+        state: VehicleState,
+        image: np.ndarray | None,
+        debug: PerceptionDebug,
+    ) -> AutopilotCommand:
+        """One tick: the task starts within 2 m of the site."""
+        site = np.asarray(ctx.plan.remote_site_enu_m, dtype=np.float64)
+        if np.hypot(*(site - state.position_enu_m[:2])) < 2.0:
+            ctx.go(t, Phase.TASK, "reached the remote site")
+        return motion.goto(ctx, site, ctx.params.mission.a_h)
+
+
+class Task:
+    """Hold at the remote site for the plan's ``task_s``; the camera learns the glint there
+    with ``glint_learn_task`` until it is learned."""
+
+    def step(
+        self,
+        ctx: MissionContext,
+        t: float,
+        state: VehicleState,
+        image: np.ndarray | None,
+        debug: PerceptionDebug,
+    ) -> AutopilotCommand:
+        """One tick: after ``task_s`` the return starts."""
+        mp = ctx.params.mission
+        if t - ctx.phase_start_s >= ctx.plan.task_s:
+            ctx.go(
+                t,
+                Phase.RETURN,
+                f"task done after {ctx.plan.task_s:g} s; returning to the last known "
+                f"helipad position ({ctx.last_known_enu[0]:.0f}, {ctx.last_known_enu[1]:.0f}) m",
+            )
+        learn = mp.glint_learn and mp.glint_learn_task and ctx.glint.sun_enu is not None
+        return motion.goto(
+            ctx, ctx.plan.remote_site_enu_m, mp.a_h, camera=learn and not ctx.glint.learned
+        )
+
+
+class Return:
+    """Fly back to the last known helipad position, looking for objects within
+    ``return_look_m`` of it (``en_route_detection``); its site is the datum."""
+
+    def step(
+        self,
+        ctx: MissionContext,
+        t: float,
+        state: VehicleState,
+        image: np.ndarray | None,
+        debug: PerceptionDebug,
+    ) -> AutopilotCommand:
+        """One tick: the local search starts within 2.5 m of the last known position."""
+        mp = ctx.params.mission
+        dest = ctx.last_known_enu
+        dist = float(np.hypot(*(dest - state.position_enu_m[:2])))
+        look = mp.en_route_detection and dist < mp.return_look_m
+        if image is not None and look:
+            looking.look_for_objects(ctx, t, state, image, debug, source="en-route")
+            looking.overfly(ctx, state)
+        if dist < 2.5:
+            sites.arrive_at_site(ctx, t, dest, "reached the last known helipad position")
+            ctx.site.datum_site = ctx.log.sites_visited
+        return motion.goto(ctx, dest, mp.a_h, camera=look)
+
+
+class Abort:
+    """Return to home and hold there: never a landing the controller is not sure of."""
+
+    def step(
+        self,
+        ctx: MissionContext,
+        t: float,
+        state: VehicleState,
+        image: np.ndarray | None,
+        debug: PerceptionDebug,
+    ) -> AutopilotCommand:
+        """One tick: a position setpoint over home at a_h."""
+        return motion.goto(ctx, (0.0, 0.0), ctx.params.mission.a_h)

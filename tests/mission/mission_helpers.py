@@ -1,0 +1,70 @@
+"""Building a mission context and vehicle states for the tests of tests/mission (no simulator)."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+from saliency_landing.camera import downward_camera
+from saliency_landing.config import Params
+from saliency_landing.interfaces.ports import Frame, MissionPlan, VehicleState
+from saliency_landing.mission.context import MissionContext
+
+CAMERA = downward_camera()
+BLACK = np.zeros((480, 640, 3), np.uint8)  #: an empty frame (BGR)
+
+
+def plan(sun=(50.0, 135.0), *, remote=(300.0, 0.0), task_s=10.0, budget_s=1800.0) -> MissionPlan:
+    """A plan with the sun at ``sun`` (elevation, compass azimuth in degrees; None: unknown)."""
+    el, az = sun if sun is not None else (None, None)
+    return MissionPlan(0.0, 0.0, remote, task_s, budget_s, 5.0, el, az)
+
+
+def params(radius_deg: float | None = None, search: dict | None = None, **mission) -> Params:
+    """Default parameters; ``radius_deg`` sets the (not learned) glint radius."""
+    base = Params()
+    if radius_deg is not None:
+        mission = {"glint_learn": False, "glint_tilt_deg": radius_deg, **mission}
+    mp = dataclasses.replace(base.mission, **mission)
+    sp = dataclasses.replace(base.search, **(search or {}))
+    return dataclasses.replace(base, mission=mp, search=sp)
+
+
+def context(
+    radius_deg: float | None = 18.0, *, sun=(50.0, 135.0), search: dict | None = None, **mission
+) -> MissionContext:
+    """A context over a sea whose glint radius is ``radius_deg`` (sun 50 deg up: 18 deg leaves
+    the nadir clear, 26 deg covers it), the deck at z = 0; ``mission`` parameters."""
+    ctx = MissionContext.create(
+        plan(sun),
+        params(radius_deg, search, **mission),
+        camera=CAMERA,
+        rng=np.random.default_rng(0),
+    )
+    ctx.pad_z0 = 0.0
+    return ctx
+
+
+def state(x: float, y: float, z: float = 30.0, *, yaw_rad=0.0, v=(0.0, 0.0, 0.0), t=0.0):
+    """The autopilot's state at (x, y, z) m, yaw ``yaw_rad``, velocity ``v`` m/s."""
+    return VehicleState(
+        time_s=t,
+        position_enu_m=np.array([x, y, z], dtype=float),
+        velocity_enu_mps=np.array(v, dtype=float),
+        yaw_rad=yaw_rad,
+        lat_deg=0.0,
+        lon_deg=0.0,
+        altitude_agl_m=z,
+    )
+
+
+def frame(t: float, image=BLACK) -> Frame:
+    """``image`` as a down-camera frame taken at ``t``."""
+    return Frame(t, image, CAMERA)
+
+
+def events(ctx: MissionContext, *kinds) -> list[dict]:
+    """The events recorded in the context's outbox, of ``kinds`` (all when none given)."""
+    wanted = {str(k) for k in kinds}
+    return [e for e in ctx.outbox.events if not wanted or e["event"] in wanted]

@@ -1,0 +1,146 @@
+"""The assisted landing (Sec. VI): latency compensation, the marker lost (climb, then back to
+the preparatory descent), the touchdown gate; and the controller's aborts."""
+
+import dataclasses
+
+import numpy as np
+import pytest
+from mission_helpers import CAMERA, params, plan, state
+
+from saliency_landing.interfaces.ports import AbortReason, CommandKind, RelativePoseReport
+from saliency_landing.mission.controller import MissionController, Phase
+
+
+def landing(**mission) -> MissionController:
+    """A controller (deck at z = 0) put into the assisted landing at t = 100 s."""
+    ctrl = MissionController(
+        plan(None), params(**mission), camera=CAMERA, rng=np.random.default_rng(0)
+    )
+    ctrl.step(0.0, state(0.0, 0.0, 0.0), None)
+    ctrl.context.phase = Phase.ASSISTED_LANDING
+    return ctrl
+
+
+def pose(sent_s: float, rel, asv_v=(0.0, 0.0, 0.0)) -> RelativePoseReport:
+    return RelativePoseReport(sent_s, np.array(rel, float), 7, 0.3, np.array(asv_v, float))
+
+
+def test_a_report_is_propagated_over_its_latency_with_the_relative_velocity():
+    ctrl = landing()
+    uav_v, asv_v = (0.4, -0.2, -0.3), (0.1, 0.1, 0.0)
+    # sent 0.25 s before this tick: the UAV has moved (v_uav - v_asv) 0.25 s relative to it since
+    ctrl.step(100.0, state(1.0, 2.0, 1.5, v=uav_v), None, [pose(99.75, (0.5, -0.2, 1.5), asv_v)])
+    expected = np.array([0.5, -0.2, 1.5]) + (np.array(uav_v) - np.array(asv_v)) * 0.25
+    assert ctrl.context.landing.filter.p == pytest.approx(expected, abs=1e-12)
+    # and a report from the future (clock skew) is not extrapolated backwards
+    late = landing()
+    late.step(100.0, state(1.0, 2.0, 1.5, v=uav_v), None, [pose(100.5, (0.5, -0.2, 1.5))])
+    assert late.context.landing.filter.p == pytest.approx([0.5, -0.2, 1.5])
+
+
+def test_the_marker_lost_for_a_second_climbs_then_for_20_s_goes_back_to_the_descent():
+    ctrl = landing()
+    ctrl.step(100.0, state(0.0, 0.0, 1.5), None, [pose(100.0, (0.0, 0.0, 1.5))])
+    t, commands = 100.0, []
+    while ctrl.phase is Phase.ASSISTED_LANDING and t < 130.0:
+        t = round(t + 0.1, 1)
+        out = ctrl.step(t, state(0.0, 0.0, 1.5), None)
+        commands.append((t, out.command, out.transitions))
+    # up to a second without a report: the filter's estimate is followed (no climb)
+    assert all(c.velocity_enu_mps[2] <= 0.0 for s, c, _ in commands if s <= 101.1)
+    # then the UAV climbs at 0.5 m/s (below prep_altitude_m + 3 m), camera on
+    climbing = [c for s, c, _ in commands if 101.2 <= s <= 121.0]
+    assert climbing and all(c.velocity_enu_mps[2] == 0.5 and c.camera_on for c in climbing)
+    # lost for 20 s (from 100.1 s, the first tick without a report): the preparatory descent
+    (transition,) = commands[-1][2]
+    assert ctrl.phase is Phase.PREP_DESCENT and transition.source is Phase.ASSISTED_LANDING
+    assert commands[-1][0] == pytest.approx(120.2)
+    assert transition.reason == "marker lost for 20 s; re-acquiring the helipad visually"
+
+
+def test_the_climb_stops_3_m_above_the_preparatory_height():
+    ctrl = landing()
+    ctrl.step(100.0, state(0.0, 0.0, 5.5), None, [pose(100.0, (0.0, 0.0, 5.5))])
+    for k in range(1, 16):
+        out = ctrl.step(100.0 + 0.1 * k, state(0.0, 0.0, 5.5), None)
+    assert out.command.velocity_enu_mps[2] == 0.0  # 5.5 m >= prep_altitude_m (2) + 3
+
+
+@pytest.mark.parametrize(
+    ("rel", "lands"),
+    [
+        ((0.03, 0.0, 0.35), True),  # 3 cm off, 35 cm above the deck camera: motors cut
+        ((0.05, 0.05, 0.35), False),  # 7.1 cm off: above the 6 cm gate
+        ((0.0, 0.0, 0.45), False),  # above touchdown_altitude_m (0.4 m)
+    ],
+)
+def test_the_touchdown_gate(rel, lands):
+    ctrl = landing()
+    out = ctrl.step(100.0, state(0.0, 0.0, 0.4), None, [pose(100.0, rel)])
+    assert (out.command.kind is CommandKind.DISARM) is lands
+    assert (ctrl.phase is Phase.LANDED) is lands
+    if lands:
+        (tr,) = out.transitions
+        assert tr.data == {"height_m": 0.35, "offset_m": 0.03}
+    else:  # within 0.1 + 0.05 z of the axis it descends at landing_descent_mps
+        assert out.command.velocity_enu_mps[2] == pytest.approx(-0.3)
+
+
+def test_no_touchdown_on_the_filter_alone_without_a_fresh_report():
+    ctrl = landing()
+    ctrl.step(100.0, state(0.0, 0.0, 0.5), None, [pose(100.0, (0.0, 0.0, 0.45))])
+    # the filter predicts the UAV down to 0.39 m at 0.6 m/s; no report comes this tick
+    out = ctrl.step(100.1, state(0.0, 0.0, 0.4, v=(0.0, 0.0, -0.6)), None)
+    assert ctrl.context.landing.filter.p[2] == pytest.approx(0.39)
+    assert out.command.kind is CommandKind.VELOCITY and ctrl.phase is Phase.ASSISTED_LANDING
+
+
+def _searching(**mission) -> MissionController:
+    ctrl = MissionController(
+        plan(None, budget_s=1800.0), params(**mission), camera=CAMERA, rng=np.random.default_rng(0)
+    )
+    ctrl.step(0.0, state(0.0, 0.0, 0.0), None)
+    ctrl.context.phase = Phase.GLOBAL_SEARCH
+    return ctrl
+
+
+def test_the_battery_abort_keeps_the_way_home_and_the_reserve():
+    # 150 m from home at 5 m/s with a 60 s reserve: 90 s of the 1800 s budget, 5 %
+    for battery, aborts in ((0.049, True), (0.051, False)):
+        ctrl = _searching()
+        st = dataclasses.replace(state(150.0, 0.0), battery_fraction=battery)
+        out = ctrl.step(100.0, st, None)
+        assert (ctrl.phase is Phase.ABORT) is aborts, battery
+        if aborts:
+            assert ctrl.abort_reason == "battery at 5%"
+            assert ctrl.abort_cause is AbortReason.BATTERY
+            assert [t.reason for t in out.transitions] == ["battery at 5%"]
+            assert out.command.position_enu_m == pytest.approx([0.0, 0.0, 30.0])  # home, a_h
+
+
+def test_the_time_budget_abort():
+    ctrl = _searching()
+    # 150 m from home: 90 s needed; at 1711 s 89 s are left
+    ctrl.step(1711.0, state(150.0, 0.0), None)
+    assert ctrl.phase is Phase.ABORT and ctrl.abort_cause is AbortReason.TIME_BUDGET
+    assert ctrl.abort_reason == ("time budget: 89 s left, 90 s needed to get home with the reserve")
+    ctrl = _searching()
+    ctrl.step(1709.0, state(150.0, 0.0), None)  # 91 s left
+    assert ctrl.phase is not Phase.ABORT and ctrl.abort_reason is None
+
+
+def test_the_search_is_exhausted_after_max_sites_vantage_points_in_the_global_search():
+    far = state(600.0, 600.0, 30.0)  # off the grid: no vantage point is reached at once
+    ctrl = _searching(max_sites=3)
+    ctrl.context.log.sites_visited = 2
+    ctrl.step(100.0, far, None)
+    assert ctrl.phase is Phase.GLOBAL_SEARCH  # one more to go
+    ctrl.context.log.sites_visited = 3
+    ctrl.context.phase = Phase.LOCAL_SEARCH  # the last site is searched to its end
+    ctrl.step(100.1, far, None)
+    assert ctrl.phase is Phase.LOCAL_SEARCH
+    ctrl.context.phase = Phase.GLOBAL_SEARCH
+    ctrl.step(100.2, far, None)
+    assert ctrl.phase is Phase.ABORT and ctrl.abort_cause is AbortReason.SEARCH_EXHAUSTED
+    assert ctrl.abort_reason == "search exhausted after 3 vantage points"
+    assert ctrl.summary()["abort_reason"] == ctrl.abort_reason
