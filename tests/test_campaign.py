@@ -7,7 +7,6 @@ live at module level so spawned workers (process pool, Dask) can import them.
 
 from __future__ import annotations
 
-import argparse
 import dataclasses
 import json
 import math
@@ -25,8 +24,10 @@ import numpy as np
 import pytest
 
 from saliency_landing import campaign as cp
+from saliency_landing.cli import main
 from saliency_landing.config import Params, load_params, params_from_dict
 from saliency_landing.errors import ConfigError
+from saliency_landing.metrics import aggregate
 
 TESTS = Path(__file__).resolve().parent
 
@@ -186,74 +187,6 @@ def test_lines_hold_the_summary_seed_and_variation_and_errors(tmp_path):
             truth = fake_mission(varied, seed=ln["seed"], params=Params(), search="utility")
             assert row["mission"] == {k: truth[k] for k in ("wall_time_s", "phase_wall_s")}
             assert "phase_wall_s" not in ln and "wall_time_s" not in ln
-
-
-# --------------------------------------------------------------------------- aggregates
-
-
-def _line(index, outcome, landed_on=None, err=None, ttf=None, sites=None, det=(0, 0)):
-    return {
-        "index": index,
-        "outcome": outcome,
-        "landed_on": landed_on,
-        "landing_error_m": err,
-        "time_to_find_s": ttf,
-        "sites_visited": sites,
-        "detector": {"frames": det[0], "hits": det[1]},
-    }
-
-
-def test_aggregate_on_known_inputs():
-    lines = [
-        _line(0, "landed", "target", 0.2, 100.0, 4, (10, 9)),
-        _line(1, "landed", "target", 0.4, 200.0, 6, (10, 10)),
-        _line(2, "landed", "target", 1.0, 300.0, 8, (5, 4)),
-        _line(3, "landed", "decoy", 40.0, None, 20, (0, 0)),
-        _line(4, "landed", "water", 3.0, 1000.0, 12, (5, 0)),
-        _line(5, "aborted", None, None, None, 30),
-        _line(6, "timeout", None, None, None, 40),
-        {"index": 7, "outcome": "error", "error": "RuntimeError: x", "traceback": "..."},
-    ]
-    got = cp.aggregate(lines, wall_times={0: 1.5, 1: 2.5, 7: 1.0, 99: 100.0})
-    assert list(got) == [
-        "missions",
-        "success_rate",
-        "decoy_landings",
-        "water_landings",
-        "aborted",
-        "timeouts",
-        "errors",
-        "landing_error_m",
-        "sites_visited",
-        "time_to_find_s",
-        "detector_rate",
-        "wall_time_s",
-    ]
-    assert got["missions"] == 8
-    assert got["success_rate"] == 3 / 8
-    assert (got["decoy_landings"], got["water_landings"]) == (1, 1)
-    assert (got["aborted"], got["timeouts"], got["errors"]) == (1, 1, 1)
-    # target landings only: errors 0.2, 0.4, 1.0 -> median 0.4, p95 = 0.4 + 0.9 * 0.6
-    assert got["landing_error_m"]["median"] == pytest.approx(0.4)
-    assert got["landing_error_m"]["p95"] == pytest.approx(0.94)
-    assert got["landing_error_m"]["max"] == 1.0
-    # found missions: 100, 200, 300, 1000 -> median 250, p95 at rank 2.85: 300 + 0.85 * 700
-    assert got["time_to_find_s"]["median"] == pytest.approx(250.0)
-    assert got["time_to_find_s"]["p95"] == pytest.approx(895.0)
-    # missions that ran: 4, 6, 8, 20, 12, 30, 40 -> median 12, p95 at rank 5.7: 30 + 0.7 * 10
-    assert got["sites_visited"]["median"] == pytest.approx(12.0)
-    assert got["sites_visited"]["p95"] == pytest.approx(37.0)
-    assert got["detector_rate"] == pytest.approx(23 / 30)
-    assert got["wall_time_s"] == pytest.approx(5.0)
-
-
-def test_aggregate_of_nothing_found():
-    got = cp.aggregate([_line(0, "timeout"), _line(1, "aborted")])
-    assert got["success_rate"] == 0.0
-    assert got["time_to_find_s"] == {"median": None, "p95": None}
-    assert got["landing_error_m"] == {"median": None, "p95": None, "max": None}
-    assert got["detector_rate"] is None
-    assert cp.aggregate([])["success_rate"] is None
 
 
 # --------------------------------------------------------------------------- executors
@@ -432,14 +365,15 @@ def test_sigterm_to_a_pool_campaign_ends_its_workers_and_keeps_whole_lines(tmp_p
         f"""
         import sys
         from saliency_landing import campaign as cp
+        from saliency_landing.cli.common import exit_code, sigterm_as_interrupt
         from test_campaign import FakeScenario, fake_draw, fake_mission
         try:
-            with cp._sigterm_as_interrupt():
+            with sigterm_as_interrupt():
                 cp.run_campaign(FakeScenario(mission_sleep_s=0.3), {N}, out={str(cut)!r},
                                 seed=5, workers=2, mission=fake_mission, draw=fake_draw,
                                 progress=False, figures=False)
         except KeyboardInterrupt as exc:
-            sys.exit(cp._exit_code(exc))
+            sys.exit(exit_code(exc))
         """
     )
     proc = _start_and_wait_for_lines(script, tmp_path, cut / "missions.jsonl", 3)
@@ -453,15 +387,6 @@ def test_sigterm_to_a_pool_campaign_ends_its_workers_and_keeps_whole_lines(tmp_p
         time.sleep(0.05)
     assert not [w for w in workers if _alive(w)], "worker processes outlived the campaign"
     _assert_whole_lines_then_resume(cut, tmp_path / "whole", scenario, N)
-
-
-def test_sigterm_handler_is_removed_after_the_block():
-    before = signal.getsignal(signal.SIGTERM)
-    with cp._sigterm_as_interrupt():
-        assert signal.getsignal(signal.SIGTERM) is not before
-    assert signal.getsignal(signal.SIGTERM) is before
-    assert cp._exit_code(cp.Terminated()) == 143
-    assert cp._exit_code(KeyboardInterrupt()) == 130
 
 
 def test_a_folder_holding_another_campaign_is_refused(tmp_path):
@@ -514,9 +439,17 @@ def test_bad_options_name_the_value(tmp_path, kwargs, message):
     assert str(info.value) == message
 
 
-def test_scheduler_addresses_that_are_accepted():
-    for address in ("local", "tcp://10.0.0.7:8786", "tcp://node-1.cluster:1", "tcp://[::1]:8786"):
-        cp.check_options(scheduler=address)
+@pytest.mark.parametrize(
+    ("address", "host_port"),
+    [
+        ("local", None),
+        ("tcp://10.0.0.7:8786", ("10.0.0.7", 8786)),
+        ("tcp://node-1.cluster:1", ("node-1.cluster", 1)),
+        ("tcp://[::1]:65535", ("[::1]", 65535)),
+    ],
+)
+def test_scheduler_addresses_that_are_accepted(address, host_port):
+    assert cp.scheduler_address(address) == host_port
 
 
 def test_mission_paths():
@@ -543,7 +476,7 @@ def test_compare_flies_the_same_seeds_under_every_strategy(tmp_path):
     assert all(h == heads["utility"] for h in heads.values())
     for row, strategy in zip(result.rows, cp.STRATEGIES, strict=True):
         lines = result.campaigns[strategy].lines
-        truth = cp.aggregate(lines)
+        truth = aggregate(lines)
         assert row["success_rate"] == truth["success_rate"]
         assert row["time_to_find_s"] == truth["time_to_find_s"]
         assert row["sites_visited"] == truth["sites_visited"]
@@ -673,28 +606,20 @@ def test_tune_score_orders_success_before_time():
 
 @pytest.fixture
 def cli(monkeypatch):
-    """The subcommands on a parser, with the stand-in scenario module."""
+    """``saliency-landing ARGV`` in this process, with the stand-in scenario module."""
     fake = types.ModuleType("saliency_landing.sim.scenario")
     fake.load_scenario = lambda name: FakeScenario(name=str(name))
     fake.draw_variation = fake_draw
     monkeypatch.setitem(sys.modules, "saliency_landing.sim.scenario", fake)
-    parser = argparse.ArgumentParser(prog="saliency-landing")
-    cp.register_commands(parser.add_subparsers(dest="command", required=True))
+    return lambda *argv: main(list(argv))
 
-    def run(*argv):
-        args = parser.parse_args(argv)
-        return args.func(args)
 
-    return run
+FAKE = ["--scenario", "fake-asv", "--workers", "1", "--mission", "test_campaign:fake_mission"]
 
 
 def test_cli_campaign_writes_the_folder(cli, tmp_path, capsys):
     out = tmp_path / "c"
-    code = cli(
-        "campaign", "--scenario", "fake-asv", "--missions", "5", "--seed", "3", "--workers", "1",
-        "--mission", "test_campaign:fake_mission", "--out", str(out),
-    )  # fmt: skip
-    assert code == 0
+    assert cli("campaign", *FAKE, "--missions", "5", "--seed", "3", "--out", str(out)) == 0
     direct = cp.run_campaign(FakeScenario(), 5, out=tmp_path / "d", seed=3, workers=1, **RUN)
     assert [json.loads(t) for t in sorted_lines(out)] == sorted(
         direct.lines, key=lambda ln: json.dumps(ln, sort_keys=True)
@@ -707,6 +632,41 @@ def test_cli_campaign_writes_the_folder(cli, tmp_path, capsys):
     printed = capsys.readouterr().out
     rate = direct.aggregate["success_rate"]
     assert f"5 missions, success {100 * rate:.1f} %" in printed
+
+
+def test_cli_compare_writes_the_library_table(cli, tmp_path, capsys):
+    out = tmp_path / "c"
+    argv = ["--missions", "6", "--seed", "2", "--strategies", "utility,hover", "--out", str(out)]
+    assert cli("compare", *FAKE, *argv) == 0
+    direct = cp.compare(
+        FakeScenario(), 6, out=tmp_path / "d", seed=2, strategies=("utility", "hover"), **RUN
+    )
+    printed = capsys.readouterr().out
+    assert printed.startswith(direct.markdown)
+    assert (out / "compare.md").read_text() == direct.markdown
+    stored = json.loads((out / "compare.json").read_text())
+    assert [r["strategy"] for r in stored["strategies"]] == ["utility", "hover"]
+    assert stored["strategies"] == json.loads(json.dumps(list(direct.rows)))
+    for strategy in ("utility", "hover"):
+        assert sorted_lines(out / strategy) == sorted_lines(tmp_path / "d" / strategy)
+
+
+def test_cli_tune_writes_the_best_parameters(cli, tmp_path, capsys):
+    pytest.importorskip("optuna")
+    out = tmp_path / "t"
+    argv = ["--trials", "2", "--missions-per-trial", "3", "--holdout-missions", "2"]
+    assert cli("tune", *FAKE, *argv, "--seed", "4", "--out", str(out)) == 0
+    run = {**RUN, "missions_per_trial": 3, "holdout_missions": 2, "seed": 4, "workers": 1}
+    run.pop("figures")
+    direct = cp.tune(FakeScenario(), 2, out=tmp_path / "d", **run)
+    assert load_params(out / "tuned.toml") == direct.best_params
+    report = json.loads((out / "tune.json").read_text())
+    assert report["trials"] == 2 and report["best_trial"] == direct.best_trial
+    assert report["heldout"]["success_rate"] == direct.heldout["success_rate"]
+    printed = capsys.readouterr().out
+    assert f"best (trial {direct.best_trial}) on the tuning seeds: 3 missions" in printed
+    assert "best on held-out seeds: 2 missions" in printed
+    assert f"wrote {out / 'tuned.toml'} (use it with --params)" in printed
 
 
 @pytest.mark.parametrize(
@@ -737,22 +697,26 @@ def test_cli_campaign_writes_the_folder(cli, tmp_path, capsys):
         ),
     ],
 )
-def test_cli_bad_options_name_the_value(cli, argv, message):
-    with pytest.raises(ConfigError) as info:
-        cli(*argv, "--scenario", "fake-asv")
-    assert str(info.value) == message
+def test_cli_bad_options_are_one_line_and_exit_2(cli, capsys, argv, message):
+    assert cli(*argv, "--scenario", "fake-asv") == 2
+    assert capsys.readouterr().err == f"saliency-landing: error: {message}\n"
+
+
+def test_cli_a_malformed_number_is_one_line_and_exit_2(cli, capsys):
+    assert cli("campaign", "--scenario", "fake-asv", "--missions", "two") == 2
+    assert capsys.readouterr().err == (
+        "saliency-landing campaign: error: argument --missions: must be an integer, got 'two' "
+        "(see saliency-landing campaign --help)\n"
+    )
 
 
 def test_cli_help_describes_each_command(capsys):
-    parser = argparse.ArgumentParser(prog="saliency-landing")
-    cp.register_commands(parser.add_subparsers(dest="command"))
     for command, phrase in (
         ("campaign", "resumes"),
         ("compare", "same seeds"),
         ("tune", "held-out"),
     ):
-        with pytest.raises(SystemExit):
-            parser.parse_args([command, "--help"])
+        assert main([command, "--help"]) == 0
         assert phrase in " ".join(capsys.readouterr().out.split())
 
 

@@ -32,7 +32,7 @@ def _stat(values: Iterable[float | None], q: float) -> float | None:
 def aggregate(
     lines: Sequence[Mapping[str, Any]], *, wall_times: Mapping[int, float] | None = None
 ) -> dict[str, Any]:
-    """The campaign.json aggregate of missions.jsonl lines (DESIGN.md keys, nothing else).
+    """The campaign.json aggregate of missions.jsonl lines.
 
     - ``success_rate``: missions that landed on the target / all missions (errors included).
     - ``landing_error_m``: over the missions that landed on the target.

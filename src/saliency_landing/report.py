@@ -1,10 +1,10 @@
-"""Figures and files of single missions, campaigns and comparisons (PNG, matplotlib's Agg canvas, imported lazily).
+"""Figures and files of single missions, campaigns and comparisons (PNG, matplotlib's Agg).
 
 Single missions: :func:`write_mission_outputs` writes ``summary.json``, ``events.jsonl``
 and ``figures/`` (trajectory map, the global search's maps as the paper's Fig. 8, and
 perception snapshots as its Figs. 2, 3, 9-11) for a :class:`~.runner.MissionResult`.
 
-The figure functions take missions.jsonl lines (dicts; see :mod:`.campaign`), write one PNG
+The figure functions take missions.jsonl lines (dicts, as ``campaign`` writes them), write one PNG
 and return its path. The statistics they plot are plain functions (:func:`empirical_cdf`,
 :func:`wilson_interval`, :func:`success_by_bin`, :func:`success_by_value`) so they can be
 checked on their own. No pyplot: figures are built on their own canvas, so nothing global
@@ -297,7 +297,8 @@ def _jsonable(obj):
 
 
 def write_mission_outputs(result, out_dir, *, figures: bool = True) -> list[Path]:
-    """Write ``summary.json``, ``events.jsonl`` and ``figures/*.png`` for one mission; return the paths."""
+    """Write ``summary.json``, ``events.jsonl`` and ``figures/*.png`` of one mission; return
+    the paths written."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     written = []
@@ -334,7 +335,8 @@ def write_mission_outputs(result, out_dir, *, figures: bool = True) -> list[Path
 
 
 def plot_trajectory(result, path) -> Path:
-    """Map of the mission: UAV path, ASV and decoy paths, numbered vantage points, inspections, touchdown."""
+    """Map of the mission: UAV path, ASV and decoy paths, numbered vantage points, inspections
+    and touchdown."""
     tr = result.trajectory
     fig, ax = _figure(8.0, 7.0)
     uav, target = tr["uav"], tr["target"]
@@ -397,7 +399,8 @@ def plot_trajectory(result, path) -> Path:
 
 
 def plot_perception_snapshots(snapshots, path) -> Path:
-    """Input frames with detections beside the weighted saliency maps with the tracker box (Figs. 2, 3, 9-11)."""
+    """Input frames with detections beside the weighted saliency maps with the tracker box
+    (the paper's Figs. 2, 3, 9-11)."""
     import matplotlib.patches as mpatches
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure

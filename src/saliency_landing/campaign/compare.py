@@ -1,0 +1,153 @@
+"""The same missions flown under several global search strategies, tabulated."""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from ..config import Params, check
+from ..metrics import aggregate
+from ..search.patterns import STRATEGIES
+from .executors import MissionExecutor, check_options, executor_for
+from .run import CampaignResult, finish_job, prepare_job, run_jobs
+from .task import DEFAULT_MISSION, DrawFn, MissionFn
+
+
+@dataclass(frozen=True)
+class CompareResult:
+    """The same seeds flown under several search strategies."""
+
+    out: Path
+    rows: tuple[dict[str, Any], ...]  #: one a strategy, as in compare.json
+    campaigns: dict[str, CampaignResult]  #: each strategy's campaign (in out/STRATEGY/)
+    markdown: str  #: the table, as in compare.md
+    figure: Path  #: the time-to-find CDF of every strategy
+
+
+def compare_row(strategy: str, lines: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
+    """One row of the compare table from a strategy's missions.jsonl lines."""
+    summary = aggregate(lines)
+    found = sum(ln.get("time_to_find_s") is not None for ln in lines)
+    return {
+        "strategy": strategy,
+        "missions": summary["missions"],
+        "success_rate": summary["success_rate"],
+        "decoy_landings": summary["decoy_landings"],
+        "found_rate": found / len(lines) if lines else None,
+        "time_to_find_s": summary["time_to_find_s"],
+        "sites_visited": summary["sites_visited"],
+    }
+
+
+def percent(value: float | None) -> str:
+    """A fraction in [0, 1] as a table cell: ``"12.5 %"``, ``"–"`` for ``None``."""
+    return "–" if value is None else f"{100 * value:.1f} %"
+
+
+def number(value: float | None, digits: int = 0) -> str:
+    """A number as a table cell with ``digits`` decimals, ``"–"`` for ``None``."""
+    return "–" if value is None else f"{value:.{digits}f}"
+
+
+def compare_markdown(rows: Sequence[Mapping[str, Any]]) -> str:
+    """The compare table in Markdown, one row a strategy (see :func:`compare_row`)."""
+    out = [
+        "| strategy | missions | success | decoy landings | found | time to find median (s) "
+        "| time to find p95 (s) | sites visited median | sites visited p95 |",
+        "|---|---:|---:|---:|---:|---:|---:|---:|---:|",
+    ]
+    for r in rows:
+        out.append(
+            f"| {r['strategy']} | {r['missions']} | {percent(r['success_rate'])} | "
+            f"{r['decoy_landings']} | {percent(r['found_rate'])} | "
+            f"{number(r['time_to_find_s']['median'])} | {number(r['time_to_find_s']['p95'])} | "
+            f"{number(r['sites_visited']['median'], 1)} | "
+            f"{number(r['sites_visited']['p95'], 1)} |"
+        )
+    return "\n".join(out) + "\n"
+
+
+def _check_strategies(strategies: Sequence[str]) -> None:
+    """At least one strategy, each known, none twice; else :class:`ConfigError`."""
+    check(len(strategies) > 0, "strategies", tuple(strategies), "must not be empty")
+    for s in strategies:
+        check_options(search=s)
+    check(
+        len(set(strategies)) == len(strategies), "strategies", tuple(strategies), "has duplicates"
+    )
+
+
+def _write_table(out: Path, scenario: Any, seed: int, missions: int, rows: Sequence) -> str:
+    """Write ``out/compare.md`` and ``out/compare.json``; return the Markdown table."""
+    table = compare_markdown(rows)
+    (out / "compare.md").write_text(table, encoding="utf-8")
+    stored = {
+        "scenario": getattr(scenario, "name", None),
+        "seed": seed,
+        "missions": missions,
+        "strategies": list(rows),
+    }
+    (out / "compare.json").write_text(
+        json.dumps(stored, indent=2, allow_nan=False) + "\n", encoding="utf-8"
+    )
+    return table
+
+
+def compare(
+    scenario: Any,
+    missions: int,
+    *,
+    out: str | Path,
+    seed: int = 0,
+    strategies: Sequence[str] = STRATEGIES,
+    params: Params | None = None,
+    workers: int | None = None,
+    scheduler: str | None = None,
+    executor: MissionExecutor | None = None,
+    mission: MissionFn | str = DEFAULT_MISSION,
+    draw: DrawFn | None = None,
+    figures: bool = True,
+    progress: bool | None = None,
+) -> CompareResult:
+    """Fly the same missions (same seeds, same variations) under every strategy.
+
+    Each strategy's campaign lives in ``out/STRATEGY/`` (resumable like any campaign);
+    ``out/compare.json``, ``out/compare.md`` and ``out/figures/compare_time_to_find_cdf.png``
+    hold the table and the figure; ``figures`` also writes each strategy's campaign figures.
+    Other arguments as in :func:`run_campaign`.
+    """
+    check_options(missions=missions, workers=workers, scheduler=scheduler)
+    _check_strategies(strategies)
+    out = Path(out)
+    params = params if params is not None else Params()
+    jobs = [
+        prepare_job(
+            s,
+            scenario,
+            out / s,
+            missions=missions,
+            seed=seed,
+            search=s,
+            params=params,
+            mission=mission,
+            draw=draw,
+            first_index=0,
+        )
+        for s in strategies
+    ]
+    if any(job.tasks for job in jobs):
+        with executor_for(executor, workers, scheduler) as ex:
+            run_jobs(jobs, ex, desc=f"compare {getattr(scenario, 'name', '')}", progress=progress)
+    campaigns = {job.label: finish_job(job, figures) for job in jobs}
+    rows = tuple(compare_row(s, campaigns[s].lines) for s in strategies)
+    table = _write_table(out, scenario, seed, missions, rows)
+    from ..report import compare_cdf_figure
+
+    figure = compare_cdf_figure(
+        {s: campaigns[s].lines for s in strategies},
+        out / "figures" / "compare_time_to_find_cdf.png",
+    )
+    return CompareResult(out, rows, campaigns, table, figure)

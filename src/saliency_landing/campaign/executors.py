@@ -1,0 +1,272 @@
+"""Where missions run: in this process, on a pool of spawned processes, or on Dask."""
+
+from __future__ import annotations
+
+import contextlib
+import multiprocessing
+import os
+import re
+import shutil
+import signal
+import tempfile
+from collections.abc import Iterator, Sequence
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from concurrent.futures.process import BrokenProcessPool
+from typing import Any, Protocol
+
+from ..config import check
+from ..errors import ConfigError, require
+from ..search.patterns import STRATEGIES
+from .task import MissionTask, execute
+
+_SCHEDULER_RE = re.compile(r"^tcp://(\[[0-9A-Fa-f:.]+\]|[A-Za-z0-9.\-]+):(\d{1,5})$")
+
+
+class MissionExecutor(Protocol):
+    """Runs mission tasks; yields ``(task, line, timing)`` (see :func:`execute`) as each one
+    finishes."""
+
+    def run(self, tasks: Sequence[MissionTask]) -> Iterator[tuple[MissionTask, dict, dict]]: ...
+
+    def close(self, abort: bool) -> None: ...
+
+
+@contextlib.contextmanager
+def _single_threaded_opencv() -> Iterator[None]:
+    """One OpenCV thread per mission: missions run one per core."""
+    import cv2
+
+    previous = cv2.getNumThreads()
+    cv2.setNumThreads(1)
+    try:
+        yield
+    finally:
+        cv2.setNumThreads(previous)
+
+
+def _init_pool_worker() -> None:
+    """Pool worker set-up: SIGINT ignored (the parent ends the workers), one OpenCV thread."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    import cv2
+
+    cv2.setNumThreads(1)
+
+
+def _execute_on_dask_worker(task: MissionTask) -> tuple[dict[str, Any], dict[str, Any]]:
+    """:func:`execute` with one OpenCV thread, as a Dask task."""
+    import cv2
+
+    cv2.setNumThreads(1)
+    return execute(task)
+
+
+class _SerialExecutor:
+    """Missions one after another in this process."""
+
+    def run(self, tasks):
+        with _single_threaded_opencv():
+            for task in tasks:
+                line, timing = execute(task)
+                yield task, line, timing
+
+    def close(self, abort: bool) -> None:
+        pass
+
+
+class _PoolExecutor:
+    """Missions on ``workers`` spawned processes, about two tasks a worker in flight."""
+
+    def __init__(self, workers: int):
+        self.workers = workers
+        self._pool = ProcessPoolExecutor(
+            max_workers=workers,
+            mp_context=multiprocessing.get_context("spawn"),
+            initializer=_init_pool_worker,
+        )
+
+    def run(self, tasks):
+        # Few tasks in flight: cancelling on Ctrl-C is then instant.
+        pending: dict[Any, MissionTask] = {}
+        queue = list(reversed(tasks))
+        try:
+            while queue or pending:
+                while queue and len(pending) < 2 * self.workers:
+                    task = queue.pop()
+                    pending[self._pool.submit(execute, task)] = task
+                done, _ = wait(pending, return_when=FIRST_COMPLETED)
+                for future in done:
+                    task = pending.pop(future)
+                    try:
+                        line, timing = future.result()
+                    except BrokenProcessPool:
+                        raise RuntimeError(
+                            "a worker process died while running missions (out of memory, or a "
+                            "crash in native code); finished missions are saved: run again to "
+                            "resume, with --workers 1 to see which mission it is"
+                        ) from None
+                    yield task, line, timing
+        finally:
+            for future in pending:
+                future.cancel()
+
+    def close(self, abort: bool) -> None:
+        if abort:
+            # concurrent.futures offers no terminate() before Python 3.14.
+            processes = list((getattr(self._pool, "_processes", None) or {}).values())
+            self._pool.shutdown(wait=False, cancel_futures=True)
+            for process in processes:
+                process.terminate()
+        self._pool.shutdown(wait=True, cancel_futures=True)
+
+
+class _DaskExecutor:
+    """Missions on a Dask cluster: a new ``LocalCluster`` (``"local"``) or one at an address."""
+
+    def __init__(self, scheduler: str, workers: int):
+        distributed = require("distributed", "dask")
+        self._distributed = distributed
+        self._cluster = None
+        self._scratch: str | None = None
+        if scheduler == "local":
+            self._client = self._local_client(workers)
+        else:
+            try:
+                self._client = distributed.Client(scheduler, timeout="10s", set_as_default=False)
+            except (OSError, TimeoutError) as exc:
+                raise ConfigError(f"scheduler = {scheduler!r}: cannot connect ({exc})") from None
+
+    def _local_client(self, workers: int) -> Any:
+        """A client of a new ``LocalCluster``: no dashboard, scratch space in a temporary folder."""
+        import dask
+
+        distributed = self._distributed
+        self._scratch = tempfile.mkdtemp(prefix="saliency-landing-dask-")
+        try:
+            with dask.config.set({"temporary-directory": self._scratch}):
+                self._cluster = distributed.LocalCluster(
+                    n_workers=workers,
+                    threads_per_worker=1,
+                    processes=True,
+                    host="127.0.0.1",
+                    dashboard_address=None,
+                    # No dashboard; its health routes on any free port, not 8787.
+                    scheduler_kwargs={"dashboard": False, "dashboard_address": "127.0.0.1:0"},
+                    local_directory=self._scratch,
+                )
+            return distributed.Client(self._cluster, set_as_default=False)
+        except BaseException:
+            if self._cluster is not None:
+                self._cluster.close()
+            shutil.rmtree(self._scratch, ignore_errors=True)
+            raise
+
+    def run(self, tasks):
+        futures = [self._client.submit(_execute_on_dask_worker, t, pure=False) for t in tasks]
+        task_of = {f.key: t for f, t in zip(futures, tasks, strict=True)}
+        try:
+            for future in self._distributed.as_completed(futures, loop=self._client.loop):
+                try:
+                    line, timing = future.result()
+                except Exception as exc:
+                    raise RuntimeError(
+                        f"the Dask cluster failed to run mission {task_of[future.key].index} "
+                        f"({type(exc).__name__}: {exc}); finished missions are saved: run again "
+                        "to resume"
+                    ) from exc
+                yield task_of[future.key], line, timing
+        finally:
+            self._client.cancel([f for f in futures if not f.done()])
+
+    def close(self, abort: bool) -> None:
+        try:
+            self._client.close()
+            if self._cluster is not None:
+                self._cluster.close()
+        finally:
+            if self._scratch is not None:
+                shutil.rmtree(self._scratch, ignore_errors=True)
+
+
+def default_workers() -> int:
+    """The cores this process may use."""
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:  # pragma: no cover - not on Linux
+        return os.cpu_count() or 1
+
+
+def scheduler_address(scheduler: str) -> tuple[str, int] | None:
+    """``(host, port)`` of a ``tcp://HOST:PORT`` Dask scheduler (an IPv6 host in brackets
+    stays bracketed), ``None`` for ``"local"``; :class:`ConfigError` for anything else."""
+    if scheduler == "local":
+        return None
+    match = _SCHEDULER_RE.match(scheduler) if isinstance(scheduler, str) else None
+    check(
+        match is not None and 1 <= int(match.group(2)) <= 65535,
+        "scheduler",
+        scheduler,
+        "must be 'local' or tcp://HOST:PORT",
+    )
+    return match.group(1), int(match.group(2))
+
+
+def check_options(
+    *,
+    missions: int | None = None,
+    workers: int | None = None,
+    scheduler: str | None = None,
+    search: str | None = None,
+) -> None:
+    """Validate campaign options, raising :class:`ConfigError` naming the bad value."""
+    if missions is not None:
+        check(isinstance(missions, int) and missions >= 1, "missions", missions, "must be >= 1")
+    if workers is not None:
+        check(isinstance(workers, int) and workers >= 1, "workers", workers, "must be >= 1")
+    if scheduler is not None:
+        scheduler_address(scheduler)
+    if search is not None:
+        check(
+            search in STRATEGIES,
+            "search",
+            search,
+            "must be one of " + ", ".join(repr(s) for s in STRATEGIES),
+        )
+
+
+@contextlib.contextmanager
+def open_executor(workers: int | None = None, scheduler: str | None = None) -> Iterator[Any]:
+    """An executor for mission tasks, closed (workers ended) on leaving the block.
+
+    - ``scheduler=None``: ``workers == 1`` runs missions in this process; more use a pool of
+      ``workers`` spawned processes (default: the cores available).
+    - ``scheduler="local"``: a Dask ``LocalCluster`` of ``workers`` single-threaded worker
+      processes, no dashboard, scratch space in a temporary folder removed afterwards.
+    - ``scheduler="tcp://HOST:PORT"``: an existing Dask cluster (``workers`` is ignored); the
+      workers need saliency-landing installed.
+    """
+    check_options(workers=workers, scheduler=scheduler)
+    n = workers if workers is not None else default_workers()
+    if scheduler is not None:
+        executor: Any = _DaskExecutor(scheduler, n)
+    elif n == 1:
+        executor = _SerialExecutor()
+    else:
+        executor = _PoolExecutor(n)
+    abort = True
+    try:
+        yield executor
+        abort = False
+    finally:
+        executor.close(abort)
+
+
+@contextlib.contextmanager
+def executor_for(
+    executor: MissionExecutor | None, workers: int | None, scheduler: str | None
+) -> Iterator[Any]:
+    """``executor`` itself (left open), or a new one from :func:`open_executor`."""
+    if executor is not None:
+        yield executor
+    else:
+        with open_executor(workers, scheduler) as ex:
+            yield ex

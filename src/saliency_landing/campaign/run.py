@@ -1,0 +1,210 @@
+"""Running a campaign: its jobs' tasks on an executor, each line streamed to its folder."""
+
+from __future__ import annotations
+
+import json
+import sys
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from ..config import Params, check, to_dict
+from ..metrics import aggregate, is_success
+from .executors import MissionExecutor, check_options, executor_for
+from .seeds import mission_seeds, variation_rng
+from .store import MissionLog, scenario_digest
+from .task import (
+    DEFAULT_MISSION,
+    DrawFn,
+    MissionFn,
+    MissionTask,
+    default_draw,
+    jsonable,
+    mission_name,
+    resolve_mission,
+)
+
+
+@dataclass
+class Job:
+    """One campaign folder's share of a run: its log, its mission indices, the tasks to fly."""
+
+    label: str
+    log: MissionLog
+    indices: range
+    tasks: list[MissionTask]
+
+    def success_rate(self) -> float | None:
+        """The finished missions' success rate so far, ``None`` before the first."""
+        done = self.log.select(self.indices)
+        return sum(map(is_success, done)) / len(done) if done else None
+
+
+def prepare_job(
+    label: str,
+    scenario: Any,
+    out: Path,
+    *,
+    missions: int,
+    seed: int,
+    search: str,
+    params: Params,
+    mission: MissionFn | str,
+    draw: DrawFn | None,
+    first_index: int,
+) -> Job:
+    """Open (or resume) the folder ``out`` and draw the tasks of its unfinished missions."""
+    identity = {
+        "scenario": getattr(scenario, "name", None),
+        "scenario_digest": scenario_digest(scenario),
+        "seed": seed,
+        "search": search,
+        "params": to_dict(params),
+        "mission": mission_name(mission),
+    }
+    resolve_mission(mission)  # fail here, not once a mission on every worker
+    log = MissionLog(out, identity).open()
+    indices = range(first_index, first_index + missions)
+    seeds = mission_seeds(seed, missions, start=first_index)
+    drawer = draw or default_draw
+    tasks = []
+    for index, mission_seed in zip(indices, seeds, strict=True):
+        if index in log.lines:
+            continue
+        varied, variation = drawer(scenario, variation_rng(mission_seed))
+        tasks.append(
+            MissionTask(index, mission_seed, search, varied, jsonable(variation), params, mission)
+        )
+    return Job(label, log, indices, tasks)
+
+
+def _progress_bar(total: int, initial: int, desc: str, enabled: bool | None):
+    """A tqdm bar of missions on stderr (shown by default when stderr is a terminal)."""
+    from tqdm import tqdm
+
+    if enabled is None:
+        enabled = sys.stderr.isatty()
+    return tqdm(total=total, initial=initial, desc=desc, unit="mission", disable=not enabled)
+
+
+def run_jobs(jobs: Sequence[Job], executor: Any, *, desc: str, progress: bool | None) -> None:
+    """Run every job's tasks on one executor, streaming each line to its folder."""
+    # Executors hand back the very task objects they were given.
+    job_of = {id(t): job for job in jobs for t in job.tasks}
+    tasks = [t for job in jobs for t in job.tasks]
+    total = sum(len(job.indices) for job in jobs)
+    bar = _progress_bar(total, total - len(tasks), desc, progress)
+    bar.set_postfix_str(_postfix(jobs), refresh=False)
+    try:
+        for task, line, timing in executor.run(tasks):
+            job = job_of[id(task)]
+            job.log.append(line, timing)
+            bar.update(1)
+            bar.set_postfix_str(_postfix(jobs), refresh=False)
+    except BaseException:
+        for job in jobs:
+            job.log.repair()
+        raise
+    finally:
+        bar.close()
+
+
+def _postfix(jobs: Sequence[Job]) -> str:
+    """The progress bar's success rates, one a job."""
+    parts = []
+    for job in jobs:
+        rate = job.success_rate()
+        text = "-" if rate is None else f"{100 * rate:.1f}%"
+        parts.append(f"{job.label} {text}" if len(jobs) > 1 else f"success {text}")
+    return ", ".join(parts)
+
+
+@dataclass(frozen=True)
+class CampaignResult:
+    """A finished (or resumed and finished) campaign."""
+
+    out: Path  #: the campaign folder
+    lines: tuple[dict[str, Any], ...]  #: missions.jsonl lines of this campaign, by index
+    aggregate: dict[str, Any]  #: what campaign.json holds
+    figures: tuple[Path, ...]  #: figures written
+
+
+def finish_job(job: Job, figures: bool) -> CampaignResult:
+    """Write the job's ``campaign.json`` (and with ``figures`` its figures); return it all."""
+    lines = job.log.select(job.indices)
+    summary = aggregate(lines, wall_times=job.log.wall_times)
+    (job.log.directory / "campaign.json").write_text(
+        json.dumps(summary, indent=2, allow_nan=False) + "\n", encoding="utf-8"
+    )
+    written: list[Path] = []
+    if figures:
+        from ..report import campaign_figures
+
+        written = campaign_figures(lines, job.log.directory / "figures")
+    return CampaignResult(job.log.directory, tuple(lines), summary, tuple(written))
+
+
+def run_campaign(
+    scenario: Any,
+    missions: int,
+    *,
+    out: str | Path,
+    seed: int = 0,
+    search: str = "utility",
+    params: Params | None = None,
+    workers: int | None = None,
+    scheduler: str | None = None,
+    executor: MissionExecutor | None = None,
+    mission: MissionFn | str = DEFAULT_MISSION,
+    draw: DrawFn | None = None,
+    first_index: int = 0,
+    figures: bool = True,
+    progress: bool | None = None,
+) -> CampaignResult:
+    """Run (or resume) missions ``first_index .. first_index+missions-1`` of a campaign.
+
+    Args:
+        scenario: a loaded scenario (``sim.scenario.Scenario``).
+        missions: how many missions, >= 1.
+        out: the campaign folder; missions already in its missions.jsonl are skipped.
+        seed: the campaign seed S (see :func:`mission_seeds`).
+        search: global search strategy, one of ``search.patterns.STRATEGIES``.
+        params: parameters for every mission (default: ``Params()``).
+        workers, scheduler: where to run (see :func:`open_executor`), unless ``executor``
+            is given (then it is used and left open).
+        mission: ``mission(scenario, *, seed, params, search) -> summary dict``, or its
+            ``module:function`` path (default: the simulator's ``run_mission_summary``).
+        draw: ``draw(scenario, rng) -> (varied scenario, variation dict)`` (default:
+            ``sim.scenario.draw_variation``); runs here, not on the workers.
+        figures: write ``out/figures/*.png``.
+        progress: show a progress bar (default: when stderr is a terminal).
+
+    Returns the lines, the aggregate and the figures. ``KeyboardInterrupt`` propagates after
+    the workers are ended; missions.jsonl then holds only whole lines.
+    """
+    check_options(missions=missions, workers=workers, scheduler=scheduler, search=search)
+    check(
+        isinstance(first_index, int) and first_index >= 0,
+        "first_index",
+        first_index,
+        "must be >= 0",
+    )
+    params = params if params is not None else Params()
+    job = prepare_job(
+        search,
+        scenario,
+        Path(out),
+        missions=missions,
+        seed=seed,
+        search=search,
+        params=params,
+        mission=mission,
+        draw=draw,
+        first_index=first_index,
+    )
+    if job.tasks:
+        with executor_for(executor, workers, scheduler) as ex:
+            desc = f"campaign {getattr(scenario, 'name', '')}"
+            run_jobs([job], ex, desc=desc, progress=progress)
+    return finish_job(job, figures)

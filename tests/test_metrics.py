@@ -1,0 +1,112 @@
+"""What counts as a success, and a campaign's aggregate, on hand-computed lines."""
+
+from __future__ import annotations
+
+import pytest
+
+from saliency_landing.metrics import aggregate, is_success
+
+
+def _line(index, outcome, landed_on=None, err=None, ttf=None, sites=None, det=(0, 0)):
+    return {
+        "index": index,
+        "outcome": outcome,
+        "landed_on": landed_on,
+        "landing_error_m": err,
+        "time_to_find_s": ttf,
+        "sites_visited": sites,
+        "detector": {"frames": det[0], "hits": det[1]},
+    }
+
+
+@pytest.mark.parametrize(
+    ("outcome", "landed_on", "success"),
+    [
+        ("landed", "target", True),
+        ("landed", "decoy", False),
+        ("landed", "water", False),
+        ("landed", None, False),
+        ("aborted", None, False),
+        ("timeout", None, False),
+        ("crashed", "target", False),
+        ("error", None, False),
+    ],
+)
+def test_only_a_landing_on_the_target_is_a_success(outcome, landed_on, success):
+    assert is_success({"outcome": outcome, "landed_on": landed_on}) is success
+
+
+def test_a_line_without_an_outcome_is_no_success():
+    assert is_success({}) is False
+    assert is_success({"landed_on": "target"}) is False
+
+
+def test_aggregate_on_known_inputs():
+    lines = [
+        _line(0, "landed", "target", 0.2, 100.0, 4, (10, 9)),
+        _line(1, "landed", "target", 0.4, 200.0, 6, (10, 10)),
+        _line(2, "landed", "target", 1.0, 300.0, 8, (5, 4)),
+        _line(3, "landed", "decoy", 40.0, None, 20, (0, 0)),
+        _line(4, "landed", "water", 3.0, 1000.0, 12, (5, 0)),
+        _line(5, "aborted", None, None, None, 30),
+        _line(6, "timeout", None, None, None, 40),
+        {"index": 7, "outcome": "error", "error": "RuntimeError: x", "traceback": "..."},
+    ]
+    got = aggregate(lines, wall_times={0: 1.5, 1: 2.5, 7: 1.0, 99: 100.0})
+    assert list(got) == [
+        "missions",
+        "success_rate",
+        "decoy_landings",
+        "water_landings",
+        "aborted",
+        "timeouts",
+        "errors",
+        "landing_error_m",
+        "sites_visited",
+        "time_to_find_s",
+        "detector_rate",
+        "wall_time_s",
+    ]
+    assert got["missions"] == 8
+    assert got["success_rate"] == 3 / 8
+    assert (got["decoy_landings"], got["water_landings"]) == (1, 1)
+    assert (got["aborted"], got["timeouts"], got["errors"]) == (1, 1, 1)
+    # target landings only: errors 0.2, 0.4, 1.0 -> median 0.4, p95 = 0.4 + 0.9 * 0.6
+    assert got["landing_error_m"]["median"] == pytest.approx(0.4)
+    assert got["landing_error_m"]["p95"] == pytest.approx(0.94)
+    assert got["landing_error_m"]["max"] == 1.0
+    # found missions: 100, 200, 300, 1000 -> median 250, p95 at rank 2.85: 300 + 0.85 * 700
+    assert got["time_to_find_s"]["median"] == pytest.approx(250.0)
+    assert got["time_to_find_s"]["p95"] == pytest.approx(895.0)
+    # missions that ran: 4, 6, 8, 20, 12, 30, 40 -> median 12, p95 at rank 5.7: 30 + 0.7 * 10
+    assert got["sites_visited"]["median"] == pytest.approx(12.0)
+    assert got["sites_visited"]["p95"] == pytest.approx(37.0)
+    # hits / frames over the missions that ran: (9 + 10 + 4 + 0) / (10 + 10 + 5 + 5)
+    assert got["detector_rate"] == pytest.approx(23 / 30)
+    # wall times of the lines' indices 0, 1 and 7 (index 99 is no line of these)
+    assert got["wall_time_s"] == pytest.approx(5.0)
+
+
+def test_aggregate_of_nothing_found():
+    got = aggregate([_line(0, "timeout"), _line(1, "aborted")])
+    assert got["success_rate"] == 0.0
+    assert got["time_to_find_s"] == {"median": None, "p95": None}
+    assert got["landing_error_m"] == {"median": None, "p95": None, "max": None}
+    assert got["detector_rate"] is None
+    assert got["wall_time_s"] == 0.0
+
+
+def test_aggregate_of_no_missions():
+    got = aggregate([])
+    assert got["missions"] == 0 and got["success_rate"] is None
+    assert got["sites_visited"] == {"median": None, "p95": None}
+
+
+def test_non_finite_values_are_left_out_of_the_statistics():
+    lines = [
+        _line(0, "landed", "target", 0.5, float("nan"), 3),
+        _line(1, "landed", "target", float("inf"), 50.0, 5),
+    ]
+    got = aggregate(lines)
+    assert got["time_to_find_s"]["median"] == 50.0
+    assert got["landing_error_m"]["median"] == 0.5
