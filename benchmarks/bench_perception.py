@@ -1,4 +1,4 @@
-"""Perception speed at 640x480 on one thread: medians over N runs, and the ratios the issue asks for.
+"""Perception speed at 640x480 on one thread: medians over N runs, and the target ratios.
 
     python benchmarks/bench_perception.py [--runs 100] [--seed 0]
 

@@ -9,7 +9,7 @@
    paper's moving-ASV test, found at its 9th site), for every strategy.
 4. The calm-sea weights (``calm_w_a``, ``calm_proximity_sigma``; views reliable) against
    the paper's weights and the expanding square: time until the cell of a helipad that
-   drifted 30-120 m in any direction (the campaign's randomisation) is first searched.
+   drifted 30-120 m in any direction (the scenarios' ``target_drift_m``) is first searched.
 5. How much any order of cells could gain over the expanding square on those drifts:
    orders that know the drift's distribution (greedy in probability per second), flown
    with the kinematics of part 4, against the square and the calm spiral.
@@ -65,7 +65,8 @@ def _median_us(samples: list[float]) -> float:
 def bench_tick(sizes: list[int], runs: dict[int, int]) -> None:
     print("== 1. one control tick: step + next_vantage_point (median of N runs) ==")
     print(
-        f"{'grid':>9} {'cells':>7} {'N':>5} {'tick us':>9} {'step us':>9} {'ns/cell':>8} {'x 30x30':>8}"
+        f"{'grid':>9} {'cells':>7} {'N':>5} {'tick us':>9} {'step us':>9} {'ns/cell':>8} "
+        f"{'x 30x30':>8}"
     )
     frame = LocalFrame(*HOME)
     results = []
@@ -158,7 +159,8 @@ def bench_find(trials: int, max_sites: int) -> None:
         f"({trials} headings, <= {max_sites} sites) =="
     )
     print(
-        f"{'strategy':<30} {'found':>7} {'median':>7} {'p90':>5} {'<=9 sites':>9} {'median time':>11}"
+        f"{'strategy':<30} {'found':>7} {'median':>7} {'p90':>5} {'<=9 sites':>9} "
+        f"{'median time':>11}"
     )
     grid = GridSpec()
     strategies = [
@@ -501,7 +503,7 @@ def bench_sightings(targets: int) -> None:
     base = {"grid_n": grid.n, "grid_m": grid.m, "cell_m": grid.cell_m}
     searches = (
         (
-            "eq. (4)-(5), one tau (session 14)",
+            "eq. (4)-(5), one tau",
             "utility",
             {"report_memory": "decay", "visit_tau_s": 0.0, "search_sighted_cell": False},
         ),

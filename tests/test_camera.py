@@ -25,7 +25,7 @@ def test_downward_camera_is_the_papers():
 def test_footprint_and_apparent_size_at_the_search_altitude():
     cam = downward_camera()
     w, h = cam.footprint_m(30.0)
-    # METHOD_NOTES: about 33 m x 25 m at 30 m, hence 30 m grid cells.
+    # About 33 m x 25 m from the search altitude of 30 m, hence the 30 m grid cells.
     assert w == pytest.approx(640 * 30 / cam.focal_px) and w == pytest.approx(33.0, abs=0.1)
     assert h == pytest.approx(480 * 30 / cam.focal_px) and h == pytest.approx(24.7, abs=0.1)
     # The 1 m helipad: ~19 px at 30 m, ~39 px at 15 m, ~145 px at 4 m.
@@ -108,8 +108,15 @@ def test_fisheye_spans_the_stated_horizontal_field_of_view():
     theta = math.radians(60)
     edge = cam.project([[math.sin(theta), 0.0, math.cos(theta)]])[0]
     assert edge[0] == pytest.approx(cam.K[0, 2] + 320, abs=1e-6)
-    # Wider than any 640x480 pinhole of the same focal length could be, vertically too.
-    assert 80 < cam.vertical_fov_deg < 100
+    # Vertically: the top edge, 239.5 px above the centre, is theta_d = 239.5 / f; invert
+    # theta_d = theta (1 + k1 theta^2 + k2 theta^4) by bisection (D = (-0.02, 0.003, 0, 0)).
+    lo, hi = 0.0, math.pi / 2
+    for _ in range(60):
+        mid = (lo + hi) / 2
+        below = mid * (1 - 0.02 * mid**2 + 0.003 * mid**4) < 239.5 / cam.focal_px
+        lo, hi = (mid, hi) if below else (lo, mid)
+    assert cam.vertical_fov_deg == pytest.approx(2 * math.degrees(lo), abs=1e-4)
+    assert 80 < cam.vertical_fov_deg < 100  # far beyond the paper's 71 deg (module docstring)
 
 
 def test_fisheye_project_undistort_round_trip():

@@ -1,7 +1,8 @@
 """Camera models: the UAV's nadir pinhole camera and the ASV's upward wide-angle camera.
 
-Conventions (DESIGN.md): OpenCV camera frame (x right, y down, z along the optical
-axis), pixels ``(x right, y down)`` with the centre of the top-left pixel at (0, 0).
+Conventions (docs/architecture.md): OpenCV camera frame (x right, y down, z along the
+optical axis), pixels ``(x right, y down)`` with the centre of the top-left pixel at (0, 0);
+metres and radians, ENU world frame (yaw counter-clockwise from east).
 
 * The downward camera is gimbal-stabilised: its optical axis points straight down and
   the top of the image points along the UAV's heading (yaw, ENU, counter-clockwise
@@ -45,13 +46,13 @@ def check_altitude(altitude_m: float) -> float:
 
 
 def nadir_rotation(yaw_rad: float) -> np.ndarray:
-    """World(ENU)-to-camera rotation of a nadir camera whose image top points along ``yaw_rad``."""
+    """World (ENU) to camera (3, 3) rotation of a nadir camera, image top along ``yaw_rad``."""
     s, c = math.sin(yaw_rad), math.cos(yaw_rad)
     return np.array([[s, -c, 0.0], [-c, -s, 0.0], [0.0, 0.0, -1.0]])
 
 
 def zenith_rotation(heading_rad: float) -> np.ndarray:
-    """World(ENU)-to-camera rotation of an upward camera whose image top points along ``heading_rad``.
+    """World (ENU) to camera (3, 3) rotation of an upward camera, image top along ``heading_rad``.
 
     Camera x is the ASV's port side, y points to the stern, z to the zenith.
     """
@@ -68,7 +69,10 @@ CAM_FROM_DECK.setflags(write=False)
 
 @dataclass(frozen=True, eq=False)
 class PinholeCamera:
-    """A pinhole camera with OpenCV's radial-tangential distortion ``dist`` (zeros by default)."""
+    """A pinhole camera with OpenCV's radial-tangential distortion ``dist`` (zeros by default).
+
+    ``K`` (3, 3) intrinsics in pixels; ``width`` x ``height`` pixels.
+    """
 
     K: np.ndarray
     width: int
@@ -79,7 +83,8 @@ class PinholeCamera:
         K = np.asarray(self.K, dtype=np.float64)
         if K.shape != (3, 3) or not np.all(np.isfinite(K)) or K[0, 0] <= 0 or K[1, 1] <= 0:
             raise ValueError(
-                f"K must be a finite 3x3 intrinsic matrix with positive focal lengths, got {K.tolist()}"
+                "K must be a finite 3x3 intrinsic matrix with positive focal lengths, "
+                f"got {K.tolist()}"
             )
         if int(self.width) < 1 or int(self.height) < 1:
             raise ValueError(f"width x height must be positive, got {self.width}x{self.height}")
@@ -106,15 +111,16 @@ class PinholeCamera:
 
     @property
     def center_px(self) -> tuple[float, float]:
+        """Principal point ``(cx, cy)`` in pixels."""
         return float(self.K[0, 2]), float(self.K[1, 2])
 
     def footprint_m(self, altitude_m: float) -> tuple[float, float]:
-        """Ground footprint ``(width_m, height_m)`` of a nadir view from ``altitude_m`` over flat ground."""
+        """Ground footprint ``(width_m, height_m)`` of a nadir view from ``altitude_m`` metres."""
         a = check_altitude(altitude_m)
         return float(self.width * a / self.K[0, 0]), float(self.height * a / self.K[1, 1])
 
     def size_px(self, size_m: float, altitude_m: float) -> float:
-        """Apparent size in pixels of a ground length ``size_m`` seen from ``altitude_m`` (f * size / a)."""
+        """Apparent size (px) of a ground length ``size_m`` seen from ``altitude_m``: f size / a."""
         return self.focal_px * size_m / check_altitude(altitude_m)
 
     def project(self, points_cam) -> np.ndarray:
@@ -151,7 +157,7 @@ class PinholeCamera:
     def pixel_to_ground(
         self, pixels, *, altitude_m: float, position_enu=(0.0, 0.0), yaw_rad: float = 0.0
     ):
-        """ENU ground points ``(N, 2)`` under pixels ``(N, 2)``: the inverse of :meth:`ground_to_pixel`."""
+        """ENU ground points ``(N, 2)`` m under ``pixels`` ``(N, 2)``: ground_to_pixel inverted."""
         a = check_altitude(altitude_m)
         px = _as_points(pixels, 2, "pixels")
         x_cam = (px[:, 0] - self.K[0, 2]) * a / self.K[0, 0]
@@ -165,7 +171,12 @@ class PinholeCamera:
 
 @dataclass(frozen=True, eq=False)
 class FisheyeCamera:
-    """A wide-angle camera with OpenCV's fisheye model: theta_d = theta (1 + k1 theta^2 + ... + k4 theta^8)."""
+    """A wide-angle camera with OpenCV's fisheye (equidistant, Kannala-Brandt) model.
+
+    A ray at theta rad from the axis lands at ``f theta_d`` px from the principal point,
+    ``theta_d = theta (1 + k1 theta^2 + k2 theta^4 + k3 theta^6 + k4 theta^8)``. ``K`` (3, 3)
+    intrinsics in pixels, ``D`` (4,) the coefficients k1..k4.
+    """
 
     K: np.ndarray
     D: np.ndarray
@@ -177,7 +188,8 @@ class FisheyeCamera:
         D = np.asarray(self.D, dtype=np.float64).ravel()
         if K.shape != (3, 3) or not np.all(np.isfinite(K)) or K[0, 0] <= 0 or K[1, 1] <= 0:
             raise ValueError(
-                f"K must be a finite 3x3 intrinsic matrix with positive focal lengths, got {K.tolist()}"
+                "K must be a finite 3x3 intrinsic matrix with positive focal lengths, "
+                f"got {K.tolist()}"
             )
         if D.shape != (4,) or not np.all(np.isfinite(D)):
             raise ValueError(f"D must hold 4 finite fisheye coefficients, got {D.tolist()}")
@@ -186,6 +198,7 @@ class FisheyeCamera:
 
     @property
     def dist(self) -> np.ndarray:
+        """The distortion coefficients ``D`` (4,), named as for :class:`PinholeCamera`."""
         return self.D
 
     @classmethod
@@ -196,11 +209,11 @@ class FisheyeCamera:
         horizontal_fov_deg: float = 120.0,
         D=(-0.02, 0.003, 0.0, 0.0),
     ) -> FisheyeCamera:
-        """Square pixels, centred principal point, and f chosen so the image spans ``horizontal_fov_deg``.
+        """Square pixels, centred principal point, f so the image spans ``horizontal_fov_deg``.
 
-        With the default 640x480 and 120 deg, the vertical field of view comes out near
-        the paper's 71 deg only for a strongly non-equidistant lens; we keep the
-        horizontal figure and report the vertical one in :attr:`vertical_fov_deg`.
+        With 640x480 and 120 deg the vertical field of view would be the paper's 71 deg only
+        for a strongly non-equidistant lens: the horizontal figure is kept and the vertical
+        one is :attr:`vertical_fov_deg`.
         """
         if not (0 < horizontal_fov_deg < 180):
             raise ValueError(f"horizontal_fov_deg must be in (0, 180), got {horizontal_fov_deg!r}")
@@ -215,6 +228,7 @@ class FisheyeCamera:
 
     @property
     def focal_px(self) -> float:
+        """Mean focal length in pixels."""
         return float(0.5 * (self.K[0, 0] + self.K[1, 1]))
 
     @property

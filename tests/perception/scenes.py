@@ -1,4 +1,4 @@
-"""A small renderer of test scenes with known answers: textured sea or grass, hulls, the H-pad, buoys, rings.
+"""Test scenes with known answers: textured sea or grass, hulls, the H-pad, buoys, rings.
 
 Everything is drawn in full-image pixels on ``HxWx3 uint8`` BGR images, from an explicit
 ``numpy.random.Generator``. Shapes are anti-aliased by drawing at 4x and area-averaging.

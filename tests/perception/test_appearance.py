@@ -55,7 +55,7 @@ def test_eq7_smooths_with_beta_and_eq8_appends_one_tuple_per_frame():
 
 
 def learn_red_on_grass(seed: int) -> tuple[AppearanceMemory, SaliencyModel]:
-    """Takeoff over grass: the helipad stand-in is red; a blue object of equal intensity lies nearby."""
+    """Takeoff over grass: the helipad stand-in is red, a blue object of equal intensity nearby."""
     rng = np.random.default_rng(seed)
     model = SaliencyModel()
     mem = AppearanceMemory()
@@ -113,7 +113,9 @@ def test_learning_freezes_when_the_box_drifts_off_the_salient_object():
     assert not mem.observe(maps, (38, 18, 40, 40), 3.0, tracker_lost=True)
     assert len(mem) == 0
     np.testing.assert_array_equal(mem.current_weights, before)
-    assert mem.box_ratio(maps, (100, 80, 20, 20)) < 0.05
+    # map pixels 25..29 x 20..24 hold 0; the other 1175 hold the I blob's 100 ones
+    eps = mem.params.eps
+    assert mem.box_ratio(maps, (100, 80, 20, 20)) == pytest.approx(eps / (100 / 1175 + eps))
 
 
 def test_save_and_load_round_trip(tmp_path):

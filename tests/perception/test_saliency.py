@@ -195,7 +195,7 @@ def test_fuse_refuses_maps_of_another_model():
         SaliencyModel().fuse(maps, [1, 1, 1])
 
 
-def test_opponent_channels_are_the_method_notes_formulas():
+def test_opponent_channels_are_the_itti_formulas_in_float64():
     rng = np.random.default_rng(0)
     bgr = rng.integers(0, 256, (40, 50, 3)).astype(np.uint8)
     bgr[:5, :5] = 3  # dark pixels: colour is undefined there and set to 0

@@ -10,6 +10,7 @@ from saliency_landing.config import SearchParams
 from saliency_landing.errors import ConfigError
 from saliency_landing.geo import GridSpec, LocalFrame
 from saliency_landing.search import GlobalSearch, VantagePoint, rollout
+from saliency_landing.search.utility import fusion_weights
 
 GRID = GridSpec()  # the paper's 30 x 30 cells of 30 m, home at cell (15, 15)
 HOME = GRID.home_cell
@@ -35,7 +36,7 @@ def _cheb(a, b):
     return max(abs(a[0] - b[0]), abs(a[1] - b[1]))
 
 
-# --------------------------------------------------------------------------- eq. (3)-(6) analytically
+# ------------------------------------------------------------------------- eq. (3)-(6) analytically
 
 
 def test_initial_maps():
@@ -94,6 +95,19 @@ def test_reliable_views_switch_to_the_calm_weights_and_back():
     same.step(0.1, uav_enu_m=_enu((18, 15)))
     same.set_reliable_views(True)
     np.testing.assert_array_equal(same.maps["Psi"], paper["Psi"])
+
+
+def test_fusion_weights_are_eq1_over_k_and_the_calm_weights_move_w_a_to_w_l():
+    p = SearchParams(calm_w_a=0.01, calm_proximity_sigma=2.0, proximity_sigma=0.0)
+    w, inv = fusion_weights(p, reliable_views=False)
+    np.testing.assert_array_equal(w, np.array([p.w_v, p.w_p, p.w_l, p.w_a]) / 4)
+    assert inv == 1 / (2 * p.sigma_v**2)  # proximity_sigma = 0: sigma_v (eq. 3)
+    w, inv = fusion_weights(p, reliable_views=True)
+    np.testing.assert_allclose(w * 4, [p.w_v, p.w_p, p.w_l + p.w_a - 0.01, 0.01], rtol=1e-15)
+    assert w.sum() == pytest.approx(0.25, rel=1e-15) and inv == 1 / (2 * 2.0**2)
+    s = _search(p)
+    s.set_reliable_views(True)
+    np.testing.assert_array_equal(s.weights, w)
 
 
 def test_calm_search_spirals_out_in_one_cell_hops_without_holes():
@@ -431,11 +445,6 @@ def test_bad_inputs_name_the_argument_and_value(call, message):
         (lambda: SearchParams(w_v=0.2), ConfigError, "w_v + w_p + w_l + w_a = 1.1: must sum to 1"),
         (lambda: SearchParams(sigma_v=-1.0), ConfigError, "sigma_v = -1.0: must be > 0"),
         (lambda: SearchParams(tau_s=-5.0), ConfigError, "tau_s = -5.0: must be > 0"),
-        (
-            lambda: SearchParams(tau_s=0.2, dt_s=0.2),
-            ConfigError,
-            "dt_s = 0.2: must be < tau_s = 0.2 for stable Euler steps",
-        ),
         (lambda: GridSpec(0, 30), ValueError, "n must be an integer >= 1, got 0"),
         (
             lambda: GlobalSearch(GRID, rng=0),
@@ -546,12 +555,13 @@ def test_ruling_out_removes_the_sighting_round_its_cell_too_where_scaling_leaves
         s.step(0.1, uav_enu_m=_enu(HOME))
         s.rule_out(_enu(d))
         runs[mode] = s
-    reports = runs["remove"]._gp_reports
     k = math.exp(-0.5)  # a 1-cell kernel one cell off its centre
     late = 1 - 0.1 / 720.0
+    # the takeoff report's kernel at (9, 1) cells from home, decayed over 6002 steps (eq. 4)
+    report_24 = math.exp(-(9**2 + 1**2) / (2 * 6.0**2)) * late**6002
     removed, scaled = runs["remove"].maps["G_p"], runs["scale"].maps["G_p"]
     # west of d: nothing but d's sighting was there
-    assert removed[24, 16] == pytest.approx(reports[24, 16], rel=1e-9)
+    assert removed[24, 16] == pytest.approx(report_24, rel=1e-9)
     assert scaled[24, 16] == pytest.approx(k * late**2 * (1 - k), rel=1e-9)
     assert scaled[24, 16] > 0.2 > removed[24, 16]  # the ring round the rejected cell
     # between them: e's sighting is kept, only d's goes
@@ -590,8 +600,8 @@ def test_visits_recover_with_their_own_time_constant():
         s.step(1.0, uav_enu_m=_enu(c))
     assert s.maps["G_l"][c] == pytest.approx(1 - (1 - 1 / 3600) ** 720, rel=1e-9)  # 0.18
     assert s.maps["G_l"][c] < 0.5 < 1 - math.exp(-1)  # where one tau_s would give 0.63
-    with pytest.raises(ConfigError, match=r"^dt_s = 0.5: must be < visit_tau_s = 0.5"):
-        SearchParams(visit_tau_s=0.5, dt_s=0.5)
+    with pytest.raises(ValueError, match=r"^dt_s = 0.5: must be < tau_s = 0.5 for stable"):
+        _search(SearchParams(visit_tau_s=0.5)).step(0.5, uav_enu_m=_enu(c))
     with pytest.raises(ConfigError, match=r"^report_memory = 'hold': needs pulse"):
         SearchParams(pulse="euler")
 

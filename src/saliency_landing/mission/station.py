@@ -1,6 +1,6 @@
-"""The ASV side (Sec. VI): the helipad station tracks the UAV's marker and reports the relative pose.
+"""The ASV side (Sec. VI): the helipad station tracks the UAV's marker, reports the relative pose.
 
-Pure logic: called with (time, the ASV's navigation state, an optional upward-camera
+Pure logic: called with (time s, the ASV's navigation state, an optional upward-camera
 frame, received messages) and returns messages to send. It runs at 30 Hz; its camera
 is only processed while the UAV asks for assistance (an :class:`AssistRequest` in the
 last ``assist_timeout_s``), which is when the marker can be in view.
@@ -19,7 +19,7 @@ from ..perception.marker import MarkerPose, MarkerPoseEstimator
 
 
 def world_from_deck(roll_rad: float, pitch_rad: float, heading_rad: float) -> np.ndarray:
-    """Deck-to-world (ENU) rotation, Z-Y-X order: R = Rz(heading) Ry(pitch) Rx(roll)."""
+    """Deck (x bow, y port, z up) to ENU (3, 3) rotation, ``Rz(heading) Ry(pitch) Rx(roll)``."""
     cr, sr = math.cos(roll_rad), math.sin(roll_rad)
     cp, sp = math.cos(pitch_rad), math.sin(pitch_rad)
     ch, sh = math.cos(heading_rad), math.sin(heading_rad)
@@ -30,7 +30,7 @@ def world_from_deck(roll_rad: float, pitch_rad: float, heading_rad: float) -> np
 
 
 def camera_to_enu(position_cam_m: np.ndarray, asv: AsvState) -> np.ndarray:
-    """A vector seen by the deck camera (OpenCV camera frame), rotated into ENU with the deck attitude."""
+    """A (3,) vector in the deck camera's frame (OpenCV axes), in ENU by the deck's attitude."""
     r = world_from_deck(asv.roll_rad, asv.pitch_rad, asv.heading_rad) @ CAM_FROM_DECK.T
     return r @ np.asarray(position_cam_m, dtype=np.float64)
 
@@ -44,7 +44,13 @@ class StationOutput:
 
 
 class HelipadStation:
-    """The helipad's station on the ASV: position reports and marker-based relative pose."""
+    """The helipad's station on the ASV: position reports and marker-based relative pose.
+
+    ``marker_size_m`` is the side of the UAV's marker; only poses of ``marker_id`` are
+    reported. A :class:`PositionReport` goes out at the first step ``report_period_s``
+    seconds or more after the last one; the camera is processed until ``assist_timeout_s``
+    seconds after the latest active :class:`AssistRequest` (an inactive one stops it).
+    """
 
     def __init__(
         self,
@@ -75,6 +81,12 @@ class HelipadStation:
     def step(
         self, time_s: float, asv: AsvState, frame: np.ndarray | None, messages: list
     ) -> StationOutput:
+        """One station tick at ``time_s``: read ``messages``, report the position and the pose.
+
+        ``frame`` is the upward camera's ``HxWx3`` BGR (or ``HxW`` grey) uint8 image, or
+        None. A marker pose becomes a :class:`RelativePoseReport` with its position in ENU
+        metres relative to the camera (:func:`camera_to_enu`).
+        """
         out = StationOutput()
         for msg in messages:
             if isinstance(msg, AssistRequest):

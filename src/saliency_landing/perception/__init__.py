@@ -1,4 +1,4 @@
-"""Perception: saliency, learned appearance, objects of interest, tracking, the H-pad detector, marker pose.
+"""Perception: saliency, appearance, objects of interest, tracking, H-pad detector, marker pose.
 
 Pure functions and small classes over numpy arrays (BGR ``uint8`` images); no I/O
 except :meth:`AppearanceMemory.save` / :meth:`AppearanceMemory.load`. Boxes are

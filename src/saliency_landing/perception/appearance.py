@@ -118,7 +118,7 @@ class AppearanceMemory:
         return self._weights.copy()
 
     def box_ratio(self, maps: SaliencyMaps, box_px) -> float:
-        """Mean of ``maps.saliency`` inside ``box_px`` over its mean outside (the drift guard's measure)."""
+        """Mean of ``maps.saliency`` inside ``box_px`` over its mean outside: the drift guard."""
         mean_in, mean_out = _inside_outside(maps.saliency, _map_box(maps, box_px))
         if math.isnan(mean_out):
             return 1.0
@@ -154,7 +154,7 @@ class AppearanceMemory:
         self._altitudes = np.append(self._altitudes, entry.altitude_m)
 
     def recall(self, altitude_m: float) -> AppearanceEntry | None:
-        """The entry whose altitude is nearest ``altitude_m`` (the latest on ties); None if empty."""
+        """The entry whose altitude is nearest ``altitude_m`` m (latest on ties); None if empty."""
         alt = check_altitude(altitude_m)
         if not self.entries:
             return None

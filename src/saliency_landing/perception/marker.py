@@ -32,7 +32,10 @@ _REFINEMENT = {
 
 
 def marker_object_points(marker_size_m: float) -> np.ndarray:
-    """The ArUco corner model ``(4, 3)``: TL, TR, BR, BL at ``(-+s/2, +-s/2, 0)``, z out of the face."""
+    """ArUco corner model ``(4, 3)`` m: TL, TR, BR, BL at ``(-+s/2, +-s/2, 0)``, z out of the face.
+
+    ``s`` is ``marker_size_m``, the printed side of the marker's black square.
+    """
     h = marker_size_m / 2
     return np.array([[-h, h, 0.0], [h, h, 0.0], [h, -h, 0.0], [-h, -h, 0.0]])
 

@@ -8,9 +8,9 @@ and one threshold then returns the halo, several times the hull's size. Of compo
 nested in one another across thresholds (one inside the other, pixel for pixel), only
 the best-valued one by eq. (9) is kept, so the recalled size picks the threshold; disjoint
 components never compete, however their boxes overlap.
-Each object is valued with eq. (9), using the mean saliency over its own pixels
-(METHOD_NOTES) and the box similarity of eq. (10) to the box recalled for the current
-altitude; eq. (11) ranks them best first.
+Each object is valued with eq. (9), using the mean saliency over its own pixels (s-bar
+read as in docs/paper-mapping.md) and the box similarity of eq. (10) to the box recalled
+for the current altitude; eq. (11) ranks them best first.
 
 S is min-max normalised per frame, so eq. (9) says how an object ranks within its frame,
 not whether it stands out at all: on an empty sea the strongest wave crests or glint
@@ -33,9 +33,10 @@ from .saliency import SaliencyMaps, check_box
 
 
 def box_similarity(a, b) -> float:
-    """Phi of eq. (10): ``min(aw, bw)/max(aw, bw) * min(ah, bh)/max(ah, bh)`` for boxes ``(x, y, w, h)``.
+    """Phi of eq. (10): ``min(aw, bw)/max(aw, bw) * min(ah, bh)/max(ah, bh)``.
 
-    1 for boxes of equal size, wherever they are; in (0, 1] otherwise.
+    ``a`` and ``b`` are boxes ``(x, y, w, h)`` in pixels. 1 for boxes of equal size,
+    wherever they are; in (0, 1] otherwise.
     """
     _, _, aw, ah = check_box(a, "a")
     _, _, bw, bh = check_box(b, "b")

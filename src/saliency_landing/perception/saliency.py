@@ -58,7 +58,7 @@ def check_bgr_image(image, name: str = "image") -> np.ndarray:
 
 
 def check_box(box, name: str = "box_px") -> tuple[int, int, int, int]:
-    """``(x, y, w, h)`` as ints with ``w, h > 0``, else ``ValueError`` naming ``name`` and the value."""
+    """``(x, y, w, h)`` pixels as ints with ``w, h > 0``, else ``ValueError`` naming ``name``."""
     try:
         vals = [float(v) for v in box]
     except (TypeError, ValueError):
@@ -86,7 +86,7 @@ def box_to_map(box_px, scale: int, map_shape: tuple[int, int]) -> tuple[int, int
 
 
 def box_from_map(box_map, scale: int) -> tuple[int, int, int, int]:
-    """Full-image box covering the map pixels ``(u, v, w, h)`` (pixel u spans ``scale*u +- scale/2``)."""
+    """Full-image box covering map pixels ``(u, v, w, h)``; pixel u spans ``scale*u +- scale/2``."""
     u, v, w, h = (int(b) for b in box_map)
     half = scale // 2
     return scale * u - half, scale * v - half, scale * w, scale * h
@@ -195,7 +195,7 @@ def _move(img: np.ndarray, src: int, dst: int, sizes: list[tuple[int, int]]) -> 
 
 
 def opponent_channels(bgr: np.ndarray) -> np.ndarray:
-    """``(h, w, 3)`` float32 stack of I, RG, BY (METHOD_NOTES) from a uint8 BGR (or BGRA) image.
+    """``(h, w, 3)`` float32 stack of I, RG, BY (module docstring, step 2) from uint8 BGR(A).
 
     I is in [0, 1]; RG and BY are signed, unclamped opponents of the I-normalised colours.
     """

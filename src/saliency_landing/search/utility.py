@@ -9,7 +9,7 @@ is the next vantage point:
   raised, with a narrower kernel of ``sighting_sigma`` cells, where the UAV's camera saw
   a helipad-like object it could not yet confirm (:meth:`GlobalSearch.sighting`);
 * ``G_l`` (eq. 5): 1 for unvisited cells; a visit drops the cell, which then recovers
-  towards 1 with tau (forgetting; the sign of phi fixed as in METHOD_NOTES);
+  towards 1 with tau (forgetting; phi's sign inverted, see docs/paper-mapping.md);
 * ``G_a`` (eq. 6): uniform noise drawn afresh at every step from the seeded Generator.
 
 How the instants kappa = 1 (a position report) and phi = 1 (a visit) act is
@@ -23,9 +23,9 @@ How the instants kappa = 1 (a position report) and phi = 1 (a visit) act is
 
 Between instants both maps follow the Euler steps of eq. (4)-(5):
 ``G_p <- G_p - dt/tau G_p`` and ``G_l <- G_l + dt/tau_l (1 - G_l)``, with tau_l =
-``SearchParams.visit_tau_s`` (default 1 h; 0: tau), except that with
-``SearchParams.report_memory = "hold"`` (default) G_p does not decay below what the
-position reports put there: a report made at takeoff still says where the drift started.
+``SearchParams.visit_tau_s`` (default 1 h; 0: tau; docs/decisions/0004-visit-tau-s.md), except
+that with ``report_memory = "hold"`` (default; docs/decisions/0003-report-memory.md) G_p does
+not decay below what the position reports put there.
 
 Every strategy (this one and the baselines of :mod:`.patterns`) has the same small
 interface, :class:`SearchStrategy`; :func:`rollout` flies any of them kinematically,
@@ -71,24 +71,16 @@ class SearchStrategy(Protocol):
     name: str
 
     def report(self, enu_m) -> bool: ...
-
     def visit(self, enu_m) -> bool: ...
-
     def sighting(self, enu_m) -> bool: ...
-
     def rule_out(self, enu_m) -> bool: ...
-
     def set_reliable_views(self, reliable: bool) -> None: ...
-
     def overfly(self, enu_m) -> bool: ...
-
     def step(self, dt_s: float, *, uav_enu_m) -> None: ...
-
     def next_vantage_point(self) -> VantagePoint: ...
 
     @property
     def maps(self) -> dict[str, np.ndarray]: ...
-
     @property
     def last_known_cell(self) -> tuple[int, int]: ...
 
@@ -97,7 +89,7 @@ class SearchStrategy(Protocol):
 
 
 def enu_xy(name: str, value) -> np.ndarray:
-    """A finite ENU position as a float (2,) array; ``value`` has 2 or 3 components (x, y[, z]) m."""
+    """A finite ENU position as a float (2,) array from ``value``'s (x, y[, z]) metres."""
     try:
         arr = np.asarray(value, dtype=np.float64).ravel()
     except (TypeError, ValueError):
@@ -112,7 +104,7 @@ def enu_xy(name: str, value) -> np.ndarray:
 
 
 def check_dt(dt_s: float, tau_s: float | None = None) -> float:
-    """``dt_s`` as a float, or ``ValueError`` unless it is finite, > 0 and (if given) < ``tau_s``."""
+    """``dt_s`` as a float; ``ValueError`` unless finite, > 0 and (if given) < ``tau_s``."""
     if isinstance(dt_s, bool) or not isinstance(dt_s, int | float | np.integer | np.floating):
         raise ValueError(f"dt_s = {dt_s!r}: must be a number of seconds")
     dt = float(dt_s)
@@ -181,6 +173,83 @@ class CellGeoreference:
         )
 
 
+# --------------------------------------------------------------------------- the maps of eq. (1)
+
+
+def fusion_weights(params: SearchParams, reliable_views: bool) -> tuple[np.ndarray, float]:
+    """The weights of eq. (1) and the G_v kernel's ``1 / (2 sigma^2)`` (sigma in cells).
+
+    Returns ``([w_v, w_p, w_l, w_a] / |K|, 1 / (2 sigma^2))`` with ``|K| = 4``: the
+    configured weights and ``proximity_sigma`` (0: sigma_v), or, with reliable views,
+    ``w_a = min(calm_w_a, w_a)`` (the rest to w_l, so the weights still sum to 1) and
+    ``calm_proximity_sigma`` (see docs/decisions/0006-calm-w-a.md).
+    """
+    p = params
+    w_a, sigma = p.w_a, p.proximity_sigma
+    if reliable_views:
+        w_a, sigma = min(p.calm_w_a, p.w_a), p.calm_proximity_sigma or p.proximity_sigma
+    w_l = p.w_l + (p.w_a - w_a)
+    weights = np.array([p.w_v, p.w_p, w_l, w_a]) / 4.0
+    return weights, 1.0 / (2.0 * (sigma or p.sigma_v) ** 2)
+
+
+class SearchMaps:
+    """The criteria maps G_v, G_p, G_l, G_a over an ``(n, m)`` grid and their fusion Psi (eq. 1).
+
+    The maps are ``(n, m)`` float64 views ``gv``, ``gp``, ``gl``, ``ga`` into one
+    ``(4, n * m)`` stack, so Psi is one matrix-vector product with ``weights`` (4,);
+    :meth:`utility` recomputes it only after :meth:`touch`.
+    """
+
+    def __init__(self, shape: tuple[int, int]):
+        n, m = shape
+        self.shape = (n, m)
+        self._i = np.arange(n, dtype=np.float64)
+        self._j = np.arange(m, dtype=np.float64)
+        self._stack = np.empty((4, n * m))
+        self._bind_views()
+        self.weights = np.full(4, 0.25)  #: (4,) of G_v, G_p, G_l, G_a, divided by |K|
+        self._psi = np.empty(n * m)
+        self._psi_fresh = False
+
+    def _bind_views(self) -> None:
+        n, m = self.shape
+        self.gv, self.gp, self.gl, self.ga = (self._stack[k].reshape(n, m) for k in range(4))
+
+    def __getstate__(self) -> dict:
+        # The four maps are views into _stack; copies and pickles must keep them so.
+        return {k: v for k, v in self.__dict__.items() if k not in ("gv", "gp", "gl", "ga")}
+
+    def __setstate__(self, state: dict) -> None:
+        self.__dict__.update(state)
+        self._bind_views()
+
+    def touch(self) -> None:
+        """Mark Psi stale: a map or a weight changed."""
+        self._psi_fresh = False
+
+    def gaussian(self, ci: float, cj: float, inv_2s2: float, out=None) -> np.ndarray:
+        """``exp(-((i - ci)^2 + (j - cj)^2) inv_2s2)`` over the grid, ``(n, m)`` (eq. 3-4)."""
+        # Separable: two 1-D exponentials and one outer product.
+        return np.multiply.outer(
+            np.exp(-((self._i - ci) ** 2) * inv_2s2),
+            np.exp(-((self._j - cj) ** 2) * inv_2s2),
+            out=out,
+        )
+
+    def utility(self) -> np.ndarray:
+        """Psi (eq. 1), flat ``(n * m,)`` in C order; the array is reused, copy to keep it."""
+        if not self._psi_fresh:
+            np.matmul(self.weights, self._stack, out=self._psi)
+            self._psi_fresh = True
+        return self._psi
+
+    def as_dict(self) -> dict[str, np.ndarray]:
+        """Copies of ``G_v``, ``G_a``, ``G_p``, ``G_l`` and ``Psi``, each ``(n, m)`` float64."""
+        maps = (self.gv, self.ga, self.gp, self.gl, self.utility().reshape(self.shape))
+        return {name: a.copy() for name, a in zip(MAP_NAMES, maps, strict=True)}
+
+
 # --------------------------------------------------------------------------- the paper's search
 
 
@@ -193,7 +262,6 @@ class GlobalSearch:
 
     Before the first :meth:`step`, G_v is centred on home (the UAV takes off from the
     helipad) and G_a is drawn once, so :meth:`next_vantage_point` is defined at once.
-    ``params.dt_s`` is the controller's tick; :meth:`step` takes its ``dt_s`` explicitly.
     Call :meth:`step` every control tick (10 Hz) and :meth:`next_vantage_point` when a
     local search has failed; the utility is computed only when asked for.
     """
@@ -214,24 +282,17 @@ class GlobalSearch:
         self._rng = check_rng(rng)
         self._geo = CellGeoreference(grid, frame)
         n, m = grid.shape
-        p = self.params
-        self._i = np.arange(n, dtype=np.float64)
-        self._j = np.arange(m, dtype=np.float64)
-        self._inv_2s2 = 1.0 / (2.0 * p.sigma_v**2)
-        # Criteria maps stacked so eq. (1) is one matrix-vector product.
-        self._stack = np.empty((4, n * m))
-        self._bind_views()
+        self._inv_2s2 = 1.0 / (2.0 * self.params.sigma_v**2)
+        self._maps = SearchMaps((n, m))
         self.reliable_views = False  #: the mission's word (:meth:`set_reliable_views`)
         self._set_weights()
-        self._psi = np.empty(n * m)
-        self._psi_fresh = False
-        self._gp.fill(0.0)
+        self._maps.gp.fill(0.0)
         #: the position reports' part of G_p (what :meth:`rule_out` leaves)
         self._gp_reports = np.zeros((n, m))
-        self._gl.fill(1.0)
+        self._maps.gl.fill(1.0)
         self._uav_cell = tuple(float(c) for c in grid.home_cell)
         self._proximity(*self._uav_cell)
-        self._rng.random(out=self._ga)
+        self._rng.random(out=self._maps.ga)
         self._pending_kernel: np.ndarray | None = None  # euler mode: kappa = 1 next step
         self._pending_visits: set[tuple[int, int]] = set()  # euler mode: phi = 1 next step
         self._last_known_cell = grid.home_cell
@@ -269,16 +330,14 @@ class GlobalSearch:
         return True
 
     def sighting(self, enu_m) -> bool:
-        """The camera saw, at ENU ``enu_m`` (m), an object like the helipad that it has not
-        confirmed: positive information on the helipad's presence there, kappa = 1 (eq. 4).
+        """An unconfirmed helipad-like object seen at ENU ``enu_m`` (m): kappa = 1 there (eq. 4).
 
         Unlike a position report it does not move the last known cell, and its kernel is
         ``sighting_sigma`` cells wide (a sighting says "here", not "around here"). With
-        ``search_sighted_cell`` (default) its cell, unless searched lately (G_l < 0.5), is
-        the next vantage point until it is visited or flown over, as a ruled-out object's
-        is (:meth:`rule_out`): with the reports held (``report_memory = "hold"``) its kernel
-        stands out little near the last known position. Returns ``False`` when sightings
-        are off (``sighting_sigma = 0``) or the position is outside the grid.
+        ``search_sighted_cell`` its cell, unless searched lately (G_l < 0.5), is the next
+        vantage point until it is visited or flown over (see
+        docs/decisions/0008-sighting-sigma.md and *-search-sighted-cell.md). Returns ``False``
+        when sightings are off (``sighting_sigma = 0``) or the position is outside the grid.
         """
         cell = self._sighting_cell(enu_m)
         if cell is None:
@@ -287,35 +346,28 @@ class GlobalSearch:
         if self.params.pulse == "impulse":
             self._sightings.append((cell, self._decay_log))
         self.sightings_applied += 1
-        if self.params.search_sighted_cell and self._gl[cell] >= 0.5:
+        if self.params.search_sighted_cell and self._maps.gl[cell] >= 0.5:
             self._next_cell = cell
         return True
 
     def rule_out(self, enu_m) -> bool:
-        """An object at ENU ``enu_m`` (m) was inspected and is not the helipad: negative
-        information, the reverse of :meth:`sighting`, so that the sightings of a decoy stop
-        drawing the search. With ``rule_out = "remove"`` (default) the sightings at its cell
-        are forgotten and G_p is what the reports and the other sightings put there, decayed
-        as they are; with ``"scale"``, G_p is scaled by ``1 - K`` with the sighting kernel
-        ``K`` at its cell. Either way not below what the position reports put there: a decoy
-        says nothing about where the helipad drifted, and cells around it left with less
-        G_p than the rest of their ring would be left behind. Scaling leaves the sighting's
-        neighbours K (1 - K) above the rejected cell (0.24 for a 1-cell kernel), which
-        draws the calm spiral round the cell and out of its ring. Returns ``False`` when
-        sightings are off or the position is outside the grid. The reports and sightings
-        are kept as impulses: with ``pulse = "euler"`` G_p lags them, and ruling out scales.
+        """An object inspected at ENU ``enu_m`` (m) is not the helipad: undo its sightings in G_p.
 
-        With ``search_ruled_out_cell`` (default), the cell, unless searched lately (G_l at
-        least 0.5), is the next vantage point until it is visited or flown over: the
-        inspection looked at the object, not round it, and after the rejection the UAV is
-        above it. Without this, a spiral that has passed the cell need not come back to
-        it, and a helipad beside the decoy is never seen (campaign seed 2 mission 10 and
-        seed 3 mission 45, the ASV 10-14 m from its sister ship, aborted).
+        With ``rule_out = "remove"`` the sightings at its cell are forgotten and G_p is
+        what the reports and the other sightings put there, decayed as they are; with
+        ``"scale"`` G_p is multiplied by ``1 - K``, K the sighting kernel at the cell
+        (which leaves a ring of K (1 - K) round it). Either way G_p stays at least what the
+        position reports put there: a decoy says nothing about where the helipad drifted.
+        With ``pulse = "euler"`` ruling out scales. ``search_ruled_out_cell``: as for
+        :meth:`sighting`, the inspection looked at the object, not round it (see
+        docs/decisions/0008-sighting-sigma.md and *-search-ruled-out-cell.md). ``False`` when
+        sightings are off or the position is outside the grid.
         """
         cell = self._sighting_cell(enu_m)
         if cell is None:
             return False
-        floor = np.minimum(self._gp, self._gp_reports)
+        gp = self._maps.gp
+        floor = np.minimum(gp, self._gp_reports)
         sigma = self.params.sighting_sigma
         if self.params.rule_out == "remove" and self.params.pulse == "impulse":
             self._sightings = [s for s in self._sightings if s[0] != cell]
@@ -323,19 +375,19 @@ class GlobalSearch:
             for other, made in self._sightings:
                 decayed = math.exp(self._decay_log - made)
                 np.maximum(rebuilt, decayed * self.kernel(other, sigma), out=rebuilt)
-            np.minimum(self._gp, rebuilt, out=self._gp)
+            np.minimum(gp, rebuilt, out=gp)
         else:
-            self._gp *= 1.0 - self.kernel(cell, sigma)
-        np.maximum(self._gp, floor, out=self._gp)
-        self._psi_fresh = False
+            gp *= 1.0 - self.kernel(cell, sigma)
+        np.maximum(gp, floor, out=gp)
+        self._maps.touch()
         if self._next_cell == cell:  # sighted (search_sighted_cell): the sighting is undone
             self._next_cell = None
-        if self.params.search_ruled_out_cell and self._gl[cell] >= 0.5:
+        if self.params.search_ruled_out_cell and self._maps.gl[cell] >= 0.5:
             self._next_cell = cell
         return True
 
     def visit(self, enu_m) -> bool:
-        """The UAV reached the vantage point at ENU ``enu_m`` (m) and searched it: phi = 1 there (eq. 5).
+        """The UAV searched the vantage point at ENU ``enu_m`` (m): phi = 1 there (eq. 5).
 
         Returns ``False`` when the point is outside the grid (nothing to mark). With
         ``pulse = "euler"`` the visit acts during the next :meth:`step`.
@@ -346,7 +398,7 @@ class GlobalSearch:
         return True
 
     def overfly(self, enu_m) -> bool:
-        """The UAV passed over the centre of the cell at ENU ``enu_m`` (m) at search height, looking.
+        """The UAV flew over the cell at ENU ``enu_m`` (m), looking: phi = 1 there (eq. 5).
 
         Eq. (5)'s phi = 1 "in the instant the UAV reaches cell (i, j)": a cell flown over
         with the camera on was searched as well as one hovered over, so it drops the same
@@ -361,17 +413,17 @@ class GlobalSearch:
     def set_reliable_views(self, reliable: bool) -> None:
         """Whether the camera's views can be trusted to show the helipad when it is in them.
 
-        When they can (the mission says so when the sun's glint is clear of the nadir, and
-        by default also where it sweeps cells in the glint), G_a weighs
-        ``min(calm_w_a, w_a)`` (the rest going to G_l) and G_v is ``calm_proximity_sigma``
-        cells wide; otherwise the configured weights hold. Takes effect at the next argmax.
+        The mission says so when the sun's glint is clear of the nadir (and by default also
+        where it sweeps cells in the glint). Reliable views
+        switch eq. (1) to the calm weights of :func:`fusion_weights` and G_v to
+        ``calm_proximity_sigma`` cells; takes effect at the next argmax.
         """
         reliable = bool(reliable)
         if reliable != self.reliable_views:
             self.reliable_views = reliable
             self._set_weights()
             self._proximity(*self._uav_cell)
-            self._psi_fresh = False
+            self._maps.touch()
 
     def step(self, dt_s: float, *, uav_enu_m) -> None:
         """Advance eq. (4)-(5) by one Euler step of ``dt_s`` seconds (``0 < dt_s < tau_s``).
@@ -384,7 +436,7 @@ class GlobalSearch:
         dt = check_dt(dt_s, min(p.tau_s, p.visit_tau_s or p.tau_s))
         xy = enu_xy("uav_enu_m", uav_enu_m)
         r = dt / p.tau_s
-        gp, gl = self._gp, self._gl
+        gp, gl = self._maps.gp, self._maps.gl
         hold = p.report_memory == "hold"  # (only with impulses: SearchParams)
         if not hold:
             self._gp_reports *= 1.0 - r
@@ -405,16 +457,16 @@ class GlobalSearch:
         g = self.grid  # GridSpec.enu_to_cell_float, inline: xy is already checked
         self._uav_cell = (float(xy[0] / g.cell_m + g.n // 2), float(xy[1] / g.cell_m + g.m // 2))
         self._proximity(*self._uav_cell)
-        self._rng.random(out=self._ga)
+        self._rng.random(out=self._maps.ga)
         self.elapsed_s += dt
-        self._psi_fresh = False
+        self._maps.touch()
 
     # ----------------------------------------------------------------- outputs
 
     def next_vantage_point(self) -> VantagePoint:
         """The argmax of Psi (eq. 1-2) as a :class:`VantagePoint` (ties: the first in C order),
-        or a ruled-out object's cell not yet searched (:meth:`rule_out`)."""
-        psi = self._utility()
+        or a ruled-out or sighted object's cell not yet searched (:meth:`rule_out`)."""
+        psi = self._maps.utility()
         if self._next_cell is not None:
             i, j = self._next_cell
             return self._geo.vantage_point(self._next_cell, psi[i * self.grid.m + j])
@@ -423,16 +475,13 @@ class GlobalSearch:
 
     @property
     def maps(self) -> dict[str, np.ndarray]:
-        """Copies of ``G_v``, ``G_a``, ``G_p``, ``G_l`` and ``Psi``, each ``(n, m)`` float64 [i, j]."""
-        n, m = self.grid.shape
-        out = {
-            "G_v": self._gv.copy(),
-            "G_a": self._ga.copy(),
-            "G_p": self._gp.copy(),
-            "G_l": self._gl.copy(),
-        }
-        out["Psi"] = self._utility().reshape(n, m).copy()
-        return out
+        """Copies of ``G_v``, ``G_a``, ``G_p``, ``G_l`` and ``Psi``, each ``(n, m)`` float64."""
+        return self._maps.as_dict()
+
+    @property
+    def weights(self) -> np.ndarray:
+        """A copy of eq. (1)'s weights, ``[w_v, w_p, w_l, w_a] / 4`` (:func:`fusion_weights`)."""
+        return self._maps.weights.copy()
 
     @property
     def last_known_cell(self) -> tuple[int, int]:
@@ -448,24 +497,9 @@ class GlobalSearch:
         """``exp(-|(i, j) - cell|^2 / 2 sigma^2)`` over the grid, ``(n, m)`` float64 (eq. 3-4);
         ``sigma`` in cells, sigma_v when None."""
         inv = self._inv_2s2 if sigma is None else 1.0 / (2.0 * float(sigma) ** 2)
-        return self._gaussian(float(cell[0]), float(cell[1]), inv)
+        return self._maps.gaussian(float(cell[0]), float(cell[1]), inv)
 
     # ----------------------------------------------------------------- internals
-
-    def _bind_views(self) -> None:
-        n, m = self.grid.shape
-        self._gv, self._gp, self._gl, self._ga = (self._stack[k].reshape(n, m) for k in range(4))
-
-    def __getstate__(self) -> dict:
-        # The four maps are views into _stack; copies and pickles must keep them so.
-        state = self.__dict__.copy()
-        for key in ("_gv", "_gp", "_gl", "_ga"):
-            del state[key]
-        return state
-
-    def __setstate__(self, state: dict) -> None:
-        self.__dict__.update(state)
-        self._bind_views()
 
     def _sighting_cell(self, enu_m) -> tuple[int, int] | None:
         """The cell of a sighting or a ruling out at ``enu_m``; None when they are off
@@ -478,12 +512,12 @@ class GlobalSearch:
     def _kappa(self, kernel: np.ndarray) -> None:
         """kappa = 1 with this kernel: at once (impulse) or during the next step (euler)."""
         if self.params.pulse == "impulse":
-            np.maximum(self._gp, kernel, out=self._gp)
+            np.maximum(self._maps.gp, kernel, out=self._maps.gp)
         elif self._pending_kernel is None:
             self._pending_kernel = kernel
         else:
             np.maximum(self._pending_kernel, kernel, out=self._pending_kernel)
-        self._psi_fresh = False
+        self._maps.touch()
 
     def _phi(self, enu_m) -> bool:
         """phi = 1 at the cell of ``enu_m``, at once or during the next step; False outside."""
@@ -493,37 +527,17 @@ class GlobalSearch:
         if cell == self._next_cell:
             self._next_cell = None
         if self.params.pulse == "impulse":
-            self._gl[cell] = 0.0
+            self._maps.gl[cell] = 0.0
         else:
             self._pending_visits.add(cell)
-        self._psi_fresh = False
+        self._maps.touch()
         return True
 
     def _set_weights(self) -> None:
-        p = self.params
-        w_a, sigma = p.w_a, p.proximity_sigma
-        if self.reliable_views:
-            w_a, sigma = min(p.calm_w_a, p.w_a), p.calm_proximity_sigma or p.proximity_sigma
-        w_l = p.w_l + (p.w_a - w_a)  # the weights still sum to 1
-        self._weights = np.array([p.w_v, p.w_p, w_l, w_a]) / 4.0  # 1/|K|, |K| = 4
-        self._inv_2s2_v = 1.0 / (2.0 * (sigma or p.sigma_v) ** 2)
-
-    def _gaussian(self, ci: float, cj: float, inv_2s2: float, out=None) -> np.ndarray:
-        # The Gaussian is separable: two 1-D exponentials and one outer product.
-        return np.multiply.outer(
-            np.exp(-((self._i - ci) ** 2) * inv_2s2),
-            np.exp(-((self._j - cj) ** 2) * inv_2s2),
-            out=out,
-        )
+        self._maps.weights, self._inv_2s2_v = fusion_weights(self.params, self.reliable_views)
 
     def _proximity(self, ci: float, cj: float) -> None:
-        self._gaussian(ci, cj, self._inv_2s2_v, out=self._gv)
-
-    def _utility(self) -> np.ndarray:
-        if not self._psi_fresh:
-            np.matmul(self._weights, self._stack, out=self._psi)
-            self._psi_fresh = True
-        return self._psi
+        self._maps.gaussian(ci, cj, self._inv_2s2_v, out=self._maps.gv)
 
 
 # --------------------------------------------------------------------------- kinematic rollout
