@@ -7,6 +7,7 @@ import math
 import numpy as np
 import pytest
 
+from saliency_landing.errors import ConfigError
 from saliency_landing.interfaces.ports import PositionReport
 from saliency_landing.sim.comms import Link, LinkParams
 from saliency_landing.sim.faults import FaultInjector
@@ -116,3 +117,12 @@ def test_bad_arguments_are_named():
         lk.receive("x", 0.0)
     with pytest.raises(ValueError, match=r"distance_m must be a finite number >= 0, got -1"):
         lk.delivery_probability(-1)
+
+
+def test_bad_params_are_named():
+    with pytest.raises(ConfigError, match=r"^base_loss = 1.5: must be in \[0, 1\]$"):
+        LinkParams(base_loss=1.5)
+    with pytest.raises(ConfigError, match=r"^width_factor = 0: must be > 0$"):
+        LinkParams(width_factor=0)
+    with pytest.raises(ConfigError, match=r"^jitter_mean_s = -1.0: must be >= 0$"):
+        LinkParams(jitter_mean_s=-1.0)

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from saliency_landing.errors import ConfigError
-from saliency_landing.interfaces.ports import AutopilotCommand, CommandKind
+from saliency_landing.interfaces.ports import AutopilotCommand, CommandKind, Surface
 from saliency_landing.sim.contact import ContactModel
 from saliency_landing.sim.dynamics import (
     GRAVITY_MPS2,
@@ -51,6 +51,24 @@ def test_params_name_the_bad_field():
         MultirotorParams(velocity_tau_s=-1)
     with pytest.raises(ConfigError, match=r"^max_tilt_rad = 2.0: must be in \(0, pi/2\)$"):
         MultirotorParams(max_tilt_rad=2.0)
+    with pytest.raises(ConfigError, match=r"^max_tilt_rad = nan: must be in \(0, pi/2\)$"):
+        MultirotorParams(max_tilt_rad=math.nan)
+    with pytest.raises(ConfigError, match=r"^drag_z_per_s = -0.1: must be >= 0$"):
+        MultirotorParams(drag_z_per_s=-0.1)
+    with pytest.raises(ConfigError, match=r"^yaw_gain = inf: must be a finite number$"):
+        MultirotorParams(yaw_gain=math.inf)
+    with pytest.raises(ConfigError, match=r"^max_accel_down_mps2 = 9.9: must be < g = 9.80665$"):
+        MultirotorParams(max_accel_down_mps2=9.9)
+    assert MultirotorParams(drag_xy_per_s=0.0, disturbance_tau_s=0.0).drag_xy_per_s == 0.0
+
+
+def test_state_accessors_agree():
+    m = flying()
+    m.step(AutopilotCommand(CommandKind.POSITION, position_enu_m=np.array([5.0, 2.0, 12.0])), 1.0)
+    assert list(m.position_xyz) == m.position_enu.tolist()
+    assert list(m.velocity_xyz) == m.velocity_enu.tolist()
+    assert m.roll_pitch_yaw == tuple(m.attitude_rpy.tolist())
+    assert m.roll_pitch_yaw[2] == m.yaw_rad and m.velocity_enu[0] > 0
 
 
 def test_bad_dt_and_bad_command_are_named():
@@ -294,7 +312,7 @@ def test_battery_drains_with_flight_time_and_then_motors_stop():
 
 @dataclass(frozen=True)
 class Hit:
-    kind: str
+    kind: Surface
     height_m: float
     helipad_offset_m: float | None
 
@@ -306,22 +324,22 @@ class BoxDeckWorld:
         self.heave_m, self.period_s, self.speed = heave_m, period_s, speed_mps
         self.heading = heading_rad
 
-    def _centre(self, t):
+    def centre(self, t):
         return self.speed * t, 0.0, 0.5 + self.heave_m * math.sin(2 * math.pi * t / self.period_s)
 
     def helipad_pose(self, t):
-        return np.array(self._centre(t)), rotation_rpy(0.0, 0.0, self.heading)
+        return np.array(self.centre(t)), rotation_rpy(0.0, 0.0, self.heading)
 
     def decoy_poses(self, t):
         return []
 
     def surface_under(self, t, x, y):
-        cx, cy, cz = self._centre(t)
+        cx, cy, cz = self.centre(t)
         c, s = math.cos(self.heading), math.sin(self.heading)
         lx, ly = c * (x - cx) + s * (y - cy), -s * (x - cx) + c * (y - cy)
         if abs(lx) <= 1.5 and abs(ly) <= 1.0:
-            return Hit("target", cz, math.hypot(lx, ly))
-        return Hit("water", 0.0, None)
+            return Hit(Surface.TARGET, cz, math.hypot(lx, ly))
+        return Hit(Surface.WATER, 0.0, None)
 
 
 def flight(world, commands, dt=0.1, params=None):
@@ -350,7 +368,7 @@ def test_uav_rides_the_heaving_deck_before_takeoff():
     m, _contact, tds, heights = flight(world, [(AutopilotCommand.hold(), 6.0)])
     assert tds == [] and m.landed
     for t, z, landed in heights:
-        assert landed and z == pytest.approx(world._centre(t)[2], abs=1e-12)
+        assert landed and z == pytest.approx(world.centre(t)[2], abs=1e-12)
     assert m.position_enu[:2] == pytest.approx([0.5 * 6.0, 0.0], abs=1e-9)
     assert m.yaw_rad == pytest.approx(0.3)
     assert m.flight_time_s == 0.0
@@ -363,11 +381,11 @@ def test_takeoff_and_gentle_landing_on_the_deck():
     assert max(z for _, z, _ in heights) == pytest.approx(6.0, abs=0.01)
     assert len(tds) == 1
     td = tds[0]
-    assert td.surface == "target" and not td.crashed
+    assert td.surface is Surface.TARGET and not td.crashed
     assert td.helipad_error_m == pytest.approx(0.3, abs=0.01)
     # sink rate = descent speed plus the deck's heave rate at contact (at most 2 pi 0.1 / 5)
     assert abs(td.impact_speed_mps - 0.5) <= 2 * math.pi * 0.1 / 5 + 1e-6
-    assert td.position_enu[2] == pytest.approx(world._centre(td.time_s)[2], abs=0.01)
+    assert td.position_enu[2] == pytest.approx(world.centre(td.time_s)[2], abs=0.01)
     assert m.landed and contact.touchdown is td
 
 
@@ -376,7 +394,7 @@ def test_landing_2_m_off_the_deck_is_crashed():
     # the deck is 2 m wide: 3 m abeam of the helipad is 2 m beyond its edge
     _m, _, tds, _ = flight(world, [(position(0.0, 3.0, 5.0), 10.0), (position(0, 3.0, -1.0), 15.0)])
     assert len(tds) == 1
-    assert tds[0].surface == "water" and tds[0].crashed
+    assert tds[0].surface is Surface.WATER and tds[0].crashed
     assert tds[0].helipad_error_m == pytest.approx(3.0, abs=0.02)
     assert tds[0].position_enu[2] == 0.0
 
@@ -389,7 +407,7 @@ def test_cutting_the_motors_too_high_is_a_crash(drop_m, crashed):
         [(position(0, 0, 0.5 + drop_m), 10.0), (AutopilotCommand(CommandKind.DISARM), 2.0)],
         dt=0.01,
     )
-    assert len(tds) == 1 and tds[0].surface == "target"
+    assert len(tds) == 1 and tds[0].surface is Surface.TARGET
     # free fall with linear drag c from rest: z(t) = g/c (t - (1 - e^-ct)/c); v = g/c (1 - e^-ct)
     c, g = MultirotorParams().drag_z_per_s, GRAVITY_MPS2
     lo, hi = 0.0, 5.0

@@ -7,7 +7,6 @@ import numpy as np
 import pytest
 
 from saliency_landing.camera import CAM_FROM_DECK, PinholeCamera, downward_camera, nadir_rotation
-from saliency_landing.perception.helipad import RING_OUTER, RING_WIDTH
 from saliency_landing.sim.render import (
     DownCameraRenderer,
     UpCameraRenderer,
@@ -18,9 +17,11 @@ from saliency_landing.sim.render.raster import line_kernel
 from saliency_landing.sim.scenario import load_scenario, scenario_from_dict
 from saliency_landing.sim.world import World, rotation_rpy, sea_state_params
 
-# The helipad's documented geometry (a 1 m square, the scenarios' default): a black
-# square, a white ring of outer radius RING_OUTER and width RING_WIDTH (in sides).
+# The helipad's documented geometry (perception.helipad's docstring), a 1 m square (the
+# scenarios' default): a black square with a white ring of outer radius 0.45 and width 0.05
+# sides, stated here independently of the renderer's constants.
 PAD_SIDE_M = 1.0
+DOC_RING_OUTER, DOC_RING_WIDTH = 0.45, 0.05
 
 
 def world_of(seed=0, **sections):
@@ -107,7 +108,9 @@ def test_helipad_size_is_f_size_over_distance(calm, calm_down, pad_contrast, alt
     side_px = math.sqrt(area)
     assert side_px == pytest.approx(f * PAD_SIDE_M / altitude, rel=0.02)
     assert truth.helipad_distance_m == pytest.approx(altitude)
-    assert truth.helipad_radius_px == pytest.approx(f * RING_OUTER / altitude)
+    # the ring's outer radius: 0.45 of the side measured in the image, f r / Z in closed form
+    assert truth.helipad_radius_px == pytest.approx(DOC_RING_OUTER * side_px, rel=0.02)
+    assert truth.helipad_radius_px == pytest.approx(f * DOC_RING_OUTER * PAD_SIDE_M / altitude)
 
 
 @pytest.mark.parametrize("yaw", [0.0, 1.0, -2.2])
@@ -170,8 +173,8 @@ def test_tilted_heaving_deck_is_the_exact_homography():
     world = world_of(surface={"sea_state": 4, "sun_elevation_deg": 30.0})
     down = DownCameraRenderer(world, noise=False)
     cam = down.camera
-    half, ring = PAD_SIDE_M / 2, RING_OUTER * PAD_SIDE_M
-    d = RING_WIDTH * PAD_SIDE_M / 2  # half a ring width: inside the ring, inside the margin
+    half, ring = PAD_SIDE_M / 2, DOC_RING_OUTER * PAD_SIDE_M
+    d = DOC_RING_WIDTH * PAD_SIDE_M / 2  # half a ring width: inside the ring, inside the margin
     edges = []
     for a in (-0.25, 0.0, 0.25):  # the square's four edges
         for n, t in (((1, 0), (0, 1)), ((-1, 0), (0, 1)), ((0, 1), (1, 0)), ((0, -1), (1, 0))):

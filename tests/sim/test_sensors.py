@@ -132,3 +132,5 @@ def test_same_seed_same_measurements():
 def test_bad_params_are_named():
     with pytest.raises(ConfigError, match=r"^gps_bias_tau_s = 0: must be > 0$"):
         SensorParams(gps_bias_tau_s=0)
+    with pytest.raises(ConfigError, match=r"^range_noise_fraction = -0.01: must be >= 0$"):
+        SensorParams(range_noise_fraction=-0.01)

@@ -5,6 +5,7 @@ import numpy as np
 import pytest
 
 from saliency_landing.camera import CAM_FROM_DECK, zenith_rotation
+from saliency_landing.interfaces.ports import Surface
 from saliency_landing.sim.scenario import load_scenario
 from saliency_landing.sim.world import (
     SEA_STATES,
@@ -122,7 +123,7 @@ def test_surface_under(make_world):
     t = 5.0
     centre, R = w.helipad_pose(t)
     hit = w.surface_under(t, 0.3, 0.4)
-    assert hit.kind == "target" and hit.helipad_offset_m == pytest.approx(0.5)
+    assert hit.kind is Surface.TARGET and hit.helipad_offset_m == pytest.approx(0.5)
     # The deck height under a point is that of the tilted deck plane there.
     local = np.linalg.solve(R, np.array([0.3, 0.4, 0.0]) - [centre[0], centre[1], 0.0])
     deck_point = centre + R @ [local[0], local[1], 0.0]
@@ -136,11 +137,17 @@ def test_surface_under(make_world):
     assert (decoy.kind, decoy.decoy_index, decoy.helipad_offset_m) == ("decoy", 0, None)
     buoy = w.surface_under(t, 0.3, 20.3)
     assert (buoy.kind, buoy.decoy_index) == ("decoy", 1)
-    assert buoy.height_m == pytest.approx(0.6 + w._decoy_motion[1](t)[2], abs=0.05)
+    # The buoy's top is the tilted plane through its top centre (0.6 m up, plus heave).
+    top, Rb = w.decoy_pose3d(1, t)
+    n = Rb[:, 2]
+    plane_z = top[2] - (n[0] * (0.3 - top[0]) + n[1] * (20.3 - top[1])) / n[2]
+    assert buoy.height_m == pytest.approx(plane_z, abs=1e-9)
+    assert abs(top[2] - 0.6) < 4 * sea_state_params(3).heave_std_m
     assert w.surface_under(t, 0.0, 20.6).kind == "water"
     assert w.surface_under(t, 50.0, 50.0).height_m == 0.0
     ground = make_world(surface={"kind": "grass"}).surface_under(0.0, 30.0, 0.0)
-    assert (ground.kind, ground.height_m) == ("ground", 0.0)
+    assert (ground.kind, ground.height_m) == (Surface.GROUND, 0.0)
+    assert isinstance(ground.kind, Surface) and isinstance(decoy.kind, Surface)
 
 
 def test_sea_state_table_is_physical():

@@ -19,7 +19,7 @@ from typing import Any
 
 import numpy as np
 
-from ..config import check_nonnegative, check_positive, check_unit
+from ..config import check_nonnegative, check_positive, param, validate
 
 PEERS = ("uav", "asv")
 
@@ -28,16 +28,19 @@ PEERS = ("uav", "asv")
 class LinkParams:
     """Shape of the loss curve and the latency jitter (the range and latency are the scenario's)."""
 
-    midpoint_factor: float = 1.5  #: distance of 50 % loss, in units of range_m
-    width_factor: float = 0.1  #: logistic width, in units of range_m
-    base_loss: float = 0.0  #: loss probability at zero distance
-    jitter_mean_s: float = 0.0  #: mean of an exponential delay added to latency_s
+    midpoint_factor: float = param(
+        1.5, gt=0, unit="range_m", doc="distance of 50 % loss, in units of range_m"
+    )
+    width_factor: float = param(
+        0.1, gt=0, unit="range_m", doc="logistic width, in units of range_m"
+    )
+    base_loss: float = param(0.0, ge=0, le=1, doc="loss probability at zero distance")
+    jitter_mean_s: float = param(
+        0.0, ge=0, unit="s", doc="mean of an exponential delay added to latency_s"
+    )
 
     def __post_init__(self):
-        check_positive("midpoint_factor", self.midpoint_factor)
-        check_positive("width_factor", self.width_factor)
-        check_unit("base_loss", self.base_loss)
-        check_nonnegative("jitter_mean_s", self.jitter_mean_s)
+        validate(self)
 
 
 @dataclass(frozen=True)

@@ -13,6 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..interfaces.ports import Surface
 from .dynamics import MultirotorModel, MultirotorParams, rpy_from_matrix
 from .world import rotation_rpy
 
@@ -29,7 +30,7 @@ class Touchdown:
 
     time_s: float
     position_enu: np.ndarray
-    surface: str  #: "target" | "decoy" | "water" | "ground"
+    surface: Surface
     helipad_error_m: float | None
     impact_speed_mps: float
     crashed: bool
@@ -49,9 +50,9 @@ class ContactModel:
         self.params = params if params is not None else MultirotorParams()
         self.touchdown: Touchdown | None = None
         self.height_above_surface_m = 0.0
-        self.surface_kind = "target"
+        self.surface_kind = Surface.TARGET
         self._cleared = False
-        self._carrier: tuple = ("target", None, np.zeros(3), np.eye(3))
+        self._carrier: tuple = (Surface.TARGET, None, np.zeros(3), np.eye(3))
         self._prev_p = [0.0, 0.0, 0.0]
         self._prev_v = [0.0, 0.0, 0.0]
         self._prev_clearance = 0.0
@@ -63,8 +64,8 @@ class ContactModel:
         model.reset(c, yaw, landed=True)
         self.touchdown = None
         self._cleared = False
-        self._carrier = ("target", None, np.zeros(3), np.eye(3))
-        self.surface_kind = "target"
+        self._carrier = (Surface.TARGET, None, np.zeros(3), np.eye(3))
+        self.surface_kind = Surface.TARGET
         self.height_above_surface_m = 0.0
         p, rpy = self._carrier_pose(t)
         model.place(p, (0.0, 0.0, 0.0), rpy)
@@ -80,7 +81,7 @@ class ContactModel:
         if model.landed:  # idle on its carrier
             self._ride(model, t1, dt, None)
             return None
-        p1, v1 = model.position_enu.tolist(), model.velocity_enu.tolist()
+        p1, v1 = model.position_xyz, model.velocity_xyz
         hit = self.world.surface_under(t1, p1[0], p1[1])
         c1 = p1[2] - hit.height_m
         if c1 > 0:
@@ -109,11 +110,11 @@ class ContactModel:
                 surface=hit_c.kind,
                 helipad_error_m=err,
                 impact_speed_mps=sink,
-                crashed=hit_c.kind == "water" or sink > self.params.crash_speed_mps,
+                crashed=hit_c.kind == Surface.WATER or sink > self.params.crash_speed_mps,
             )
             self.touchdown = result
         same = self._carrier[0] == hit_c.kind and (
-            hit_c.kind != "decoy" or self._carrier[1] == getattr(hit_c, "decoy_index", None)
+            hit_c.kind != Surface.DECOY or self._carrier[1] == getattr(hit_c, "decoy_index", None)
         )
         if self._cleared or not same:
             self._attach(model, t1, (xc, yc, hit_c.height_m), hit_c)
@@ -123,28 +124,28 @@ class ContactModel:
         return result
 
     # -- carriers --------------------------------------------------------------------------
-    def _remember(self, p, v, clearance: float, kind: str) -> None:
+    def _remember(self, p, v, clearance: float, kind: Surface) -> None:
         self._prev_p = list(p)
         self._prev_v = list(v)
         self._prev_clearance = clearance
         self.height_above_surface_m = clearance
         self.surface_kind = kind
 
-    def _deck_pose(self, kind: str, index: int | None, t: float):
-        if kind == "target":
+    def _deck_pose(self, kind: Surface, index: int | None, t: float):
+        if kind == Surface.TARGET:
             return self.world.helipad_pose(t)
         return self.world.decoy_pose3d(index, t)
 
     def _attach(self, model: MultirotorModel, t: float, point, hit) -> None:
         kind = hit.kind
-        if kind in ("target", "decoy"):
+        if kind in (Surface.TARGET, Surface.DECOY):
             # Fixed to the deck (it rolls, pitches, heaves and sails); land level on it,
             # keeping only the yaw relative to its bow.
             index = getattr(hit, "decoy_index", None)
             c, R = self._deck_pose(kind, index, t)
             offset = R.T @ (np.asarray(point, dtype=np.float64) - c)
             offset[2] = 0.0
-            rel = R.T @ rotation_rpy(*model.attitude_rpy.tolist())
+            rel = R.T @ rotation_rpy(*model.roll_pitch_yaw)
             rel_yaw = math.atan2(float(rel[1, 0]), float(rel[0, 0]))
             self._carrier = (kind, index, offset, rotation_rpy(0.0, 0.0, rel_yaw))
         else:  # water or ground: stays where it came down
@@ -152,7 +153,7 @@ class ContactModel:
 
     def _carrier_pose(self, t: float) -> tuple[list[float], tuple[float, float, float]]:
         car = self._carrier
-        if car[0] in ("target", "decoy"):
+        if car[0] in (Surface.TARGET, Surface.DECOY):
             c, R = self._deck_pose(car[0], car[1], t)
             p = c + R @ car[2]
             return [float(p[0]), float(p[1]), float(p[2])], rpy_from_matrix(R @ car[3])

@@ -33,12 +33,12 @@ The vehicle's position is the centre of its underside (feet plane), where the ma
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
 
-from ..config import check, check_nonnegative, check_positive
+from ..config import check, check_nonnegative, check_positive, param, validate
 from ..interfaces.ports import AutopilotCommand, CommandKind
 
 GRAVITY_MPS2 = 9.80665
@@ -48,57 +48,59 @@ GRAVITY_MPS2 = 9.80665
 class MultirotorParams:
     """Autopilot-level multirotor model (defaults near PX4's multicopter position controller)."""
 
-    position_gain_xy: float = 1.0  #: 1/s, P gain of the horizontal position loop (MPC_XY_P)
-    position_gain_z: float = 1.0  #: 1/s, P gain of the vertical position loop (MPC_Z_P)
-    velocity_tau_s: float = 0.25  #: s, first-order lag of the velocity loop
-    max_speed_xy_mps: float = 8.0  #: m/s, horizontal limit when a command gives none
-    max_climb_mps: float = 3.0  #: m/s (MPC_Z_VEL_MAX_UP)
-    max_descent_mps: float = 1.5  #: m/s (MPC_Z_VEL_MAX_DN)
-    max_accel_xy_mps2: float = 3.0  #: m/s^2, horizontal acceleration limit (MPC_ACC_HOR)
-    max_accel_up_mps2: float = 4.0  #: m/s^2
-    max_accel_down_mps2: float = 3.0  #: m/s^2
-    max_tilt_rad: float = math.radians(35.0)  #: rad, limit of the thrust vector's tilt
-    yaw_gain: float = 2.0  #: 1/s, P gain on the yaw error
-    max_yaw_rate_rps: float = math.radians(45.0)  #: rad/s (MPC_YAWRAUTO_MAX)
-    drag_xy_per_s: float = 0.35  #: 1/s, linear rotor drag on the horizontal airspeed
-    drag_z_per_s: float = 0.5  #: 1/s, linear drag on the vertical speed
-    disturbance_tau_s: float = 1.0  #: s, convergence of the wind-acceleration estimate; 0 = none
-    takeoff_speed_mps: float = 0.2  #: m/s, a landed vehicle lifts off above this climb setpoint
-    takeoff_clearance_m: float = 0.2  #: m, touchdowns count once the feet have been this high
-    crash_speed_mps: float = 4.0  #: m/s, touchdown sink rate above which the landing is a crash
-    max_substep_s: float = 0.02  #: s, integration step (a control tick is split into these)
+    position_gain_xy: float = param(
+        1.0, gt=0, unit="1/s", doc="P gain of the horizontal position loop (MPC_XY_P)"
+    )
+    position_gain_z: float = param(
+        1.0, gt=0, unit="1/s", doc="P gain of the vertical position loop (MPC_Z_P)"
+    )
+    velocity_tau_s: float = param(0.25, gt=0, unit="s", doc="first-order lag of the velocity loop")
+    max_speed_xy_mps: float = param(
+        8.0, gt=0, unit="m/s", doc="horizontal limit when a command gives none"
+    )
+    max_climb_mps: float = param(3.0, gt=0, unit="m/s", doc="climb limit (MPC_Z_VEL_MAX_UP)")
+    max_descent_mps: float = param(1.5, gt=0, unit="m/s", doc="descent limit (MPC_Z_VEL_MAX_DN)")
+    max_accel_xy_mps2: float = param(
+        3.0, gt=0, unit="m/s^2", doc="horizontal acceleration limit (MPC_ACC_HOR)"
+    )
+    max_accel_up_mps2: float = param(4.0, gt=0, unit="m/s^2", doc="upward acceleration limit")
+    max_accel_down_mps2: float = param(
+        3.0, gt=0, unit="m/s^2", doc="downward acceleration limit, < g"
+    )
+    max_tilt_rad: float = param(
+        math.radians(35.0),
+        gt=0,
+        lt=math.pi / 2,
+        expect="must be in (0, pi/2)",
+        unit="rad",
+        doc="limit of the thrust vector's tilt",
+    )
+    yaw_gain: float = param(2.0, gt=0, unit="1/s", doc="P gain on the yaw error")
+    max_yaw_rate_rps: float = param(
+        math.radians(45.0), gt=0, unit="rad/s", doc="yaw rate limit (MPC_YAWRAUTO_MAX)"
+    )
+    drag_xy_per_s: float = param(
+        0.35, ge=0, unit="1/s", doc="linear rotor drag on the horizontal airspeed"
+    )
+    drag_z_per_s: float = param(0.5, ge=0, unit="1/s", doc="linear drag on the vertical speed")
+    disturbance_tau_s: float = param(
+        1.0, ge=0, unit="s", doc="convergence of the wind-acceleration estimate; 0 = none"
+    )
+    takeoff_speed_mps: float = param(
+        0.2, ge=0, unit="m/s", doc="a landed vehicle lifts off above this climb setpoint"
+    )
+    takeoff_clearance_m: float = param(
+        0.2, ge=0, unit="m", doc="touchdowns count once the feet have been this high"
+    )
+    crash_speed_mps: float = param(
+        4.0, gt=0, unit="m/s", doc="touchdown sink rate above which the landing is a crash"
+    )
+    max_substep_s: float = param(
+        0.02, gt=0, unit="s", doc="integration step (a control tick is split into these)"
+    )
 
     def __post_init__(self):
-        for name in (
-            "position_gain_xy",
-            "position_gain_z",
-            "velocity_tau_s",
-            "max_speed_xy_mps",
-            "max_climb_mps",
-            "max_descent_mps",
-            "max_accel_xy_mps2",
-            "max_accel_up_mps2",
-            "max_accel_down_mps2",
-            "yaw_gain",
-            "max_yaw_rate_rps",
-            "crash_speed_mps",
-            "max_substep_s",
-        ):
-            check_positive(name, getattr(self, name))
-        for name in (
-            "drag_xy_per_s",
-            "drag_z_per_s",
-            "disturbance_tau_s",
-            "takeoff_speed_mps",
-            "takeoff_clearance_m",
-        ):
-            check_nonnegative(name, getattr(self, name))
-        check(
-            0 < self.max_tilt_rad < math.pi / 2,
-            "max_tilt_rad",
-            self.max_tilt_rad,
-            "must be in (0, pi/2)",
-        )
+        validate(self)
         check(
             self.max_accel_down_mps2 < GRAVITY_MPS2,
             "max_accel_down_mps2",
@@ -238,14 +240,16 @@ class _Substep:
     """The constants of one substep of ``h`` seconds: the gains and limits of ``prm`` and the
     exact solutions of dv/dt = (v_inf - v) / T over it (v decays by ``phi``, the position
     gains v_inf h + (v - v_inf) T (1 - phi)), for the loop (``tau``), the horizontal drag
-    (``phid``) and the vertical drag (``phiz``); ``obs`` the disturbance estimate's gain."""
+    (``phid``) and the vertical drag (``phiz``); ``obs`` the disturbance estimate's gain.
+    The model keeps the last one: ``h`` is nearly always the same."""
 
     __slots__ = (
-        "adn", "amax", "aup", "cd", "cdz", "h", "kxy", "kz", "obs", "phi", "phid", "phiz",
-        "pint", "pintd", "pintz", "tan_tilt", "tau", "vclimb", "vdesc",
+        "adn", "amax", "aup", "cd", "cdz", "h", "kxy", "kz", "loop", "obs", "phi", "phid", "phiz",
+        "pint", "pintd", "pintz", "prm", "tan_tilt", "tau", "vclimb", "vdesc",
     )  # fmt: skip
 
     def __init__(self, prm: MultirotorParams, h: float):
+        self.prm = prm
         self.h = h
         self.tau = tau = prm.velocity_tau_s
         self.kxy, self.kz = prm.position_gain_xy, prm.position_gain_z
@@ -261,6 +265,11 @@ class _Substep:
         self.phiz = math.exp(-h * cdz)
         self.pintz = (1.0 - self.phiz) / cdz if cdz > 0 else h
         self.obs = 1.0 - math.exp(-h / prm.disturbance_tau_s) if prm.disturbance_tau_s > 0 else 0.0
+        #: what the powered substeps read, in :meth:`MultirotorModel._integrate`'s order
+        self.loop = (
+            h, tau, self.phi, self.pint, cd, cdz, self.kxy, self.kz, self.amax, self.aup,
+            self.adn, self.obs, self.vclimb, self.vdesc, self.tan_tilt,
+        )  # fmt: skip
 
 
 class MultirotorModel:
@@ -274,6 +283,7 @@ class MultirotorModel:
         check_positive("endurance_s", endurance_s, ValueError)
         self.params = params if params is not None else MultirotorParams()
         self.endurance_s = float(endurance_s)
+        self._substep: _Substep | None = None  # the constants of the last substep length
         self.reset((0.0, 0.0, 0.0))
 
     # -- state ---------------------------------------------------------------------------
@@ -300,19 +310,38 @@ class MultirotorModel:
 
     @property
     def position_enu(self) -> np.ndarray:
+        """True position (3,) float64, ENU m: the centre of the underside; a fresh array."""
         return np.array(self._p)
 
     @property
     def velocity_enu(self) -> np.ndarray:
+        """True velocity (3,) float64, ENU m/s; a fresh array."""
         return np.array(self._v)
 
     @property
+    def position_xyz(self) -> Sequence[float]:
+        """True position (3,) ENU m, the model's own floats: read them, never modify or keep."""
+        return self._p
+
+    @property
+    def velocity_xyz(self) -> Sequence[float]:
+        """True velocity (3,) ENU m/s, the model's own floats: read them, never modify or keep."""
+        return self._v
+
+    @property
     def yaw_rad(self) -> float:
+        """Heading, rad: the body x axis's angle from east, counter-clockwise."""
         return self._yaw
 
     @property
     def attitude_rpy(self) -> np.ndarray:
+        """(roll, pitch, yaw) (3,) float64, rad, of ``Rz(yaw) Ry(pitch) Rx(roll)``; fresh."""
         return np.array([self._roll, self._pitch, self._yaw])
+
+    @property
+    def roll_pitch_yaw(self) -> tuple[float, float, float]:
+        """(roll, pitch, yaw) rad as floats, the angles of :attr:`attitude_rpy`."""
+        return self._roll, self._pitch, self._yaw
 
     @property
     def battery_fraction(self) -> float:
@@ -322,6 +351,7 @@ class MultirotorModel:
 
     @property
     def motors_on(self) -> bool:
+        """Whether the motors run: armed and battery left (false after DISARM or empty)."""
         return self.armed and self.endurance_s - self.flight_time_s > 1e-9
 
     # -- stepping --------------------------------------------------------------------------
@@ -348,25 +378,89 @@ class MultirotorModel:
         if command.kind is CommandKind.DISARM:
             self.armed = False
         wind = (float(wind_enu[0]), float(wind_enu[1]))
-        err = tuple(float(e) for e in nav_error_enu)
-        mode, sp, ff, yaw_sp, vmax = self._setpoint(command, *err)
+        ex, ey, ez = err = tuple(float(e) for e in nav_error_enu)
+        mode, sp, ff, yaw_sp, vmax = self._setpoint(command, ex, ey, ez)
         if self.landed:
             if not self.motors_on:
                 return
             vz_wanted = ff[2]
             if mode == 0:
-                vz_wanted += prm.position_gain_z * (sp[2] - self._p[2] - err[2])
+                vz_wanted += prm.position_gain_z * (sp[2] - self._p[2] - ez)
             if vz_wanted <= prm.takeoff_speed_mps:
                 return  # the landed detector keeps the motors at idle
             self.landed = False
         n = max(1, math.ceil(dt / prm.max_substep_s - 1e-9))
-        c = _Substep(prm, dt / n)
+        h = dt / n
+        c = self._substep
+        if c is None or c.h != h or c.prm is not prm:
+            c = self._substep = _Substep(prm, h)
+        self._integrate(c, n, mode, sp, ff, vmax, err, wind, yaw_sp, horizontal_control)
+
+    def _integrate(self, c: _Substep, n: int, mode: int, sp, ff, vmax, err, wind, yaw_sp, hc):
+        """``n`` substeps of ``c.h`` s towards the setpoint: per powered substep the velocity
+        setpoint ``k_p (p_sp - p_est) + v_ff`` (or the command's velocity, mode 1) within
+        ``vmax`` and the climb/descent limits, the vertical and horizontal velocity loops
+        (``hc``: horizontal control), the disturbance estimate, tilt, yaw and flight time."""
+        p, v, dist, prm = self._p, self._v, self._dist, self.params
+        h, tau, phi, pint, cd, cdz, kxy, kz, amax, aup, adn, obs, vclimb, vdesc, tan_tilt = c.loop
+        wx, wy = wind
+        ex, ey, ez = err
+        hypot = math.hypot
         for _ in range(n):
             if not self.motors_on:
                 self._fall(c, wind)
                 continue
-            sx, sy, sz = self._velocity_setpoint(c, mode, sp, ff, vmax, err)
-            self._fly(c, (sx, sy, sz), wind, yaw_sp, horizontal_control)
+            vx, vy, vz = v
+            if mode == 1:  # velocity setpoint
+                sx, sy, sz = ff
+            else:
+                sx = kxy * (sp[0] - p[0] - ex) + ff[0]
+                sy = kxy * (sp[1] - p[1] - ey) + ff[1]
+                sz = kz * (sp[2] - p[2] - ez) + ff[2]
+            s = hypot(sx, sy)
+            if s > vmax:
+                sx, sy = sx * vmax / s, sy * vmax / s
+            sz = min(vclimb, max(-vdesc, sz))
+            # vertical: the loop compensates gravity and drag exactly
+            dz = (sz - vz) / tau
+            if -adn <= dz <= aup:
+                nvz = sz + (vz - sz) * phi
+                p[2] += sz * h + (vz - sz) * pint
+            else:
+                dz = aup if dz > aup else -adn
+                nvz = vz + h * dz
+                p[2] += 0.5 * h * (vz + nvz)
+            thrust_z = dz + cdz * vz + GRAVITY_MPS2
+            if hc:
+                dx, dy = (sx - vx) / tau, (sy - vy) / tau
+                tx, ty = dx + cd * vx - dist[0], dy + cd * vy - dist[1]
+                lim = thrust_z * tan_tilt
+                if hypot(dx, dy) <= amax and hypot(tx, ty) <= lim:
+                    # unsaturated: dv/dt = (s - v) / tau + (c_d w - estimate), exactly
+                    ix = sx + tau * (cd * wx - dist[0])
+                    iy = sy + tau * (cd * wy - dist[1])
+                    nvx, nvy = ix + (vx - ix) * phi, iy + (vy - iy) * phi
+                    p[0] += ix * h + (vx - ix) * pint
+                    p[1] += iy * h + (vy - iy) * pint
+                else:
+                    nvx, nvy, tx, ty = self._saturated(c, dx, dy, lim, wind)
+            else:  # level, no horizontal thrust: relaxes to the wind at rate c_d
+                tx = ty = 0.0
+                nvx, nvy = wx + (vx - wx) * c.phid, wy + (vy - wy) * c.phid
+                p[0] += wx * h + (vx - wx) * c.pintd
+                p[1] += wy * h + (vy - wy) * c.pintd
+            if obs:
+                # The IMU-measured external acceleration is the wind's drag c_d w; the
+                # estimate (PX4's velocity integrator) converges to it.
+                dist[0] += (cd * wx - dist[0]) * obs
+                dist[1] += (cd * wy - dist[1]) * obs
+            self._tilt_from_thrust(tx, ty, thrust_z)
+            if yaw_sp is not None:
+                rate = prm.yaw_gain * wrap_angle(yaw_sp - self._yaw)
+                rate = min(prm.max_yaw_rate_rps, max(-prm.max_yaw_rate_rps, rate))
+                self._yaw = wrap_angle(self._yaw + rate * h)
+            self.flight_time_s += h
+            v[0], v[1], v[2] = nvx, nvy, nvz
 
     def _fall(self, c: _Substep, wind: tuple[float, float]) -> None:
         """One substep with the motors off: free fall with drag, towards the wind and the
@@ -386,86 +480,17 @@ class MultirotorModel:
             p[2] += vt * h + (vz - vt) * c.pintz
         v[0], v[1], v[2] = nvx, nvy, nvz
 
-    def _velocity_setpoint(self, c: _Substep, mode: int, sp, ff, vmax: float, err):
-        """The velocity setpoint (m/s) of this substep: the command's velocity (mode 1) or
-        ``k_p (p_sp - p_est) + v_ff``, limited to ``vmax`` horizontally and to the climb and
-        descent limits."""
-        p = self._p
-        ex, ey, ez = err
-        if mode == 1:  # velocity setpoint
-            sx, sy, sz = ff
-        else:
-            sx = c.kxy * (sp[0] - p[0] - ex) + ff[0]
-            sy = c.kxy * (sp[1] - p[1] - ey) + ff[1]
-            sz = c.kz * (sp[2] - p[2] - ez) + ff[2]
-        s = math.hypot(sx, sy)
-        if s > vmax:
-            sx, sy = sx * vmax / s, sy * vmax / s
-        sz = min(c.vclimb, max(-c.vdesc, sz))
-        return sx, sy, sz
-
-    def _fly(self, c: _Substep, setpoint, wind, yaw_sp, horizontal_control: bool) -> None:
-        """One powered substep towards the velocity ``setpoint`` (3,) m/s: the vertical and
-        horizontal velocity loops, the disturbance estimate, tilt, yaw and flight time."""
-        p, v, h, tau = self._p, self._v, c.h, c.tau
-        sx, sy, sz = setpoint
-        vz = v[2]
-        # vertical: the loop compensates gravity and drag exactly
-        dz = (sz - vz) / tau
-        if -c.adn <= dz <= c.aup:
-            nvz = sz + (vz - sz) * c.phi
-            p[2] += sz * h + (vz - sz) * c.pint
-        else:
-            dz = c.aup if dz > c.aup else -c.adn
-            nvz = vz + h * dz
-            p[2] += 0.5 * h * (vz + nvz)
-        thrust_z = dz + c.cdz * vz + GRAVITY_MPS2
-        if horizontal_control:
-            nvx, nvy, tx, ty = self._horizontal(c, sx, sy, thrust_z, wind)
-        else:  # level, no horizontal thrust: relaxes to the wind at rate c_d
-            wx, wy = wind
-            vx, vy = v[0], v[1]
-            tx = ty = 0.0
-            nvx, nvy = wx + (vx - wx) * c.phid, wy + (vy - wy) * c.phid
-            p[0] += wx * h + (vx - wx) * c.pintd
-            p[1] += wy * h + (vy - wy) * c.pintd
-        if c.obs:
-            # The IMU-measured external acceleration is the wind's drag c_d w; the
-            # estimate (PX4's velocity integrator) converges to it.
-            dist = self._dist
-            dist[0] += (c.cd * wind[0] - dist[0]) * c.obs
-            dist[1] += (c.cd * wind[1] - dist[1]) * c.obs
-        self._tilt_from_thrust(tx, ty, thrust_z)
-        if yaw_sp is not None:
-            prm = self.params
-            rate = prm.yaw_gain * wrap_angle(yaw_sp - self._yaw)
-            rate = min(prm.max_yaw_rate_rps, max(-prm.max_yaw_rate_rps, rate))
-            self._yaw = wrap_angle(self._yaw + rate * h)
-        self.flight_time_s += h
-        v[0], v[1], v[2] = nvx, nvy, nvz
-
-    def _horizontal(self, c: _Substep, sx: float, sy: float, thrust_z: float, wind):
-        """The horizontal velocity loop over one substep (moves ``p``): the new velocity
-        (m/s) and the horizontal thrust acceleration (m/s^2), within the acceleration and
-        tilt limits; exact when unsaturated, trapezoidal otherwise."""
-        p, v, h, tau, cd, dist = self._p, self._v, c.h, c.tau, c.cd, self._dist
+    def _saturated(self, c: _Substep, dx: float, dy: float, lim: float, wind):
+        """The horizontal loop over one substep when the loop's acceleration ``(dx, dy)``
+        m/s^2 exceeds ``amax`` or its thrust the tilt limit ``lim`` m/s^2 (moves ``p``):
+        both limited, then trapezoidal; the new velocity (m/s) and the thrust (m/s^2)."""
+        p, v, dist, h, cd, amax = self._p, self._v, self._dist, c.h, c.cd, c.amax
         wx, wy = wind
         vx, vy = v[0], v[1]
-        dx, dy = (sx - vx) / tau, (sy - vy) / tau
-        tx, ty = dx + cd * vx - dist[0], dy + cd * vy - dist[1]
-        lim = thrust_z * c.tan_tilt
-        if math.hypot(dx, dy) <= c.amax and math.hypot(tx, ty) <= lim:
-            # unsaturated: dv/dt = (s - v) / tau + (c_d w - estimate), exactly
-            ix = sx + tau * (cd * wx - dist[0])
-            iy = sy + tau * (cd * wy - dist[1])
-            nvx, nvy = ix + (vx - ix) * c.phi, iy + (vy - iy) * c.phi
-            p[0] += ix * h + (vx - ix) * c.pint
-            p[1] += iy * h + (vy - iy) * c.pint
-            return nvx, nvy, tx, ty
         a = math.hypot(dx, dy)
-        if a > c.amax:
-            dx, dy = dx * c.amax / a, dy * c.amax / a
-            tx, ty = dx + cd * vx - dist[0], dy + cd * vy - dist[1]
+        if a > amax:
+            dx, dy = dx * amax / a, dy * amax / a
+        tx, ty = dx + cd * vx - dist[0], dy + cd * vy - dist[1]
         t = math.hypot(tx, ty)
         if t > lim:
             tx, ty = tx * lim / t, ty * lim / t

@@ -22,7 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..config import check_nonnegative, check_positive
+from ..config import param, validate
 from ..geo import LocalFrame
 from ..interfaces.ports import AsvState, VehicleState
 from .dynamics import wrap_angle
@@ -32,34 +32,35 @@ from .dynamics import wrap_angle
 class SensorParams:
     """Error model of one vehicle's navigation sensors (typical GNSS + baro + lidar + compass)."""
 
-    gps_noise_std_m: float = 0.1  #: m, white noise of the fused horizontal estimate, per axis
-    gps_bias_std_m: float = 0.7  #: m, stationary std of the wandering bias, per axis
-    gps_bias_tau_s: float = 300.0  #: s, correlation time of the bias
-    baro_noise_std_m: float = 0.05  #: m, white noise of the vertical estimate
-    baro_bias_std_m: float = 0.3  #: m, stationary std of the baro drift
-    baro_bias_tau_s: float = 300.0  #: s
-    velocity_noise_std_mps: float = 0.05  #: m/s, per axis
-    heading_noise_std_rad: float = math.radians(1.0)  #: rad, compass
-    attitude_noise_std_rad: float = math.radians(0.2)  #: rad, IMU roll and pitch
-    range_max_m: float = 40.0  #: m, range finder limit
-    range_noise_std_m: float = 0.02  #: m, range finder noise at zero range
-    range_noise_fraction: float = 0.005  #: extra range noise per metre of range
+    gps_noise_std_m: float = param(
+        0.1, ge=0, unit="m", doc="white noise of the fused horizontal estimate, per axis"
+    )
+    gps_bias_std_m: float = param(
+        0.7, ge=0, unit="m", doc="stationary std of the wandering bias, per axis"
+    )
+    gps_bias_tau_s: float = param(300.0, gt=0, unit="s", doc="correlation time of the bias")
+    baro_noise_std_m: float = param(
+        0.05, ge=0, unit="m", doc="white noise of the vertical estimate"
+    )
+    baro_bias_std_m: float = param(0.3, ge=0, unit="m", doc="stationary std of the baro drift")
+    baro_bias_tau_s: float = param(300.0, gt=0, unit="s", doc="correlation time of the baro drift")
+    velocity_noise_std_mps: float = param(
+        0.05, ge=0, unit="m/s", doc="white noise of the velocity, per axis"
+    )
+    heading_noise_std_rad: float = param(
+        math.radians(1.0), ge=0, unit="rad", doc="white noise of the compass heading"
+    )
+    attitude_noise_std_rad: float = param(
+        math.radians(0.2), ge=0, unit="rad", doc="white noise of the IMU roll and pitch"
+    )
+    range_max_m: float = param(40.0, gt=0, unit="m", doc="range finder limit")
+    range_noise_std_m: float = param(0.02, ge=0, unit="m", doc="range finder noise at zero range")
+    range_noise_fraction: float = param(
+        0.005, ge=0, unit="m/m", doc="extra range noise per metre of range"
+    )
 
     def __post_init__(self):
-        for name in (
-            "gps_noise_std_m",
-            "gps_bias_std_m",
-            "baro_noise_std_m",
-            "baro_bias_std_m",
-            "velocity_noise_std_mps",
-            "heading_noise_std_rad",
-            "attitude_noise_std_rad",
-            "range_noise_std_m",
-            "range_noise_fraction",
-        ):
-            check_nonnegative(name, getattr(self, name))
-        for name in ("gps_bias_tau_s", "baro_bias_tau_s", "range_max_m"):
-            check_positive(name, getattr(self, name))
+        validate(self)
 
 
 class _Navigation:
@@ -139,6 +140,7 @@ class UavSensors:
 
     @property
     def bias_enu(self) -> np.ndarray:
+        """The current GPS (east, north) and baro (up) bias (3,) float64, m, glitches excluded."""
         return self._nav.bias_enu
 
     def measure(
@@ -211,6 +213,7 @@ class AsvSensors:
 
     @property
     def bias_enu(self) -> np.ndarray:
+        """The current GPS (east, north) and baro (up) bias (3,) float64, m, glitches excluded."""
         return self._nav.bias_enu
 
     def measure(

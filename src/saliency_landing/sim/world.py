@@ -27,6 +27,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..geo import LocalFrame, sun_direction_enu
+from ..interfaces.ports import Surface
 from .scenario import Decoy, Scenario, hull_outline, hull_shape
 
 __all__ = [
@@ -119,13 +120,14 @@ class Pose2D:
 class SurfaceHit:
     """What lies under a horizontal position.
 
-    ``kind`` is ``"target"``, ``"decoy"``, ``"water"`` or ``"ground"``; ``height_m`` is the
-    top of that surface above the datum (deck top including heave and tilt); on the
-    target, ``helipad_offset_m`` is the horizontal distance to the helipad's centre.
+    ``kind`` is a :class:`~..interfaces.ports.Surface` (target, decoy, water or ground);
+    ``height_m`` is the top of that surface above the datum (deck top including heave and
+    tilt); on the target, ``helipad_offset_m`` is the horizontal distance to the helipad's
+    centre.
     ``decoy_index`` says which decoy (index into ``scenario.decoys``).
     """
 
-    kind: str
+    kind: Surface
     height_m: float
     helipad_offset_m: float | None = None
     decoy_index: int | None = None
@@ -364,12 +366,6 @@ class World:
         """The target's hull planform ``(N, 2)`` in its deck frame (see :func:`hull_outline`)."""
         return self._target_outline.copy()
 
-    def decoy_outline(self, index: int) -> np.ndarray | None:
-        """An ASV decoy's planform ``(N, 2)`` in its deck frame; ``None`` for buoys and debris."""
-        self._decoy(index)
-        out = self._decoy_outline[int(index)]
-        return None if out is None else out.copy()
-
     # ------------------------------------------------------------------ surface
 
     def surface_under(self, t: float, x: float, y: float) -> SurfaceHit:
@@ -385,7 +381,7 @@ class World:
             centre, R = self.helipad_pose(t)
             if _inside(self._target_outline, x, y, centre, R):
                 return SurfaceHit(
-                    "target",
+                    Surface.TARGET,
                     _plane_height(centre, R, x, y),
                     float(np.hypot(x - centre[0], y - centre[1])),
                 )
@@ -399,8 +395,8 @@ class World:
             else:
                 hit = float(np.hypot(x - c[0], y - c[1])) <= d.radius_m
             if hit:
-                return SurfaceHit("decoy", _plane_height(c, Rd, x, y), None, k)
-        return SurfaceHit("water" if self.is_sea else "ground", 0.0)
+                return SurfaceHit(Surface.DECOY, _plane_height(c, Rd, x, y), None, k)
+        return SurfaceHit(Surface.WATER if self.is_sea else Surface.GROUND, 0.0)
 
 
 def _reach(outline: np.ndarray) -> float:
