@@ -16,9 +16,10 @@ import numpy as np
 
 from .camera import downward_camera, upward_camera
 from .config import Params
-from .interfaces.ports import AutopilotCommand, Frame
-from .mission.controller import MissionController, Phase
-from .mission.phases import CloseInStep
+from .geo import GridSpec
+from .interfaces.ports import AutopilotCommand, Outcome, Surface
+from .mission.controller import MissionController
+from .mission.phases import CloseInStep, Phase
 from .mission.station import HelipadStation
 from .sim.scenario import Scenario
 from .sim.simulation import CONTROL_EVERY, STATION_DT_S, Simulation, mission_plan
@@ -35,7 +36,7 @@ class MissionResult:
     inspections: list[dict[str, Any]]
     search_snapshots: list[tuple[str, dict[str, np.ndarray]]]
     perception_snapshots: list[dict[str, Any]]
-    grid: Any = None
+    grid: GridSpec | None = None
 
 
 def _detector_hit(detection, truth) -> bool:
@@ -48,14 +49,16 @@ def _detector_hit(detection, truth) -> bool:
     return d <= 0.5 * max(truth.helipad_radius_px, 2.0)
 
 
-def _outcome(touchdown) -> tuple[str, str | None]:
+def _outcome(touchdown) -> tuple[Outcome, Surface | None]:
+    """How the mission ended and what it touched down on, from the simulator's touchdown."""
     if touchdown is None:
-        return "timeout", None
-    if touchdown.surface == "water":
-        return "crashed", "water"
-    if touchdown.surface == "ground":
-        return "crashed", None
-    return ("crashed" if touchdown.crashed else "landed"), touchdown.surface
+        return Outcome.TIMEOUT, None
+    surface = Surface(touchdown.surface)
+    if surface is Surface.WATER:
+        return Outcome.CRASHED, Surface.WATER
+    if surface is Surface.GROUND:
+        return Outcome.CRASHED, None
+    return (Outcome.CRASHED if touchdown.crashed else Outcome.LANDED), surface
 
 
 class _Recorder:
@@ -73,8 +76,9 @@ class _Recorder:
         self.percep: list[dict[str, Any]] = []
         self.seen_labels: set[str] = set()
 
-    def control(self, t: float, out, ctrl: MissionController, c, frame) -> None:
+    def control(self, t: float, out, ctrl: MissionController, c) -> None:
         """Record one control step's output ``c`` (the simulator's output ``out`` before it)."""
+        frame = out.uav.frame
         down_truth = out.truth.down
         for tr in c.transitions:
             self.events.append({"kind": "transition", **tr.to_json()})
@@ -88,7 +92,7 @@ class _Recorder:
             self.detector["frames"] += 1
             self.detector["hits"] += int(_detector_hit(dbg.detection, down_truth))
         if self.snapshots and frame is not None and dbg.maps is not None:
-            self._perception_snapshot(t, out, ctrl, dbg, frame)
+            self._perception_snapshot(t, out, ctrl, dbg, frame.image)
         tp = out.truth.target_pose
         self.traj["t"].append(t)
         self.traj["uav"].append(np.asarray(out.truth.uav_position_enu, dtype=np.float64).copy())
@@ -149,7 +153,6 @@ def run_mission(
     """
     wall0 = time.perf_counter()
     sim, ctrl, station = _compose(scenario, seed, params or Params(), search)
-    down_camera = ctrl.camera
     out = sim.reset(seed)
     command = AutopilotCommand.hold()
     rec = _Recorder(snapshots)
@@ -164,15 +167,13 @@ def run_mission(
         for msg in st.messages:
             sim.send("asv", msg)
         if tick % CONTROL_EVERY == 0:
-            image = out.uav.frame
-            frame = None if image is None else Frame(t, image, down_camera)
-            c = ctrl.step(t, out.uav.state, frame, sim.receive("uav"))
+            c = ctrl.step(t, out.uav.state, out.uav.frame, sim.receive("uav"))
             for msg in c.messages:
                 sim.send("uav", msg)
             command = c.command
-            rec.control(t, out, ctrl, c, image)
+            rec.control(t, out, ctrl, c)
             if ctrl.phase == Phase.ABORT:
-                outcome = ("aborted", None)
+                outcome = (Outcome.ABORTED, None)
         now = time.perf_counter()
         rec.tick(last_phase, ctrl.phase, now - last_wall)
         last_wall = now

@@ -1,4 +1,4 @@
-"""Building a mission context and vehicle states for the tests of tests/mission (no simulator)."""
+"""Building a mission context, a controller and vehicle states for tests/mission (no simulator)."""
 
 from __future__ import annotations
 
@@ -9,7 +9,10 @@ import numpy as np
 from saliency_landing.camera import downward_camera
 from saliency_landing.config import Params
 from saliency_landing.interfaces.ports import Frame, MissionPlan, VehicleState
+from saliency_landing.mission import inspection
+from saliency_landing.mission.candidates import Candidate
 from saliency_landing.mission.context import MissionContext
+from saliency_landing.mission.controller import MissionController
 
 CAMERA = downward_camera()
 BLACK = np.zeros((480, 640, 3), np.uint8)  #: an empty frame (BGR)
@@ -46,6 +49,23 @@ def context(
     return ctx
 
 
+def feedback_context(radius_deg: float = 18.0, search: dict | None = None, **mission):
+    """:func:`context` with overflights on (``overfly_radius_m`` 6 m; off by default) and
+    ``sighting_sigma`` 1 m; sightings, hops and retries are the defaults."""
+    search = {"sighting_sigma": 1.0, **(search or {})}
+    return context(radius_deg, search=search, **{"overfly_radius_m": 6.0, **mission})
+
+
+def controller(radius_deg: float, *, sun=(50.0, 135.0), **mission) -> MissionController:
+    """A controller whose glint radius is ``radius_deg`` (not learned) under the sun ``sun``
+    (elevation, compass azimuth in degrees; None: unknown), the deck at z = 0."""
+    ctrl = MissionController(
+        plan(sun), params(radius_deg, **mission), camera=CAMERA, rng=np.random.default_rng(0)
+    )
+    ctrl.context.pad_z0 = 0.0
+    return ctrl
+
+
 def state(x: float, y: float, z: float = 30.0, *, yaw_rad=0.0, v=(0.0, 0.0, 0.0), t=0.0):
     """The autopilot's state at (x, y, z) m, yaw ``yaw_rad``, velocity ``v`` m/s."""
     return VehicleState(
@@ -57,6 +77,22 @@ def state(x: float, y: float, z: float = 30.0, *, yaw_rad=0.0, v=(0.0, 0.0, 0.0)
         lon_deg=0.0,
         altitude_agl_m=z,
     )
+
+
+def hover_state(xy, yaw_rad: float = 0.0, z: float = 30.0) -> VehicleState:
+    """The autopilot's state held still at ``xy`` (2,) m, ``z`` m up, heading ``yaw_rad``."""
+    return state(xy[0], xy[1], z, yaw_rad=yaw_rad)
+
+
+def cruising_state(x: float, y: float, z: float = 30.0) -> VehicleState:
+    """The autopilot's state at (x, y, z) m flying east at 5 m/s (the cruise speed)."""
+    return state(x, y, z, v=(5.0, 0.0, 0.0))
+
+
+def inspecting(ctx: MissionContext, enu=(60.0, 40.0)):
+    """Start inspecting a candidate at ``enu`` (m) at t = 200 s; returns the candidate."""
+    inspection.start_inspection(ctx, 200.0, Candidate(np.array(enu), 0.8, 199.0, "site"))
+    return ctx.inspection.current
 
 
 def frame(t: float, image=BLACK) -> Frame:

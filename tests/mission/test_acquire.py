@@ -4,8 +4,7 @@ is a soft rejection (retried, then a sighting for the search)."""
 
 import numpy as np
 import pytest
-from mission_helpers import BLACK, context, events, state
-from test_search_feedback import _inspecting
+from mission_helpers import BLACK, context, events, inspecting, state
 
 from saliency_landing.interfaces.ports import EventKind
 from saliency_landing.mission import inspection, looking, motion
@@ -83,7 +82,7 @@ def test_a_candidate_not_found_again_is_retried_then_becomes_a_sighting(monkeypa
     monkeypatch.setattr(looking, "objects_in_view", lambda *a, **k: [])
     monkeypatch.setattr(looking, "object_near", lambda *a, **k: None)
     ctx = context(acquire_frames=3)
-    first = _inspecting(ctx)
+    first = inspecting(ctx)
     for attempt in range(2):
         _not_found(ctx, 201.0 + 10 * attempt)
         assert ctx.sub is CloseInStep.CLIMB and ctx.phase is Phase.CLOSE_IN
@@ -96,7 +95,7 @@ def test_a_candidate_not_found_again_is_retried_then_becomes_a_sighting(monkeypa
     kinds = [e["event"] for e in events(ctx, "lost_object", "retry", "rejected")]
     assert kinds == ["lost_object", "retry", "lost_object", "rejected"]
     rough = context(26.0, acquire_frames=3)  # in the glint: mostly a whitecap, let go
-    first = _inspecting(rough)
+    first = inspecting(rough)
     _not_found(rough, 201.0)
     assert rough.sub is CloseInStep.CLIMB and rough.book.is_rejected(204.0, first.enu_m)
     assert rough.inspection.retry is None and rough.search.sightings_applied == 0

@@ -9,8 +9,8 @@ from saliency_landing.interfaces.ports import MissionPlan
 from saliency_landing.mission import inspection
 from saliency_landing.mission.candidates import Candidate
 from saliency_landing.mission.context import MissionContext
-from saliency_landing.mission.controller import MissionController, Phase
-from saliency_landing.mission.phases import CloseInStep
+from saliency_landing.mission.controller import MissionController
+from saliency_landing.mission.phases import CloseInStep, Phase
 
 SEA = np.full((480, 640, 3), (90, 60, 20), np.uint8)  # an empty, flat sea (BGR)
 

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from saliency_landing.interfaces.ports import MissionPlan
-from saliency_landing.mission.states.landing import RelativeFilter
+from saliency_landing.mission.relative_filter import RelativeFilter
 
 
 def test_filter_tracks_a_moving_offset_from_noisy_reports():

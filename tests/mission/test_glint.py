@@ -86,7 +86,8 @@ def test_without_sun_nothing_is_in_glint():
     zone = GlintZone(CAM, None, default_deg=18.0, min_frames=1)
     zone.add(np.full((CAM.height, CAM.width), 200, np.uint8), 0.0)
     assert not zone.learned
-    assert zone.tilt_deg((0.0, 0.0, 30.0), (0.0, 0.0)) == 90.0  # above any radius
+    # every view's tilt is 90 deg, above any radius
+    assert view_glint_tilt_deg(zone.sun_enu, np.array([0.0, 0.0, 30.0]), 0.0, (0.0, 0.0)) == 90.0
     assert zone.radius_deg == 18.0
 
 
@@ -169,19 +170,56 @@ def test_the_sunward_offset_by_hand():
     assert not np.any(sunward_offset(sun, 26.0, **{**kw, "hover_deg": -1.0}))
 
 
-def test_the_sweep_by_hand():
-    sun = SunGeometry.from_enu(_sun(50.0, 0.0, -1.0))  # due south
-    long_m, short_m = CAM.footprint_m(30.0)
+def _clear_from(sun_enu, uav_xy, yaw_rad, points, radius_deg, altitude_m=30.0):
+    """Which ground points (N, 2) a hover ``altitude_m`` above ``uav_xy`` sees well in view
+    (a tenth of the image height inside the frame) and out of the glint (tilt >= R)."""
+    uv = CAM.ground_to_pixel(points, altitude_m=altitude_m, position_enu=uav_xy, yaw_rad=yaw_rad)
+    m = 0.1 * CAM.height
+    inside = (uv[:, 0] >= m) & (uv[:, 0] < CAM.width - m)
+    inside &= (uv[:, 1] >= m) & (uv[:, 1] < CAM.height - m)
+    uav = np.array([uav_xy[0], uav_xy[1], altitude_m])
+    tilt = np.array([view_glint_tilt_deg(sun_enu, uav, 0.0, p) for p in points])
+    return inside & (tilt >= radius_deg)
+
+
+def test_the_sweep_sees_its_cell_clear_between_the_glint_and_the_images_border():
+    sun_enu = _sun(50.0, 0.0, -1.0)  # due south
+    sun = SunGeometry.from_enu(sun_enu)
+    s = sun.unit_xy
+    b, radius = 6.0, 26.0
     start, end, yaw = glint_sweep(
-        sun, 26.0, camera=CAM, altitude_m=30.0, cell_m=25.0, baseline_m=6.0
+        sun, radius, camera=CAM, altitude_m=30.0, cell_m=25.0, baseline_m=b
     )
-    near = 30.0 * math.tan(math.radians(12.0))  # the clear band starts 2 R - Z past the nadir
-    far = 0.5 * long_m - 0.1 * short_m  # and ends a tenth of the short side inside the view
-    s0 = 12.5 + near + 3.0  # the cell's half (12.5 m), the band's start, half a baseline
-    assert start == pytest.approx([0.0, -s0], abs=1e-9)  # sunward: south
-    assert end == pytest.approx([0.0, -min(far - 12.5 - 6.0, s0 - 6.0)], abs=1e-9)
-    assert end[1] > 0  # past the cell's centre, on the anti-sun side
-    assert yaw == pytest.approx(0.0)  # the image's u axis (east at yaw 0 + 90 deg) along s
+    # on the sun's axis through the cell's centre, from the sun's side away from it
+    assert start[0] == pytest.approx(0.0, abs=1e-9) and end[0] == pytest.approx(0.0, abs=1e-9)
+    assert start @ s > 12.5 and end @ s <= start @ s - b
+    # the image's long (u) side along the sweep
+    uv = CAM.ground_to_pixel(np.array([(0.0, 0.0), 10 * s]), altitude_m=30.0, yaw_rad=yaw)
+    du, dv = np.abs(uv[1] - uv[0])
+    assert dv < 1e-6 * du
+    # the glint's edge seen from the start, on the axis: where the tilt reaches R
+    lo, hi, uav = 0.0, 30.0, np.array([*start, 30.0])
+    for _ in range(60):
+        mid = 0.5 * (lo + hi)
+        tilt = view_glint_tilt_deg(sun_enu, uav, 0.0, start - mid * s)
+        lo, hi = (mid, hi) if tilt < radius else (lo, mid)
+    edge = start @ s - hi  # the glint's edge, along s from the cell's centre
+    # the cell's sun-side edge (12.5 m along s) is just out of the glint at the start
+    assert edge - b <= 12.5 <= edge
+    # and its far edge still well in view at the end
+    far_edge = -12.5 * s
+    assert _clear_from(sun_enu, end, yaw, far_edge[None], radius)[0]
+    # every point of the cell across the 0.8 of the footprint's short side that is well in
+    # view is seen clear from some point of the sweep, over at least half a baseline of it
+    across = 0.4 * CAM.footprint_m(30.0)[1]
+    g = np.arange(-12.5, 12.51, 0.5)
+    pts = np.array([(x, y) for x in g for y in g if abs(x) < across - 0.1])
+    path = [start + (end - start) * k / 200 for k in range(201)]
+    clear = np.array([_clear_from(sun_enu, o, yaw, pts, radius) for o in path])
+    assert clear.any(axis=0).all()
+    along = np.array([o @ s for o in path])
+    spans = [np.ptp(along[clear[:, j]]) for j in range(len(pts))]
+    assert min(spans) >= 0.5 * b - np.ptp(along) / 200
 
 
 def test_the_sun_side_hidden_by_the_glint_by_hand():

@@ -4,7 +4,7 @@ import math
 
 import numpy as np
 import pytest
-from mission_helpers import context
+from mission_helpers import context, state
 
 
 def ctx_for(radius_deg: float, *, sun=(50.0, 135.0), hover_deg: float = 6.0, **more):
@@ -24,10 +24,10 @@ def test_the_hover_is_sunward_and_sees_the_vantage_point_out_of_the_glint(radius
         30.0 * math.tan(math.radians(2 * radius_deg - 34))
     )
     vantage = np.array([50.0, -25.0])
-    hover = (*(vantage + offset), ctx.params.mission.a_h)
-    assert ctx.glint.tilt_deg(hover, vantage) >= radius_deg + 2.9  # out of it, with margin
+    hover = state(*(vantage + offset), ctx.params.mission.a_h)
+    assert ctx.glint_tilt_deg(hover, vantage) >= radius_deg + 2.9  # out of it, with margin
     # straight above it, the vantage point is in the glint: the facet tilts 20 deg
-    assert ctx.glint.tilt_deg((*vantage, 30.0), vantage) == pytest.approx(20.0, abs=1e-6)
+    assert ctx.glint_tilt_deg(state(*vantage, 30.0), vantage) == pytest.approx(20.0, abs=1e-6)
     assert np.linalg.norm(offset) <= 0.45 * ctx.grid.cell_m
 
 

@@ -5,29 +5,13 @@ import math
 
 import numpy as np
 import pytest
-from mission_helpers import BLACK, CAMERA, events, frame, params, plan
-from mission_helpers import state as _state
+from mission_helpers import BLACK, controller, events, frame, hover_state
 
 from saliency_landing.interfaces.ports import EventKind
 from saliency_landing.mission import looking, motion, sites
-from saliency_landing.mission.controller import MissionController
 from saliency_landing.mission.phases import HopState, PerceptionDebug, Phase
 from saliency_landing.mission.states.global_search import GlobalSearch
 from saliency_landing.mission.states.local_search import LocalSearch
-
-
-def controller(radius_deg: float, *, sun=(50.0, 135.0), **mission) -> MissionController:
-    """A controller whose glint radius is ``radius_deg`` (not learned) under the sun ``sun``
-    (elevation, compass azimuth in degrees; None: unknown), the deck at z = 0."""
-    ctrl = MissionController(
-        plan(sun), params(radius_deg, **mission), camera=CAMERA, rng=np.random.default_rng(0)
-    )
-    ctrl.context.pad_z0 = 0.0
-    return ctrl
-
-
-def state(xy, yaw_rad: float = 0.0, z: float = 30.0):
-    return _state(xy[0], xy[1], z, yaw_rad=yaw_rad)
 
 
 def clear_cover(ctx, uav_path, yaw_rad: float, baseline_m: float) -> float:
@@ -37,7 +21,7 @@ def clear_cover(ctx, uav_path, yaw_rad: float, baseline_m: float) -> float:
     pts = np.array([(x, y) for x in g for y in g])
     seen = []
     for uav in uav_path:
-        st = state(uav, yaw_rad)
+        st = hover_state(uav, yaw_rad)
         tilt = np.array([ctx.glint_tilt_deg(st, p) for p in pts])
         seen.append(motion.well_in_view(ctx, st, pts) & (tilt >= ctx.glint.radius_deg))
     seen = np.array(seen)
@@ -90,7 +74,7 @@ def test_a_vantage_point_in_the_glint_is_swept_then_searched_from_the_sweeps_end
     visits = []
     monkeypatch.setattr(ctx.search, "visit", lambda enu: visits.append(np.array(enu)) or True)
     monkeypatch.setattr(looking, "look_for_objects", lambda *a, **k: None)
-    GlobalSearch().step(ctx, 100.0, state((0.0, 0.0)), BLACK, PerceptionDebug())
+    GlobalSearch().step(ctx, 100.0, hover_state((0.0, 0.0)), BLACK, PerceptionDebug())
     event = events(ctx, EventKind.VANTAGE_POINT)[-1]
     cell, start = np.array(event["enu_m"]), np.array(event["hover_enu_m"])
     end = np.array(event["sweep_to_enu_m"])
@@ -100,7 +84,7 @@ def test_a_vantage_point_in_the_glint_is_swept_then_searched_from_the_sweeps_end
     assert ctx.book.min_baseline_m == ctx.params.mission.glint_sweep_baseline_m
     assert ctx.yaw_rad != ctx.search_yaw
     # the sweep starts outside the cell, on the way, without stopping
-    moving = dataclasses.replace(state(start), velocity_enu_mps=np.array([5.0, 0.0, 0.0]))
+    moving = dataclasses.replace(hover_state(start), velocity_enu_mps=np.array([5.0, 0.0, 0.0]))
     GlobalSearch().step(ctx, 110.0, moving, BLACK, PerceptionDebug())
     assert ctx.phase is Phase.LOCAL_SEARCH and ctx.site.hop is HopState.SWEEPING
     assert len(visits) == 1 and visits[0] == pytest.approx(cell)  # the cell, not the start
@@ -109,7 +93,7 @@ def test_a_vantage_point_in_the_glint_is_swept_then_searched_from_the_sweeps_end
     assert cmd.position_enu_m[:2] == pytest.approx(end, abs=0.01)
     t = 118.0
     while ctx.phase is Phase.LOCAL_SEARCH and t < 130.0:
-        LocalSearch().step(ctx, t, state(end), BLACK, PerceptionDebug())
+        LocalSearch().step(ctx, t, hover_state(end), BLACK, PerceptionDebug())
         t += 0.1
     assert ctx.phase is Phase.GLOBAL_SEARCH and ctx.site.hop is HopState.DONE
 
@@ -117,7 +101,7 @@ def test_a_vantage_point_in_the_glint_is_swept_then_searched_from_the_sweeps_end
 def test_out_of_the_glint_the_vantage_point_is_hovered_with_the_usual_baseline():
     ctx = controller(18.0).context
     ctx.phase = Phase.GLOBAL_SEARCH
-    GlobalSearch().step(ctx, 100.0, state((0.0, 0.0)), None, PerceptionDebug())
+    GlobalSearch().step(ctx, 100.0, hover_state((0.0, 0.0)), None, PerceptionDebug())
     event = events(ctx, EventKind.VANTAGE_POINT)[-1]
     assert "sweep_to_enu_m" not in event and event["hover_enu_m"] == event["enu_m"]
     assert ctx.book.min_baseline_m == ctx.params.mission.confirm_baseline_m
@@ -131,7 +115,7 @@ def _sweep_then_choose(ctrl, monkeypatch):
     ctx = ctrl.context
     ctx.phase = Phase.GLOBAL_SEARCH
     monkeypatch.setattr(looking, "look_for_objects", lambda *a, **k: None)
-    GlobalSearch().step(ctx, 100.0, state((0.0, 0.0)), BLACK, PerceptionDebug())
+    GlobalSearch().step(ctx, 100.0, hover_state((0.0, 0.0)), BLACK, PerceptionDebug())
     first = events(ctx, EventKind.VANTAGE_POINT)[-1]
     end = np.array(first["sweep_to_enu_m"])
     sites.arrive_at_site(ctx, 101.0, ctx.site.vantage_enu, "test", cell_enu=ctx.site.cell_enu)
@@ -144,12 +128,12 @@ def _sweep_then_choose(ctrl, monkeypatch):
     )
     t = 102.0
     while ctrl.phase is Phase.LOCAL_SEARCH and t < 130.0:
-        ctrl.step(t, state(end), frame(t))
+        ctrl.step(t, hover_state(end), frame(t))
         t += 0.1
     assert ctrl.phase is Phase.GLOBAL_SEARCH
-    out = ctrl.step(t, state(end), frame(t))  # chooses the next vantage point
+    out = ctrl.step(t, hover_state(end), frame(t))  # chooses the next vantage point
     nxt = [e for e in out.events if e["event"] == "vantage_point"][-1]
-    ctrl.step(t + 0.1, state(end), frame(t + 0.1))
+    ctrl.step(t + 0.1, hover_state(end), frame(t + 0.1))
     return np.array(first["cell"]), end, given, np.array(nxt["cell"])
 
 

@@ -8,7 +8,8 @@ import pytest
 from mission_helpers import CAMERA, params, plan, state
 
 from saliency_landing.interfaces.ports import AbortReason, CommandKind, RelativePoseReport
-from saliency_landing.mission.controller import MissionController, Phase
+from saliency_landing.mission.controller import MissionController
+from saliency_landing.mission.phases import Phase
 
 
 def landing(**mission) -> MissionController:

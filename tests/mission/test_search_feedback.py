@@ -5,53 +5,37 @@ inspections)."""
 
 import numpy as np
 import pytest
-from mission_helpers import BLACK, events
-from mission_helpers import context as _context
-from mission_helpers import state as _state
+from mission_helpers import BLACK, cruising_state, events, feedback_context, inspecting
 
 from saliency_landing.interfaces.ports import EventKind
 from saliency_landing.mission import inspection, looking, motion, sites
-from saliency_landing.mission.candidates import Candidate
 from saliency_landing.mission.phases import PerceptionDebug, Phase
 from saliency_landing.mission.states.global_search import GlobalSearch
 from saliency_landing.mission.states.local_search import LocalSearch
 from saliency_landing.mission.states.transit import Return, Task
 from saliency_landing.perception.objects import SalientObject
 
-
-def context(radius_deg: float = 18.0, search=None, **mission):
-    """A context over a sea whose glint radius is ``radius_deg`` (sun at elevation 50):
-    18 deg leaves the nadir clear, 26 deg covers it (the UAV then hovers beside points).
-    Overflights are on (off by default); sightings, hops and retries are the defaults."""
-    search = {"sighting_sigma": 1.0, **(search or {})}
-    return _context(radius_deg, search=search, **{"overfly_radius_m": 6.0, **mission})
-
-
 LOOK = looking.look_for_objects  # the real one, while tests stub it in the local search
 
 
-def state(x: float, y: float, z: float = 30.0):
-    return _state(x, y, z, v=(5.0, 0.0, 0.0))
-
-
 def test_a_cell_centre_passed_over_at_search_height_counts_as_searched_once():
-    ctx = context()
+    ctx = feedback_context()
     cx, cy = ctx.grid.cell_to_enu(17, 15)  # two cells east of home
-    looking.overfly(ctx, state(cx - 8.0, cy))  # too far from the centre
+    looking.overfly(ctx, cruising_state(cx - 8.0, cy))  # too far from the centre
     assert ctx.search.overflights == 0
-    looking.overfly(ctx, state(cx - 4.0, cy + 3.0))
-    looking.overfly(ctx, state(cx, cy))  # the same pass: once
+    looking.overfly(ctx, cruising_state(cx - 4.0, cy + 3.0))
+    looking.overfly(ctx, cruising_state(cx, cy))  # the same pass: once
     assert ctx.search.overflights == 1
     assert ctx.search.maps["G_l"][17, 15] == 0.0 and ctx.search.visits == 0
-    looking.overfly(ctx, state(cx, cy, z=15.0))  # below search height (an inspection)
+    looking.overfly(ctx, cruising_state(cx, cy, z=15.0))  # below search height (an inspection)
     nx, ny = ctx.grid.cell_to_enu(18, 15)
-    looking.overfly(ctx, state(nx, ny, z=15.0))
+    looking.overfly(ctx, cruising_state(nx, ny, z=15.0))
     assert ctx.search.overflights == 1
 
 
 def test_no_overflight_when_the_glint_covers_the_nadir_or_it_is_off():
-    for ctx in (context(26.0), context(overfly_radius_m=0.0)):
-        looking.overfly(ctx, state(*ctx.grid.cell_to_enu(17, 15)))
+    for ctx in (feedback_context(26.0), feedback_context(overfly_radius_m=0.0)):
+        looking.overfly(ctx, cruising_state(*ctx.grid.cell_to_enu(17, 15)))
         assert ctx.search.overflights == 0
 
 
@@ -63,12 +47,12 @@ def _see(ctx, monkeypatch, views, object_enu=(60.0, 40.0), box=(300, 220, 40, 40
     monkeypatch.setattr(looking, "objects_in_view", lambda ctx, image, alt, debug: [obj])
     monkeypatch.setattr(motion, "ground_point", lambda ctx, st, px, h: np.array(object_enu))
     for k, xy in enumerate(views):
-        LOOK(ctx, float(k), state(*xy), BLACK, PerceptionDebug(), source="en-route")
+        LOOK(ctx, float(k), cruising_state(*xy), BLACK, PerceptionDebug(), source="en-route")
     return events(ctx, EventKind.SIGHTING)
 
 
 def test_an_object_seen_clear_but_on_a_short_pass_is_a_sighting_for_the_search(monkeypatch):
-    ctx = context()
+    ctx = feedback_context()
     sightings = _see(ctx, monkeypatch, [(55.0 + k, 40.0) for k in range(5)])  # 4 m baseline
     assert len(sightings) == 1 and sightings[0]["enu_m"] == [60.0, 40.0]
     assert ctx.search.sightings_applied == 1
@@ -78,20 +62,20 @@ def test_an_object_seen_clear_but_on_a_short_pass_is_a_sighting_for_the_search(m
 
 
 def test_no_sighting_for_a_confirmed_object_an_unclear_one_or_with_sightings_off(monkeypatch):
-    confirmed = context()
+    confirmed = feedback_context()
     long_pass = [(64.0, 30.0 + 5 * k) for k in range(5)]  # 20 m: confirmed at once
     assert not _see(confirmed, monkeypatch, long_pass) and confirmed.book.queue(10.0)
-    cut = context()  # a box on the image border, unlike the helipad's: never clear
+    cut = feedback_context()  # a box on the image border, unlike the helipad's: never clear
     assert not _see(
         cut, monkeypatch, [(55.0 + k, 40.0) for k in range(5)], box=(0, 220, 40, 40), phi=0.3
     )
-    off = context(search={"sighting_sigma": 0.0})
+    off = feedback_context(search={"sighting_sigma": 0.0})
     assert not _see(off, monkeypatch, [(55.0 + k, 40.0) for k in range(5)])
     assert off.search.sightings_applied == 0
 
 
 def test_no_sighting_in_the_glint(monkeypatch):
-    ctx = context(26.0)  # the object right under the UAV: in the glint
+    ctx = feedback_context(26.0)  # the object right under the UAV: in the glint
     assert not _see(ctx, monkeypatch, [(60.0 + 0.5 * k, 40.0) for k in range(5)])
 
 
@@ -100,9 +84,11 @@ def test_the_search_is_told_its_views_are_reliable_unless_the_glint_covers_the_n
     for radius_deg, clear in ((18.0, True), (21.0, True), (22.0, False), (26.0, False)):
         # glint_search_weights = "calm": the calm spiral's weights even in the glint
         reliable = clear or weights == "calm"
-        ctx = context(radius_deg, search={"calm_w_a": 0.0001}, glint_search_weights=weights)
+        ctx = feedback_context(
+            radius_deg, search={"calm_w_a": 0.0001}, glint_search_weights=weights
+        )
         assert ctx.nadir_in_glint() is (not clear)
-        GlobalSearch().step(ctx, 0.0, state(0.0, 0.0), None, PerceptionDebug())
+        GlobalSearch().step(ctx, 0.0, cruising_state(0.0, 0.0), None, PerceptionDebug())
         assert ctx.search.reliable_views is reliable
         w_a = ctx.search.weights[3] * 4
         p = ctx.params.search
@@ -119,13 +105,15 @@ def _local_search(ctx, monkeypatch, xy, frames):
         if ctx.phase is not Phase.LOCAL_SEARCH:
             break
         hold = ctx.site.vantage_enu.copy()
-        cmd = LocalSearch().step(ctx, 101.0 + 0.2 * k, state(*hold), BLACK, PerceptionDebug())
+        cmd = LocalSearch().step(
+            ctx, 101.0 + 0.2 * k, cruising_state(*hold), BLACK, PerceptionDebug()
+        )
         out.append(cmd.position_enu_m[:2].copy())
     return out
 
 
 def test_an_object_short_of_its_baseline_gets_one_confirmation_hop_towards_it(monkeypatch):
-    ctx = context(confirm_hop_m=10.0)
+    ctx = feedback_context(confirm_hop_m=10.0)
     _see(ctx, monkeypatch, [(55.0 + k, 40.0) for k in range(5)])  # seen clear, 4 m baseline
     (track,) = ctx.book.tracks
     track.last_s = 100.5  # seen in this vantage point's frames
@@ -139,10 +127,10 @@ def test_an_object_short_of_its_baseline_gets_one_confirmation_hop_towards_it(mo
 
 def test_no_confirmation_hop_when_off_stale_over_the_allowance_or_in_the_glint(monkeypatch):
     cases = {
-        "off": (context(confirm_hop_m=0.0), 100.5, 0),
-        "stale": (context(confirm_hop_m=10.0), 80.0, 0),  # not seen at this point
-        "allowance": (context(confirm_hop_m=10.0), 100.5, 3),  # > 2 + 0.25 x 1 site
-        "glint": (context(26.0, confirm_hop_m=10.0), 100.5, 0),  # the nadir in the glint
+        "off": (feedback_context(confirm_hop_m=0.0), 100.5, 0),
+        "stale": (feedback_context(confirm_hop_m=10.0), 80.0, 0),  # not seen at this point
+        "allowance": (feedback_context(confirm_hop_m=10.0), 100.5, 3),  # > 2 + 0.25 x 1 site
+        "glint": (feedback_context(26.0, confirm_hop_m=10.0), 100.5, 0),  # the nadir in the glint
     }
     for name, (ctx, last_s, hops) in cases.items():
         _see(ctx, monkeypatch, [(55.0 + k, 40.0) for k in range(5)])
@@ -154,14 +142,9 @@ def test_no_confirmation_hop_when_off_stale_over_the_allowance_or_in_the_glint(m
         assert ctx.phase is Phase.GLOBAL_SEARCH, name
 
 
-def _inspecting(ctx, enu=(60.0, 40.0)):
-    inspection.start_inspection(ctx, 200.0, Candidate(np.array(enu), 0.8, 199.0, "site"))
-    return ctx.inspection.current
-
-
 def test_a_soft_rejection_is_retried_then_holds_and_becomes_a_sighting():
-    ctx = context(soft_retries=1, soft_reject_sighting=True)
-    first = _inspecting(ctx)
+    ctx = feedback_context(soft_retries=1, soft_reject_sighting=True)
+    first = inspecting(ctx)
     inspection.finish_inspection(ctx, 210.0, False, "wandered off", soft=True)
     assert not ctx.book.is_rejected(211.0, first.enu_m)  # not yet: once more
     inspection.next_after_rejection(ctx, 215.0, (60.0, 40.0, 30.0))  # after the climb
@@ -174,22 +157,22 @@ def test_a_soft_rejection_is_retried_then_holds_and_becomes_a_sighting():
         "retry",
         "rejected",
     ]
-    rough = context(26.0, soft_retries=1)  # the glint covers the nadir: no retry
-    _inspecting(rough)
+    rough = feedback_context(26.0, soft_retries=1)  # the glint covers the nadir: no retry
+    inspecting(rough)
     inspection.finish_inspection(rough, 210.0, False, "wandered off", soft=True)
     assert rough.book.is_rejected(211.0, (60.0, 40.0)) and rough.inspection.retry is None
-    plain = context(soft_retries=0, soft_reject_sighting=False)  # the rejection is all
-    _inspecting(plain)
+    plain = feedback_context(soft_retries=0, soft_reject_sighting=False)  # the rejection is all
+    inspecting(plain)
     inspection.finish_inspection(plain, 210.0, False, "wandered off", soft=True)
     assert plain.book.is_rejected(211.0, (60.0, 40.0)) and plain.search.sightings_applied == 0
 
 
 def test_a_detector_rejection_rules_out_the_objects_sightings():
-    ctx = context(soft_retries=1)
+    ctx = feedback_context(soft_retries=1)
     cell = ctx.grid.enu_to_cell(60.0, 40.0)
     ctx.search.sighting((60.0, 40.0))
     assert ctx.search.maps["G_p"][cell] == 1.0
-    _inspecting(ctx)
+    inspecting(ctx)
     inspection.finish_inspection(ctx, 210.0, False, "not the helipad", hits=0, frames=25)
     assert ctx.search.maps["G_p"][cell] == 0.0  # ruled out, not retried
     assert ctx.book.is_rejected(211.0, (60.0, 40.0)) and ctx.inspection.retry is None
@@ -197,26 +180,26 @@ def test_a_detector_rejection_rules_out_the_objects_sightings():
 
 def test_after_a_detector_rejection_the_objects_cell_is_the_next_vantage_point():
     for ruled_out_cell, expect in ((True, True), (False, False)):
-        ctx = context(search={"search_ruled_out_cell": ruled_out_cell})
+        ctx = feedback_context(search={"search_ruled_out_cell": ruled_out_cell})
         cell = ctx.grid.enu_to_cell(60.0, 40.0)
         ctx.search.sighting((60.0, 40.0))
-        _inspecting(ctx)
+        inspecting(ctx)
         inspection.finish_inspection(ctx, 210.0, False, "not the helipad", hits=0, frames=25)
         # after the climb: nothing else queued
         inspection.next_after_rejection(ctx, 215.0, (60.0, 40.0, 30.0))
         assert ctx.phase is Phase.GLOBAL_SEARCH
-        GlobalSearch().step(ctx, 215.1, state(60.0, 40.0), None, PerceptionDebug())
+        GlobalSearch().step(ctx, 215.1, cruising_state(60.0, 40.0), None, PerceptionDebug())
         chosen = [e["cell"] for e in events(ctx, EventKind.VANTAGE_POINT)]
         assert (chosen == [list(cell)]) is expect, (ruled_out_cell, chosen)
 
 
 def test_a_hop_that_cannot_get_there_ends_in_time(monkeypatch):
-    ctx = context(confirm_hop_m=10.0)
+    ctx = feedback_context(confirm_hop_m=10.0)
     _see(ctx, monkeypatch, [(55.0 + k, 40.0) for k in range(5)])
     ctx.book.tracks[0].last_s = 100.5
     monkeypatch.setattr(looking, "look_for_objects", lambda *a, **k: None)
     sites.arrive_at_site(ctx, 100.0, np.array([50.0, 40.0]), "test")
-    stuck = state(50.0, 40.0)  # held back (a gust): never nearer the hop's end
+    stuck = cruising_state(50.0, 40.0)  # held back (a gust): never nearer the hop's end
     local = LocalSearch()
     t = 101.0
     while ctx.site.hop is None or ctx.site.hop.value != "flying":
@@ -235,14 +218,14 @@ def test_the_return_looks_for_objects_within_return_look_m_of_the_last_known_pos
 ):
     looked = []
     for look_m in (None, 90.0):
-        ctx = context() if look_m is None else context(return_look_m=look_m)
+        ctx = feedback_context() if look_m is None else feedback_context(return_look_m=look_m)
         calls = []
         monkeypatch.setattr(
             looking, "look_for_objects", lambda *a, calls=calls, **k: calls.append(1)
         )
         # 150 m out on the way back, 300 m out, and 80 m out
         for x in (150.0, 300.0, 80.0):
-            Return().step(ctx, 0.0, state(x, 0.0), BLACK, PerceptionDebug())
+            Return().step(ctx, 0.0, cruising_state(x, 0.0), BLACK, PerceptionDebug())
         looked.append(len(calls))
     # the default (160 m) looks at 150 m and 80 m, not 300 m; 90 m only at 80 m
     assert looked == [2, 1]
@@ -252,12 +235,15 @@ def test_the_camera_learns_the_glint_at_the_task_site_only_with_glint_learn_task
     def task_camera(ctx, frames):
         ctx.phase, ctx.phase_start_s = Phase.TASK, 0.0
         ctx.glint.frames = frames
-        return Task().step(ctx, 1.0, state(300.0, 0.0), None, PerceptionDebug()).camera_on
+        return Task().step(ctx, 1.0, cruising_state(300.0, 0.0), None, PerceptionDebug()).camera_on
 
-    on = context(glint_learn=True, glint_learn_task=True)
+    on = feedback_context(glint_learn=True, glint_learn_task=True)
     assert task_camera(on, 0) and task_camera(on, on.glint.min_frames - 1)
     assert not task_camera(on, on.glint.min_frames)  # learned: the camera goes off
-    for off in (context(glint_learn=True), context(glint_learn=False, glint_learn_task=True)):
+    for off in (
+        feedback_context(glint_learn=True),
+        feedback_context(glint_learn=False, glint_learn_task=True),
+    ):
         assert not task_camera(off, 0)
 
 
@@ -265,14 +251,14 @@ def _at_the_datum(ctx, monkeypatch, frames=40):
     """Fly the return's arrival at the last known position (home), then its local search
     for up to ``frames`` ticks, the UAV at its hold point; returns the commanded positions."""
     monkeypatch.setattr(looking, "look_for_objects", lambda *a, **k: None)
-    Return().step(ctx, 100.0, state(0.0, 0.0), None, PerceptionDebug())
+    Return().step(ctx, 100.0, cruising_state(0.0, 0.0), None, PerceptionDebug())
     assert ctx.phase is Phase.LOCAL_SEARCH and ctx.log.sites_visited == 1
     holds = []
     for k in range(frames):
         if ctx.phase is not Phase.LOCAL_SEARCH:
             break
         hold = ctx.site.vantage_enu.copy()
-        LocalSearch().step(ctx, 101.0 + 0.2 * k, state(*hold), BLACK, PerceptionDebug())
+        LocalSearch().step(ctx, 101.0 + 0.2 * k, cruising_state(*hold), BLACK, PerceptionDebug())
         holds.append(hold)
     return holds
 
@@ -280,7 +266,7 @@ def _at_the_datum(ctx, monkeypatch, frames=40):
 def test_at_the_last_known_position_the_sun_side_hidden_by_the_glint_is_looked_at_once(
     monkeypatch,
 ):
-    ctx = context()  # 18 deg, sun 50 deg up: the glint starts 4 deg sunward of the nadir
+    ctx = feedback_context()  # 18 deg, sun 50 deg up: the glint starts 4 deg sunward of the nadir
     holds = _at_the_datum(ctx, monkeypatch)
     (look,) = events(ctx, EventKind.DATUM_LOOK)
     # the cell reaches c/2 (|s_x| + |s_y|) along the sun's axis; 30 m tan(4 deg) of it is clear
@@ -299,14 +285,14 @@ def test_no_datum_look_when_off_in_the_glint_where_little_is_hidden_or_at_other_
     monkeypatch,
 ):
     cases = {
-        "off": context(datum_glint_look=False),
-        "nadir in the glint": context(26.0),  # hovers beside the point instead
-        "glint far off": context(5.0),  # clear 30 m tan(40 - 10 deg) = 17 m sunward
+        "off": feedback_context(datum_glint_look=False),
+        "nadir in the glint": feedback_context(26.0),  # hovers beside the point instead
+        "glint far off": feedback_context(5.0),  # clear 30 m tan(40 - 10 deg) = 17 m sunward
     }
     for name, ctx in cases.items():
         _at_the_datum(ctx, monkeypatch)
         assert not events(ctx, EventKind.DATUM_LOOK), name
         assert ctx.phase is Phase.GLOBAL_SEARCH, name
-    vantage = context()  # a vantage point of the search, not the last known position
+    vantage = feedback_context()  # a vantage point of the search, not the last known position
     _local_search(vantage, monkeypatch, (0.0, 0.0), 12)
     assert not events(vantage, EventKind.DATUM_LOOK) and vantage.phase is Phase.GLOBAL_SEARCH

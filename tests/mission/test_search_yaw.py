@@ -5,7 +5,7 @@ import math
 
 import numpy as np
 import pytest
-from test_glint_sweep import controller, state
+from mission_helpers import controller, hover_state
 
 from saliency_landing.mission.glint import grid_yaw
 from saliency_landing.mission.phases import PerceptionDebug, Phase
@@ -74,7 +74,7 @@ def _clear_share(ctx, yaw: float, margin_px: float = 30.0) -> float:
             uv = cam.ground_to_pixel(pts, altitude_m=30.0, position_enu=uav, yaw_rad=yaw)
             whole = (uv >= margin_px).all(axis=1) & (uv[:, 0] < cam.width - margin_px)
             whole &= uv[:, 1] < cam.height - margin_px
-            st = state(uav, yaw)
+            st = hover_state(uav, yaw)
             tilt = np.array([ctx.glint_tilt_deg(st, p) for p in pts])
             seen |= whole & (tilt >= ctx.glint.radius_deg)
     return float(seen.mean())
@@ -88,14 +88,15 @@ def test_the_long_side_along_the_sun_sees_more_of_the_grid_clear(elevation, radi
     assert not ctx.nadir_in_glint()
     short = _clear_share(ctx, 0.0)  # the image's short side along east
     long = _clear_share(ctx, grid_yaw(0.0, ctx.sun.xy))
-    # Without the glint both headings see the same share (the cells tile either way); with
-    # it, the sunward neighbour's view reaches 25 m - 15.0 m (the long side's usable half)
-    # instead of 25 m - 10.8 m (the short side's) into the cell: a strip of about 3 % of it
-    # (20 of its 676 points). The regression caught: a heading with the short side along
-    # the sun, which gives no gain at all.
+    # Without the glint both headings see the same share (the cells tile either way). With
+    # it, the sunward neighbour's view reaches 25 m - 15.0 m (the long side's usable half,
+    # 290 px) into the cell instead of 25 m - 10.8 m (the short side's, 210 px: not at all):
+    # a strip of 3 columns by 22 rows (66 of the cell's 676 points), 20 of them, near the
+    # sun's axis, hidden by the glint from every other hover. The regression caught: a
+    # heading with the short side along the sun, which gains nothing.
     bare = controller(radius, sun=None).context
     assert _clear_share(bare, 0.0) == _clear_share(bare, 0.5 * math.pi)
-    assert long > short
+    assert 10 / 676 <= long - short <= 66 / 676
 
 
 @pytest.mark.parametrize(
@@ -104,7 +105,7 @@ def test_the_long_side_along_the_sun_sees_more_of_the_grid_clear(elevation, radi
 def test_reaching_the_search_altitude_turns_to_the_chosen_heading(mode, expected_deg):
     ctx = controller(12.0, sun=(50.0, 90.0), search_yaw=mode).context
     ctx.yaw_rad = math.radians(30.0)
-    TakeoffLearn().step(ctx, 30.0, state((0.0, 0.0), ctx.yaw_rad), None, PerceptionDebug())
+    TakeoffLearn().step(ctx, 30.0, hover_state((0.0, 0.0), ctx.yaw_rad), None, PerceptionDebug())
     assert ctx.phase is Phase.TRANSIT
     assert math.degrees(ctx.yaw_rad) == pytest.approx(expected_deg)
     assert ctx.search_yaw == ctx.yaw_rad

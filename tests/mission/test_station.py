@@ -10,6 +10,7 @@ from saliency_landing.config import MarkerParams
 from saliency_landing.interfaces.ports import (
     AssistRequest,
     AsvState,
+    Frame,
     PositionReport,
     RelativePoseReport,
 )
@@ -122,6 +123,11 @@ def poses(out):
     return [m for m in out.messages if isinstance(m, RelativePoseReport)]
 
 
+def _seen(time_s, image):
+    """The deck camera's frame of ``image`` at ``time_s``."""
+    return Frame(time_s, image, upward_camera())
+
+
 @functools.cache
 def _overhead_frame(marker_id=0):
     """A frame with one marker 2 m straight above a level, east-facing deck."""
@@ -210,7 +216,7 @@ def test_report_period_must_be_positive_and_finite(period):
 def test_camera_is_off_until_the_uav_asks():
     st = station(assist_timeout_s=5.0)
     frame = _overhead_frame()
-    out = st.step(3.0, _asv(0.0), frame, [])
+    out = st.step(3.0, _asv(0.0), _seen(3.0, frame), [])
     assert not st.camera_active(3.0)
     assert st.frames_processed == 0 and out.pose is None and poses(out) == []
 
@@ -218,12 +224,14 @@ def test_camera_is_off_until_the_uav_asks():
 def test_camera_stops_assist_timeout_after_the_last_request():
     st = station(assist_timeout_s=5.0)
     frame = _overhead_frame()
-    st.step(10.0, _asv(0.0), frame, assist(10.0))
+    st.step(10.0, _asv(0.0), _seen(10.0, frame), assist(10.0))
     assert st.camera_active(15.0) and not st.camera_active(15.01)
-    st.step(12.0, _asv(0.0), frame, assist(12.0))  # a renewed request moves the deadline
+    st.step(
+        12.0, _asv(0.0), _seen(12.0, frame), assist(12.0)
+    )  # a renewed request moves the deadline
     assert st.camera_active(17.0) and not st.camera_active(17.01)
-    assert len(poses(st.step(16.9, _asv(0.0), frame, []))) == 1
-    out = st.step(17.1, _asv(0.0), frame, [])
+    assert len(poses(st.step(16.9, _asv(0.0), _seen(16.9, frame), []))) == 1
+    out = st.step(17.1, _asv(0.0), _seen(17.1, frame), [])
     assert out.pose is None and poses(out) == []
     assert st.frames_processed == 3 and st.poses_sent == 3
 
@@ -231,8 +239,8 @@ def test_camera_stops_assist_timeout_after_the_last_request():
 def test_inactive_request_stops_the_camera_at_once():
     st = station(assist_timeout_s=5.0)
     frame = _overhead_frame()
-    st.step(1.0, _asv(0.0), frame, assist(1.0))
-    out = st.step(2.0, _asv(0.0), frame, [AssistRequest(sent_time_s=2.0, active=False)])
+    st.step(1.0, _asv(0.0), _seen(1.0, frame), assist(1.0))
+    out = st.step(2.0, _asv(0.0), _seen(2.0, frame), [AssistRequest(sent_time_s=2.0, active=False)])
     assert not st.camera_active(2.0)
     assert poses(out) == [] and st.frames_processed == 1
 
@@ -251,14 +259,14 @@ def test_active_camera_without_a_frame_sends_only_position_reports():
 @pytest.mark.parametrize("marker_id", [0, 3, 17])
 def test_the_configured_marker_id_is_reported(marker_id):
     st = station(marker_id=marker_id)
-    out = st.step(0.0, _asv(0.0), _overhead_frame(marker_id), assist(0.0))
+    out = st.step(0.0, _asv(0.0), _seen(0.0, _overhead_frame(marker_id)), assist(0.0))
     (report,) = poses(out)
     assert report.marker_id == marker_id and out.pose.marker_id == marker_id
 
 
 def test_a_marker_of_another_id_is_ignored():
     st = station(marker_id=0)
-    out = st.step(0.0, _asv(0.0), _overhead_frame(3), assist(0.0))
+    out = st.step(0.0, _asv(0.0), _seen(0.0, _overhead_frame(3)), assist(0.0))
     assert out.pose is None and poses(out) == []
     assert st.frames_processed == 1 and st.poses_sent == 0
 
@@ -271,7 +279,7 @@ def test_uav_marker_found_beside_a_larger_marker_of_another_id():
     frame = render_markers([(0, r0, t0), (5, r5, t5)])
     estimator = MarkerPoseEstimator(upward_camera(), MARKER_M, params=MarkerParams(marker_id=0))
     st = station(marker_id=0, estimator=estimator)
-    (report,) = poses(st.step(0.0, _asv(0.0), frame, assist(0.0)))
+    (report,) = poses(st.step(0.0, _asv(0.0), _seen(0.0, frame), assist(0.0)))
     assert report.marker_id == 0
     np.testing.assert_allclose(report.relative_enu_m, [0.6, 0.0, 2.5], atol=0.03)
 
@@ -295,7 +303,7 @@ def test_relative_pose_of_a_planted_marker(offset, uav_yaw, heading, roll, pitch
     frame = render_markers([(0, R, t)])
     asv = _asv(heading, roll=roll, pitch=pitch, velocity=(0.3, -0.2), time_s=4.0)
     st = station()
-    out = st.step(4.0, asv, frame, assist(4.0))
+    out = st.step(4.0, asv, _seen(4.0, frame), assist(4.0))
     (report,) = poses(out)
     assert report.sent_time_s == 4.0 and report.marker_id == 0
     err = np.linalg.norm(report.relative_enu_m - np.asarray(offset))

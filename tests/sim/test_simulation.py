@@ -9,10 +9,12 @@ import cv2
 import numpy as np
 import pytest
 
+from saliency_landing.camera import downward_camera
 from saliency_landing.interfaces.ports import (
     AssistRequest,
     AutopilotCommand,
     CommandKind,
+    Frame,
     PositionReport,
 )
 from saliency_landing.sim.scenario import Faults, builtin_scenarios, load_scenario
@@ -335,8 +337,8 @@ def _signature(outs: list[StepOutput]) -> list:
                 tr.uav_attitude_rpy.tobytes(),
                 tr.helipad_enu.tobytes(),
                 tr.wind_enu.tobytes(),
-                None if o.uav.frame is None else o.uav.frame.tobytes(),
-                None if o.asv.frame is None else o.asv.frame.tobytes(),
+                None if o.uav.frame is None else o.uav.frame.image.tobytes(),
+                None if o.asv.frame is None else o.asv.frame.image.tobytes(),
             )
         )
     return sig
@@ -381,14 +383,18 @@ def test_rendering_and_sending_change_nothing_else():
 
 
 def test_frames_are_rendered_only_when_asked_and_carry_their_truth(tmp_path):
-    sim = Simulation(quick())
+    camera = downward_camera()
+    sim = Simulation(quick(), down_camera=camera)
     sim.reset(0)
     climb = goto([0.0, 0.0, 15.0])
     for _ in range(100):
         out = sim.step(climb, DT)
         assert out.uav.frame is None and out.truth.down is None and out.truth.up is None
     out = sim.step(climb, DT, render_down=True, render_up=True)
-    down, up = out.uav.frame, out.asv.frame
+    # the down frame comes stamped with the step's time and the camera that took it
+    assert isinstance(out.uav.frame, Frame) and out.uav.frame.time_s == out.time_s == sim.time_s
+    assert out.uav.frame.camera is camera
+    down, up = out.uav.frame.image, out.asv.frame.image
     assert down.shape == (480, 640, 3) and down.dtype == np.uint8
     assert up.shape == (480, 640, 3) and up.dtype == np.uint8
     assert out.truth.down.helipad_fully_in_view  # right above it at 15 m
@@ -413,9 +419,9 @@ def test_frame_faults_reach_the_frames():
     assert kinds == {"black", "saturated", "torn"}
     for o in bad:
         if o.truth.down_fault == "black":
-            assert not o.uav.frame.any()
+            assert not o.uav.frame.image.any()
         if o.truth.down_fault == "saturated":
-            assert np.median(o.uav.frame) == 255
+            assert np.median(o.uav.frame.image) == 255
 
 
 def test_marker_occlusion_hides_the_marker_in_its_window():

@@ -168,8 +168,8 @@ class MissionPlan:
         return sun_direction_enu(self.sun_elevation_deg, self.sun_azimuth_deg)
 
 
-class Outcome(enum.Enum):
-    """How a mission ended (the ``outcome`` of a summary)."""
+class Outcome(enum.StrEnum):
+    """How a mission ended (a summary's ``outcome``; a StrEnum, so it serialises as its value)."""
 
     LANDED = "landed"  #: touched down softly on a deck
     ABORTED = "aborted"  #: the controller gave up (time or battery budget, search exhausted)
@@ -178,8 +178,8 @@ class Outcome(enum.Enum):
     ERROR = "error"  #: the mission raised (campaigns record it and go on)
 
 
-class Surface(enum.Enum):
-    """What the UAV touched down on (the ``landed_on`` of a summary)."""
+class Surface(enum.StrEnum):
+    """What the UAV touched down on (a summary's ``landed_on``; serialises as its value)."""
 
     TARGET = "target"  #: the helipad's ASV
     DECOY = "decoy"  #: another vessel

@@ -1,5 +1,7 @@
 """Objects of interest geo-located on the surface, confirmed across viewpoints before inspection.
 
+Beyond the paper: see docs/decisions/0014-confirm-baseline-m.md.
+
 Saliency ranks what is in one frame (eq. 9-11), but some of what stands out at 30 m is
 tied to the camera rather than the world: sun glint sits where the sun's reflection
 angle puts it in the image, and sparkles and whitecaps come and go between frames. A
@@ -151,6 +153,8 @@ class CandidateBook:
         self.frame = 0  #: frame counter (:meth:`new_frame`)
 
     def is_rejected(self, time_s: float, enu_m) -> bool:
+        """Whether ``enu_m`` (2,) lies within ``reject_radius_m`` of a rejection still held
+        at ``time_s`` (each holds for its own memory)."""
         p = np.asarray(enu_m, dtype=np.float64)
         return any(
             time_s - when < memory and math.hypot(*(p - where)) < self.reject_radius_m
@@ -158,8 +162,11 @@ class CandidateBook:
         )
 
     def reject(self, time_s: float, enu_m, *, memory_s: float | None = None) -> None:
-        """No more inspections within ``reject_radius_m`` of ``enu_m`` for ``memory_s``
-        (default ``reject_memory_s``); its tracks are dropped."""
+        """No more inspections within ``reject_radius_m`` of ``enu_m`` for ``memory_s``.
+
+        ``memory_s`` defaults to ``reject_memory_s`` (a shorter one for soft rejections:
+        docs/decisions/0027-soft-reject-memory-s.md); the tracks there are dropped.
+        """
         memory = self.reject_memory_s if memory_s is None else float(memory_s)
         if not (math.isfinite(memory) and memory >= 0):
             raise ValueError(f"memory_s must be a finite number >= 0, got {memory_s!r}")
@@ -247,6 +254,13 @@ class CandidateBook:
         ]
 
     def confirmed(self, track: ObjectTrack) -> bool:
+        """Whether ``track`` is confirmed: ``min_observations`` clear views, a baseline of
+        ``min_baseline_m``, a spread within ``max_spread_ratio`` of the UAV's, persistence.
+
+        With ``strong_observations`` > 0, as many views (clear or not) at
+        ``strong_persistence`` stand in for the clear ones (an experiment, off by default:
+        docs/decisions/0043-confirm-strong-observations.md).
+        """
         strong = (
             0 < self.strong_observations <= track.observations
             and track.persistence >= self.strong_persistence

@@ -16,7 +16,7 @@ import numpy as np
 
 from ..camera import PinholeCamera
 from ..config import Params
-from ..geo import LocalFrame, grid_from_params
+from ..geo import GridSpec, LocalFrame, grid_from_params
 from ..interfaces.ports import (
     AbortReason,
     EventKind,
@@ -31,6 +31,7 @@ from ..perception.objects import SalientObject
 from ..perception.saliency import SaliencyModel
 from ..perception.tracking import SaliencyTracker
 from ..search.patterns import make_search
+from ..search.utility import SearchStrategy
 from . import glint as geometry
 from .candidates import Candidate, CandidateBook
 from .glint import GlintZone, SunGeometry
@@ -125,9 +126,9 @@ class MissionContext:
     params: Params
     camera: PinholeCamera
     local_frame: LocalFrame
-    grid: Any  #: the search grid (:class:`..geo.Grid`)
-    search_strategy: str
-    search: Any  #: the global search (:class:`..search.utility.SearchStrategy`)
+    grid: GridSpec  #: the search grid
+    search_strategy: str  #: the global search strategy's name
+    search: SearchStrategy  #: the global search (Sec. IV, eq. 1-6) or one of its baselines
     perception: Perception
     book: CandidateBook
     glint: GlintZone
@@ -237,13 +238,19 @@ class MissionContext:
         return geometry.glint_past_nadir_deg(self.glint.radius_deg, self.sun.zenith_deg)
 
     def nadir_in_glint(self) -> bool:
-        """Whether the learned glint reaches more than ``glint_nadir_deg`` past the nadir."""
+        """Whether the learned glint reaches more than ``glint_nadir_deg`` past the nadir.
+
+        See docs/decisions/0018-glint-nadir-deg.md.
+        """
         return geometry.nadir_in_glint(
             self.glint.radius_deg, self.sun, nadir_deg=self.params.mission.glint_nadir_deg
         )
 
     def sunward_offset(self, altitude_m: float | None = None) -> np.ndarray:
-        """(2,) offset of a hover ``altitude_m`` (None: a_h) above a point that sees it clear."""
+        """(2,) offset of a hover ``altitude_m`` (None: a_h) above a point that sees it clear.
+
+        See docs/decisions/0017-glint-hover-deg.md.
+        """
         mp = self.params.mission
         return geometry.sunward_offset(
             self.sun,
@@ -255,8 +262,11 @@ class MissionContext:
         )
 
     def glint_sweep(self) -> tuple[np.ndarray, np.ndarray, float] | None:
-        """The sweep of a vantage point's cell (:func:`.glint.glint_sweep`) where the glint
-        covers the nadir and ``glint_sweep`` is on; None otherwise."""
+        """The sweep of a vantage point's cell (:func:`.glint.glint_sweep`), or None.
+
+        Only where the glint covers the nadir and ``glint_sweep`` is on (see
+        docs/decisions/0019-glint-sweep.md).
+        """
         mp = self.params.mission
         if not mp.glint_sweep or not self.nadir_in_glint():
             return None
@@ -276,6 +286,8 @@ class MissionContext:
         )
 
     def allowance(self) -> float:
-        """How many sightings (and as many confirmation hops) the search takes by now:
-        2 + ``sighting_rate`` per vantage point."""
+        """How many sightings (and as many confirmation hops) the search takes by now.
+
+        2 + ``sighting_rate`` per vantage point (docs/decisions/0009-sighting-rate.md).
+        """
         return 2.0 + self.params.mission.sighting_rate * self.log.sites_visited

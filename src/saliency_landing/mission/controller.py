@@ -20,6 +20,7 @@ import numpy as np
 
 from ..camera import PinholeCamera
 from ..config import Params
+from ..geo import GridSpec
 from ..interfaces.ports import (
     AbortReason,
     AutopilotCommand,
@@ -28,6 +29,7 @@ from ..interfaces.ports import (
     MissionPlan,
     VehicleState,
 )
+from ..search.utility import SearchStrategy
 from . import link
 from .context import MissionContext
 from .phases import (
@@ -38,7 +40,6 @@ from .phases import (
     PerceptionDebug,
     Phase,
     SubState,
-    Transition,
 )
 from .states.close_in import CloseIn
 from .states.global_search import GlobalSearch
@@ -47,15 +48,7 @@ from .states.local_search import LocalSearch
 from .states.takeoff import TakeoffLearn
 from .states.transit import Abort, Return, Task, Transit
 
-__all__ = [
-    "ControllerOutput",
-    "MissionController",
-    "MissionPlan",
-    "PerceptionDebug",
-    "Phase",
-    "Transition",
-    "check_budget",
-]
+__all__ = ["STATES", "MissionController", "State", "check_budget"]
 
 
 class State(Protocol):
@@ -88,9 +81,12 @@ STATES: dict[Phase, State] = {
 
 
 def check_budget(ctx: MissionContext, time_s: float, state: VehicleState) -> None:
-    """Abort in the return, the searches and the close-in when the time left or the battery
-    does not cover the way home (``battery_reserve_s`` + distance / cruise speed), or the
-    global search has used ``max_sites`` vantage points."""
+    """Abort in the return, the searches and the close-in when the way home is at risk.
+
+    That is when the time left or the battery does not cover ``battery_reserve_s`` +
+    distance / cruise speed, or the global search has used ``max_sites`` vantage points
+    (docs/decisions/0035-max-sites.md).
+    """
     if ctx.phase not in BUDGET_PHASES:
         return
     mp, log = ctx.params.mission, ctx.log
@@ -169,12 +165,12 @@ class MissionController:
         return self._ctx.phase in TERMINAL_PHASES
 
     @property
-    def grid(self):
+    def grid(self) -> GridSpec:
         """The search grid."""
         return self._ctx.grid
 
     @property
-    def search(self):
+    def search(self) -> SearchStrategy:
         """The global search strategy (its maps for figures)."""
         return self._ctx.search
 
@@ -260,7 +256,10 @@ class MissionController:
     def _learn_glint(
         self, time_s: float, state: VehicleState, image: np.ndarray, pos: np.ndarray
     ) -> None:
-        """Add a frame taken at the search altitude to the glint's mean (``glint_learn``)."""
+        """Add a frame taken at the search altitude to the glint's mean (``glint_learn``).
+
+        See docs/decisions/0015-glint-learn.md.
+        """
         ctx = self._ctx
         mp = ctx.params.mission
         if (

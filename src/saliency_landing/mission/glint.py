@@ -21,6 +21,8 @@ The functions below the zone are the mission's glint geometry, pure over explici
 arguments: how far the glint reaches past the nadir (2 R - Z), where to hover to see a
 point out of it, the sweep of a cell along the sun's axis, the search heading and how much
 of a cell the glint hides on the sun's side. Angles in degrees, distances in metres (ENU).
+
+Beyond the paper: see docs/decisions/0015-glint-learn.md.
 """
 
 from __future__ import annotations
@@ -142,12 +144,6 @@ class GlintZone:
             return 0.0
         return radius + self.margin_deg
 
-    def tilt_deg(self, camera_enu, point_enu) -> float:
-        """Tilt of the facet mirroring the sun into the camera from ``point_enu``; 90: no sun."""
-        if self.sun_enu is None:
-            return 90.0
-        return float(facet_tilt_deg(self.sun_enu, point_enu, camera_enu)[0])
-
 
 @dataclass(frozen=True, eq=False)
 class SunGeometry:
@@ -182,7 +178,10 @@ def glint_past_nadir_deg(radius_deg: float, zenith_deg: float) -> float:
 
 
 def nadir_in_glint(radius_deg: float, sun: SunGeometry | None, *, nadir_deg: float) -> bool:
-    """Whether the glint reaches more than ``nadir_deg`` past the nadir; False without a sun."""
+    """Whether the glint reaches more than ``nadir_deg`` past the nadir; False without a sun.
+
+    See docs/decisions/0018-glint-nadir-deg.md.
+    """
     if sun is None:
         return False
     return glint_past_nadir_deg(radius_deg, sun.zenith_deg) > nadir_deg
@@ -202,6 +201,7 @@ def sunward_offset(
     Zero unless the glint covers the nadir (:func:`nadir_in_glint`) and ``hover_deg`` >= 0;
     else the view angle theta = 2 R - Z + ``hover_deg`` (at most 80) towards the sun, the
     distance ``altitude_m`` tan(theta) capped at 0.45 ``cell_m`` (the hover stays in its cell).
+    See docs/decisions/0017-glint-hover-deg.md.
     """
     if hover_deg < 0 or not nadir_in_glint(radius_deg, sun, nadir_deg=nadir_deg):
         return np.zeros(2)
@@ -225,7 +225,8 @@ def glint_sweep(
     the footprint's long side less a tenth of its short side) on the anti-sun side; the cell
     reaches ``half`` = c/2 (|s_x| + |s_y|) along the sun's unit axis s. Starting at half +
     near + b/2 sunward and ending at min(far - half - b, start - b) lets the band cross the
-    whole cell (b = ``baseline_m``). The yaw puts the image's long (u) side along s.
+    whole cell (b = ``baseline_m``). The yaw puts the image's long (u) side along s. See
+    docs/decisions/0019-glint-sweep.md.
     """
     s = sun.xy / sun.xy_norm
     near = altitude_m * math.tan(
@@ -247,7 +248,8 @@ def sun_side_hidden_m(
     """How far (m) a cell hovered at its centre reaches sunward into the glint (negative: none).
 
     A point x metres sunward of the hover needs a facet tilted by (Z - atan(x / a)) / 2, in
-    the glint once x > a tan(Z - 2 R); the cell reaches c/2 (|s_x| + |s_y|) along s.
+    the glint once x > a tan(Z - 2 R); the cell reaches c/2 (|s_x| + |s_y|) along s. See
+    docs/decisions/0031-datum-glint-look.md.
     """
     s = sun.xy / sun.xy_norm
     clear_deg = min(80.0, max(0.0, -glint_past_nadir_deg(radius_deg, sun.zenith_deg)))
@@ -260,7 +262,7 @@ def grid_yaw(yaw_rad: float, sun_xy: np.ndarray | None = None) -> float:
     nearer of the two that put the footprint's long side (the image's u axis) along the sun's axis.
 
     A sun on the grid's diagonal rounds half up, after rounding off the last bits of atan2,
-    so that every machine turns the same way.
+    so that every machine turns the same way. See docs/decisions/0013-search-yaw.md.
     """
     quarter = math.pi / 2
     if sun_xy is None:

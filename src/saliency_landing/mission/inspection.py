@@ -14,9 +14,12 @@ from .phases import CloseInStep, Phase
 
 
 def pick(ctx: MissionContext, queued: list[Candidate], uav_enu_m) -> Candidate:
-    """The candidate to inspect next of ``queued`` (best value first): the nearest to
-    the UAV of those within ``inspect_value_margin`` of the best value (ties: the higher
-    value, then east, north); the best when the margin is 0."""
+    """The candidate to inspect next of ``queued`` (best value first).
+
+    The nearest to the UAV of those within ``inspect_value_margin`` of the best value (ties:
+    the higher value, then east, north); the best when the margin is 0. See
+    docs/decisions/0032-inspect-value-margin.md.
+    """
     margin = ctx.params.mission.inspect_value_margin
     if margin <= 0.0 or len(queued) < 2:
         return queued[0]
@@ -56,9 +59,14 @@ def start_inspection(ctx: MissionContext, t: float, candidate: Candidate) -> Non
 def finish_inspection(
     ctx: MissionContext, t: float, accepted: bool, reason: str, *, soft: bool = False, **data
 ) -> None:
-    """End the inspection of the current candidate: accepted, the landing starts; rejected,
-    the UAV climbs. ``soft`` rejections (no detector decision behind them) are retried
-    ``soft_retries`` times, then remembered for ``soft_reject_memory_s`` only."""
+    """End the inspection of the current candidate: accepted, the landing starts; else a climb.
+
+    ``soft`` rejections (no detector decision behind them) are retried ``soft_retries``
+    times (docs/decisions/0024-soft-retries.md), then remembered for
+    ``soft_reject_memory_s`` only (docs/decisions/0027-soft-reject-memory-s.md) and told to
+    the search as a sighting (docs/decisions/0025-soft-reject-sighting.md). A detector's
+    rejection rules its cell's sightings out (docs/decisions/0010-rule-out.md).
+    """
     c = ctx.inspection.current
     assert c is not None
     ctx.log.inspection_log.append(

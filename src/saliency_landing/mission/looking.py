@@ -101,9 +101,10 @@ def object_near(
     altitude_m: float,
     debug: PerceptionDebug,
 ) -> tuple[SalientObject, np.ndarray] | None:
-    """The best object within ``acquire_radius_m`` of ``anchor`` in the saliency of this
-    frame (``debug.maps``) thresholded on its own within ``acquire_window_m`` of it, or None.
+    """The best object near ``anchor`` in this frame's saliency thresholded in its own window.
 
+    The window is ``acquire_window_m`` around ``anchor`` in ``debug.maps``; the object
+    within ``acquire_radius_m`` of it, or None (docs/decisions/0028-acquire-window-m.md).
     The objects' threshold is a fraction of the frame's peak saliency: a bright patch of
     glint elsewhere in view can set it above a hull right below. Only where the nadir is
     clear of the glint (in it, the sea around any point holds some object), and only
@@ -193,9 +194,12 @@ def look_for_objects(
 
 
 def sighting(ctx: MissionContext, t: float, enu_m: np.ndarray) -> None:
-    """An object seen clear often enough to be world-fixed, not yet confirmed (a pass
-    too short for the baseline): positive information for the global search (eq. 4),
-    unless such sightings have been common (``mission.sighting_rate``)."""
+    """Tell the search of an object seen clear often enough, not yet confirmed (eq. 4).
+
+    A pass too short for the baseline is still positive information (see
+    docs/decisions/0008-sighting-sigma.md), unless such sightings have been common
+    (docs/decisions/0009-sighting-rate.md).
+    """
     ctx.log.sightings += 1
     if ctx.log.sightings <= ctx.allowance() and ctx.search.sighting(enu_m):
         ctx.event(t, EventKind.SIGHTING, enu_m=[round(float(v), 2) for v in enu_m])
@@ -205,7 +209,7 @@ def overfly(ctx: MissionContext, state: VehicleState) -> None:
     """Tell the search about a cell whose centre the UAV is passing over at a_h, once a pass.
 
     Not when the sun's glint covers the nadir (the UAV hovers beside vantage points
-    then): the cell's centre was not seen clear.
+    then): the cell's centre was not seen clear. See docs/decisions/0033-overfly-radius-m.md.
     """
     radius = ctx.params.mission.overfly_radius_m
     if radius <= 0 or abs(ctx.altitude(state) - ctx.params.mission.a_h) > 3.0:
@@ -238,7 +242,8 @@ def still_there(ctx: MissionContext, t: float, state: VehicleState, c: Candidate
     Returns False (and forgets the candidate for ``soft_reject_memory_s``) when no
     frame has observed it for ``gone_after_s`` and no plausible object of the last
     frame lies within ``acquire_radius_m`` of it; candidates out of view are kept.
-    A single frame is not enough: the object extraction misses a real hull in some.
+    A single frame is not enough: the object extraction misses a real hull in some. See
+    docs/decisions/0026-gone-after-s.md.
     """
     mp = ctx.params.mission
     if not motion.well_in_view(ctx, state, c.enu_m):

@@ -9,10 +9,12 @@ from .phases import HopState, Phase
 
 
 def start_hop(ctx: MissionContext, t: float, to_enu, hop: HopState, length_m: float) -> None:
-    """Fly, looking, to ``to_enu`` (2,) at a_h before the site's frames: a confirmation hop
-    or the datum look (``FLYING``) or a glint sweep (``SWEEPING``), ``length_m`` long; one
-    that takes far longer than the flight should (a gust, a GPS jump) ends after
-    5 s + 3 x its length at cruise speed."""
+    """Fly, looking, ``length_m`` to ``to_enu`` (2,) at a_h before the site's frames.
+
+    ``FLYING`` for a confirmation hop or the datum look, ``SWEEPING`` for a glint sweep
+    (docs/decisions/0019-glint-sweep.md). A flight that takes far longer than it should (a
+    gust, a GPS jump) ends after 5 s + 3 x its length at cruise speed.
+    """
     site = ctx.site
     site.hop = hop
     site.hop_deadline_s = t + 5.0 + 3.0 * float(length_m) / ctx.plan.cruise_speed_mps
@@ -21,8 +23,12 @@ def start_hop(ctx: MissionContext, t: float, to_enu, hop: HopState, length_m: fl
 
 
 def arrive_at_site(ctx: MissionContext, t: float, enu, reason: str, *, cell_enu=None) -> None:
-    """Start the local search at ``enu`` (2,); the search is told of a visit to ``cell_enu``
-    (default ``enu``): a sweep starts outside the cell it searches."""
+    """Start the local search at ``enu`` (2,) and tell the search of a visit to ``cell_enu``.
+
+    ``cell_enu`` defaults to ``enu``; a sweep starts outside the cell it searches, and with
+    ``sweep_proximity_at_cell`` G_v stays centred on that cell while it is searched (see
+    docs/decisions/0022-sweep-proximity-at-cell.md).
+    """
     site = ctx.site
     ctx.log.sites_visited += 1
     searched = enu if cell_enu is None else cell_enu

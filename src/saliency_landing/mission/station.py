@@ -14,7 +14,14 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..camera import CAM_FROM_DECK, FisheyeCamera
-from ..interfaces.ports import AssistRequest, AsvState, Message, PositionReport, RelativePoseReport
+from ..interfaces.ports import (
+    AssistRequest,
+    AsvState,
+    Frame,
+    Message,
+    PositionReport,
+    RelativePoseReport,
+)
 from ..perception.marker import MarkerPose, MarkerPoseEstimator
 
 
@@ -79,13 +86,13 @@ class HelipadStation:
         return time_s <= self._assist_until_s
 
     def step(
-        self, time_s: float, asv: AsvState, frame: np.ndarray | None, messages: list
+        self, time_s: float, asv: AsvState, frame: Frame | None, messages: list
     ) -> StationOutput:
         """One station tick at ``time_s``: read ``messages``, report the position and the pose.
 
-        ``frame`` is the upward camera's ``HxWx3`` BGR (or ``HxW`` grey) uint8 image, or
-        None. A marker pose becomes a :class:`RelativePoseReport` with its position in ENU
-        metres relative to the camera (:func:`camera_to_enu`).
+        ``frame`` is the upward camera's :class:`Frame` (an ``HxWx3`` BGR or ``HxW`` grey
+        uint8 image), or None. A marker pose becomes a :class:`RelativePoseReport` with its
+        position in ENU metres relative to the camera (:func:`camera_to_enu`).
         """
         out = StationOutput()
         for msg in messages:
@@ -98,7 +105,7 @@ class HelipadStation:
             self._last_report_s = time_s
         if frame is not None and self.camera_active(time_s):
             self.frames_processed += 1
-            pose = self.estimator.estimate(frame)
+            pose = self.estimator.estimate(frame.image)
             if pose is not None and pose.marker_id == self.marker_id:
                 out.pose = pose
                 vel = np.zeros(3)

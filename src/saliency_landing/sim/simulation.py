@@ -2,9 +2,10 @@
 
 One :class:`Simulation` serves the ports a real system has (:mod:`..interfaces.ports`): the
 UAV side gets a :class:`~..interfaces.ports.VehicleState` from its sensors and, when asked, a
-down-camera frame; the ASV side gets an :class:`~..interfaces.ports.AsvState` and, when asked, an
-up-camera frame; both talk over a lossy :class:`~.comms.Link`. The :class:`GroundTruth`
-record is for evaluation only; the controller must never see it.
+down-camera :class:`~..interfaces.ports.Frame`; the ASV side gets an
+:class:`~..interfaces.ports.AsvState` and, when asked, an up-camera image; both talk over a
+lossy :class:`~.comms.Link`. The :class:`GroundTruth` record is for evaluation only; the
+controller must never see it.
 
 Randomness: ``reset(seed)`` splits ``numpy.random.SeedSequence(seed)`` into independent
 streams (:data:`STREAMS`) for the world, the wind, each vehicle's sensors, the link, the
@@ -29,6 +30,7 @@ from ..camera import FisheyeCamera, PinholeCamera
 from ..interfaces.ports import (
     AsvState,
     AutopilotCommand,
+    Frame,
     MissionPlan,
     PositionReport,
     VehicleState,
@@ -93,7 +95,9 @@ class UavObservation:
 
     time_s: float
     state: VehicleState
-    frame: np.ndarray | None  #: HxWx3 uint8 BGR, None when not rendered or dropped
+    #: the down camera's HxWx3 uint8 BGR image with its time and camera model; None when
+    #: not rendered or dropped
+    frame: Frame | None
 
 
 @dataclass(frozen=True, eq=False)
@@ -102,7 +106,7 @@ class AsvObservation:
 
     time_s: float
     state: AsvState
-    frame: np.ndarray | None
+    frame: Frame | None  #: the up camera's frame (HxWx3 uint8 BGR), None when not rendered
 
 
 @dataclass(frozen=True, eq=False)
@@ -311,11 +315,13 @@ class Simulation:
             # A UAV down in the water has its camera awash: no frame.
             if render_down and p[2] > _MIN_CAMERA_HEIGHT_M:
                 img, down_truth = down_r.render(t, p, model.yaw_rad, v, self._rng["render_down"])
-                down_frame, fault = self._faults.apply_frame_faults("down", img)
+                img, fault = self._faults.apply_frame_faults("down", img)
+                down_frame = None if img is None else Frame(t, img, down_r.camera)
                 down_fault = None if fault is None else fault.kind
             if render_up:
                 img, up_truth = up_r.render(t, p, rpy, self._rng["render_up"], occluded=occluded)
-                up_frame, fault = self._faults.apply_frame_faults("up", img)
+                img, fault = self._faults.apply_frame_faults("up", img)
+                up_frame = None if img is None else Frame(t, img, up_r.camera)
                 up_fault = None if fault is None else fault.kind
         truth = GroundTruth(
             time_s=t,

@@ -46,8 +46,13 @@ class CloseIn:
         image: np.ndarray | None,
         debug: PerceptionDebug,
     ) -> AutopilotCommand:
-        """Fly to the candidate at a_h (sunward of it in the glint), looking for it on the way:
-        one unseen for ``gone_after_s`` while well in view is dropped (a ghost)."""
+        """Fly to the candidate at a_h (sunward of it in the glint), looking for it on the way.
+
+        With ``en_route_detection`` (docs/decisions/0029-en-route-detection.md), one unseen
+        for ``gone_after_s`` while well in view is dropped as a ghost
+        (docs/decisions/0026-gone-after-s.md); the hover beside it is
+        docs/decisions/0017-glint-hover-deg.md.
+        """
         mp = ctx.params.mission
         ins = ctx.inspection
         c = ins.current
@@ -109,8 +114,12 @@ class CloseIn:
         image: np.ndarray,
         debug: PerceptionDebug,
     ) -> AutopilotCommand:
-        """Find the candidate in the image (its leading objects, then its own window) and
-        start CamShift on it; not found in ``acquire_frames`` frames, a soft rejection."""
+        """Find the candidate in the image and start CamShift on it.
+
+        First among the frame's leading objects, then in a window of its own
+        (docs/decisions/0028-acquire-window-m.md); not found in ``acquire_frames`` frames, a
+        soft rejection (docs/decisions/0024-soft-retries.md).
+        """
         mp = ctx.params.mission
         ins = ctx.inspection
         c = ins.current
@@ -219,8 +228,11 @@ class CloseIn:
         image: np.ndarray,
         debug: PerceptionDebug,
     ) -> AutopilotCommand:
-        """The moment detector guides the descent to a_l (Sec. V-C), where the decision
-        rule (eq. 15) accepts or rejects; no detection in the first frames rejects early."""
+        """The moment detector guides the descent to a_l (Sec. V-C), where eq. 15 decides.
+
+        No detection in the first ``early_reject_frames`` frames rejects early (see
+        docs/decisions/0034-early-reject-frames.md).
+        """
         mp = ctx.params.mission
         ins = ctx.inspection
         decision = ctx.perception.decision

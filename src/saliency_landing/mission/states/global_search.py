@@ -16,7 +16,8 @@ class GlobalSearch:
     """Fly to the vantage point the search strategy chooses (the utility grid's best, eq. 1-4).
 
     Where the glint covers the nadir, the vantage point is swept along the sun's axis
-    (``glint_sweep``) or hovered sunward of it (``glint_hover_deg``).
+    (docs/decisions/0019-glint-sweep.md) or hovered sunward of it
+    (docs/decisions/0017-glint-hover-deg.md).
     """
 
     def step(
@@ -51,8 +52,13 @@ class GlobalSearch:
 
     @staticmethod
     def choose(ctx: MissionContext, t: float, state: VehicleState) -> None:
-        """Ask the search for the next vantage point; set the hover (or the sweep's ends,
-        the nearer first), the heading and the confirmation baseline for it."""
+        """Ask the search for the next vantage point; set its hover, heading and baseline.
+
+        The hover or the sweep's ends (the nearer first); a sweep confirms over
+        ``glint_sweep_baseline_m`` (docs/decisions/0020-glint-sweep-baseline-m.md). The
+        search is told whether its views are reliable
+        (docs/decisions/0021-glint-search-weights.md).
+        """
         mp = ctx.params.mission
         site = ctx.site
         calm = mp.glint_search_weights == "calm" or not ctx.nadir_in_glint()

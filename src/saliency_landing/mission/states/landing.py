@@ -1,5 +1,6 @@
 """The landing (Sec. VI): the preparatory descent on the detector, then the assisted landing
-on the station's relative pose, filtered (:class:`RelativeFilter`) and latency-compensated."""
+on the station's relative pose, filtered (:class:`..relative_filter.RelativeFilter`) and
+latency-compensated."""
 
 from __future__ import annotations
 
@@ -9,9 +10,8 @@ from ...interfaces.ports import AutopilotCommand, CommandKind, VehicleState
 from .. import link, motion
 from ..context import MissionContext
 from ..phases import PerceptionDebug, Phase
-from ..relative_filter import RelativeFilter
 
-__all__ = ["AssistedLanding", "Landed", "PrepDescent", "RelativeFilter"]
+__all__ = ["AssistedLanding", "Landed", "PrepDescent"]
 
 #: the control period the relative filter predicts over (the paper's 10 Hz)
 CONTROL_DT_S = 0.1

@@ -57,10 +57,12 @@ class LocalSearch:
 
     @staticmethod
     def confirm_hop(ctx: MissionContext, t: float, state: VehicleState) -> bool:
-        """Fly ``confirm_hop_m`` towards the best object this vantage point saw clear often
-        enough but from too short a baseline to confirm it (hovering adds none), once per
-        vantage point and within the sightings' allowance (``sighting_rate``). Returns
-        whether a hop started; its frames then feed the book on the way."""
+        """Hop ``confirm_hop_m`` towards an object seen clear but from too short a baseline.
+
+        Hovering adds no baseline; the hop's frames feed the book on the way. Once per
+        vantage point and within the sightings' allowance (:meth:`.MissionContext.allowance`).
+        Returns whether a hop started. See docs/decisions/0023-confirm-hop-m.md.
+        """
         mp = ctx.params.mission
         site = ctx.site
         if mp.confirm_hop_m <= 0 or site.hop is not None:
@@ -108,12 +110,14 @@ class LocalSearch:
 
     @staticmethod
     def datum_look(ctx: MissionContext, t: float) -> bool:
-        """At the last known position's site, once: where the glint leaves the nadir clear
-        but starts Z - 2R short of it on the sun's side (``datum_glint_look``), fly sunward,
-        looking, until the cell's sunward corner is at the glint's edge
-        (:func:`.glint.sun_side_hidden_m`, at most 0.7 of a cell), and take the site's frames
-        there. Not where little is hidden (< 3 m) or the glint covers the nadir. Returns
-        whether the UAV flies."""
+        """Look once at the sun's side of the last known position that the glint hides.
+
+        Where the glint leaves the nadir clear but starts Z - 2R short of it on the sun's
+        side, fly sunward, looking, until the cell's sunward corner is at the glint's edge
+        (:func:`.glint.sun_side_hidden_m`, at most 0.7 of a cell), and take the site's
+        frames there; not where little is hidden (< 3 m) or the glint covers the nadir.
+        Returns whether the UAV flies. See docs/decisions/0031-datum-glint-look.md.
+        """
         site = ctx.site
         if site.datum_site != ctx.log.sites_visited:  # None after the look, or elsewhere
             return False

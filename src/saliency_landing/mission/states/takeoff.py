@@ -23,8 +23,11 @@ class TakeoffLearn:
         image: np.ndarray | None,
         debug: PerceptionDebug,
     ) -> AutopilotCommand:
-        """One tick: learn from ``image`` (HxWx3 BGR) if high enough; at a_h turn to the
-        search heading and start the transit."""
+        """One tick: learn from ``image`` (HxWx3 BGR) if high enough; at a_h, the transit.
+
+        At a_h the UAV turns to the search heading ``search_yaw`` (see
+        docs/decisions/0013-search-yaw.md).
+        """
         mp = ctx.params.mission
         a = ctx.altitude(state)
         if image is not None and a >= mp.learn_min_altitude_m:

@@ -29,8 +29,11 @@ class Transit:
 
 
 class Task:
-    """Hold at the remote site for the plan's ``task_s``; the camera learns the glint there
-    with ``glint_learn_task`` until it is learned."""
+    """Hold at the remote site for the plan's ``task_s``.
+
+    With ``glint_learn_task`` the camera learns the glint there until it is learned (see
+    docs/decisions/0016-glint-learn-task.md).
+    """
 
     def step(
         self,
@@ -56,8 +59,12 @@ class Task:
 
 
 class Return:
-    """Fly back to the last known helipad position, looking for objects within
-    ``return_look_m`` of it (``en_route_detection``); its site is the datum."""
+    """Fly back to the last known helipad position, its site the datum, looking near it.
+
+    Objects are looked for within ``return_look_m`` of it (see
+    docs/decisions/0030-return-look-m.md) with ``en_route_detection``
+    (docs/decisions/0029-en-route-detection.md).
+    """
 
     def step(
         self,
