@@ -7,8 +7,8 @@ Runs the same campaign (same seed) with ``--workers 1`` and ``--workers 2`` and 
 for each, the median per-mission wall and CPU time (over all missions, >= 50 by default;
 CPU well below wall means the machine was busy with other work), the
 median campaign throughput over the repeats (pool start-up included) and missions per hour
-per core, then the 2-worker/1-worker throughput ratio (the issue asks for >= 1.7 on
-2 cores). It flies the real mission (``saliency_landing.runner.run_mission_summary``)
+per core, then the 2-worker/1-worker throughput ratio. Budget: a ratio >= 1.7 on 2 cores.
+It flies the real mission (``saliency_landing.runner.run_mission_summary``)
 when it exists; otherwise, or with ``--synthetic``, a CPU-bound stand-in of about 0.3 s,
 and says so loudly: those figures are not the real mission's. A real mission takes about a
 minute, so the default run (50 missions on each executor) takes over an hour; pass
@@ -166,7 +166,7 @@ def main(argv=None) -> int:
         )
     print(f"  success {agg['success_rate']:.3f}, errors {agg['errors']} (last run)")
     ratio = rows["process pool"][2] / rows["in-process"][2]
-    print(f"throughput ratio 2 workers / 1 worker: {ratio:.2f} (goal >= 1.7)")
+    print(f"throughput ratio 2 workers / 1 worker: {ratio:.2f} (budget >= 1.7)")
     if mismatches:
         print(
             "!!! missions.jsonl differs from the first run for: " + ", ".join(mismatches) + " "

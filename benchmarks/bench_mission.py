@@ -5,7 +5,7 @@
 One thread for OpenCV (``cv2.setNumThreads(1)``), one mission at a time, perception and
 rendering included. Prints each mission's ``mission_time_s / wall_time_s``, the median
 over the seeds, and the per-state split of wall time summed over the missions.
-The issue's goal: paper-moving-asv >= 20x real time on one core.
+Budget: paper-moving-asv >= 20x real time on one core.
 """
 
 from __future__ import annotations
@@ -43,7 +43,7 @@ def main() -> None:
             mission_split[k] = mission_split.get(k, 0.0) + v
     print(
         f"\nmedian {statistics.median(ratios):.1f}x real time over {len(ratios)} missions "
-        f"(goal >= 20x)\n"
+        f"(budget >= 20x)\n"
     )
     total = sum(wall_split.values())
     print(f"{'state':18s} {'wall s':>8s} {'share':>6s} {'sim s':>8s} {'speed-up':>9s}")

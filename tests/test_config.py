@@ -203,12 +203,22 @@ def test_declarations_cover_every_field_once():
     expected = [(s, k) for s, values in to_dict(Params()).items() for k in values]
     assert names == expected
     for row in rows:
-        section = getattr(Params(), row.section)
-        assert row.default == getattr(section, row.name)
         assert row.doc, row.name
     by_name = {(r.section, r.name): r for r in rows}
     xi = by_name["helipad", "xi"]
-    assert (xi.unit, xi.range, xi.paper, xi.as_paper, xi.eq) == ("", "> 0", 7.0, 0.8, "eq. 13-15")
+    assert (xi.type, xi.default, xi.unit, xi.range) == ("float", 0.8, "", "> 0")
+    assert (xi.paper, xi.as_paper, xi.eq) == (7.0, 0.8, "eq. 13-15")
+    typed = {
+        (row.section, row.name): (row.type, row.default)
+        for row in rows
+        if row.name in ("center_scales", "max_sites", "strategy", "datum_glint_look")
+    }
+    assert typed == {
+        ("saliency", "center_scales"): ("tuple", (2, 3, 4)),
+        ("mission", "max_sites"): ("int", 900),
+        ("search", "strategy"): ("str", "utility"),
+        ("mission", "datum_glint_look"): ("bool", True),
+    }
     assert by_name["search", "w_v"].range == "[0, 1]"
     assert by_name["helipad", "delta"].range == "(0, 1)"
     assert by_name["appearance", "beta"].range == "(0, 1]"

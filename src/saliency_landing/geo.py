@@ -185,6 +185,7 @@ class GridSpec:
 
     @property
     def shape(self) -> tuple[int, int]:
+        """``(n, m)``: the shape of a per-cell map indexed ``[i, j]`` (i east, j north)."""
         return (int(self.n), int(self.m))
 
     @property

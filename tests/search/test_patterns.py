@@ -221,6 +221,12 @@ def test_make_search_by_name():
     )
 
 
+@pytest.mark.parametrize("strategy", STRATEGIES)
+def test_every_strategy_name_builds_a_search_of_that_name(strategy):
+    s = make_search(strategy, GRID, SearchParams(), rng=np.random.default_rng(0))
+    assert s.name == strategy
+
+
 @pytest.mark.parametrize(
     ("call", "message"),
     [

@@ -27,7 +27,6 @@ Modules: ``seeds``, ``task`` (one mission), ``store`` (the folder, resume), ``ex
 ``run``, ``replay``, ``compare``, ``tune``.
 """
 
-from ..search.patterns import STRATEGIES
 from .compare import CompareResult, compare, compare_markdown, compare_row
 from .executors import (
     MissionExecutor,
@@ -54,7 +53,6 @@ from .tune import TuneResult, params_as_trial, suggest_params, tune, tune_score
 
 __all__ = [
     "DEFAULT_MISSION",
-    "STRATEGIES",
     "CampaignResult",
     "CompareResult",
     "DrawFn",

@@ -214,6 +214,20 @@ def _declared_fields(cls: type) -> tuple[tuple[str, Any, Declaration], ...]:
     )
 
 
+def type_name(tp: Any) -> str:
+    """An annotation's name in the parameter table and messages: ``"float"``, ``"tuple"``, ...
+
+    A ``tuple[...]`` is ``"tuple"`` and a ``Literal`` (of strings) ``"str"``; any other
+    annotation is its ``__name__``.
+    """
+    origin = typing.get_origin(tp)
+    if origin is tuple:
+        return "tuple"
+    if origin is Literal:
+        return "str"
+    return getattr(tp, "__name__", str(tp))
+
+
 def choices_of(tp: Any, decl: Declaration) -> tuple[Any, ...] | None:
     """The allowed values of a field: ``decl.choices``, or the arguments of a ``Literal``."""
     if decl.choices is not None:

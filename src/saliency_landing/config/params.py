@@ -6,7 +6,7 @@ import dataclasses
 from dataclasses import dataclass, field
 from typing import Any
 
-from .declare import MISSING, choices_of, declared_fields
+from .declare import MISSING, choices_of, declared_fields, type_name
 from .mission import MissionParams
 from .perception import (
     AppearanceParams,
@@ -72,15 +72,6 @@ class ParamRow:
     see: str  #: the decision record of an option beyond the paper, ``""`` if none
 
 
-def _type_name(tp: Any) -> str:
-    origin = getattr(tp, "__origin__", None)
-    if origin is tuple:
-        return "tuple"
-    if origin is not None:
-        return "str"  # a Literal of strings
-    return getattr(tp, "__name__", str(tp))
-
-
 def declarations() -> list[ParamRow]:
     """Every parameter's declaration, section by section in :class:`Params` order."""
     rows = []
@@ -97,7 +88,7 @@ def declarations() -> list[ParamRow]:
                 ParamRow(
                     section=f.name,
                     name=name,
-                    type=_type_name(tp),
+                    type=type_name(tp),
                     default=decl.default,
                     unit=decl.unit,
                     range=range_text,

@@ -11,11 +11,8 @@ from pathlib import Path
 from typing import Any, Literal
 
 from ..errors import ConfigError
+from .declare import type_name
 from .params import Params
-
-
-def _type_name(tp: Any) -> str:
-    return getattr(tp, "__name__", str(tp))
 
 
 def _convert_union(value: Any, args: tuple[Any, ...], path: str, error: type[Exception]) -> Any:
@@ -65,7 +62,7 @@ def _convert_scalar(value: Any, tp: Any, path: str, error: type[Exception]) -> A
         if not isinstance(value, str):
             raise error(f"{path} = {value!r}: must be a string")
         return value
-    raise error(f"{path}: unsupported type {_type_name(tp)}")  # pragma: no cover
+    raise error(f"{path}: unsupported type {type_name(tp)}")  # pragma: no cover
 
 
 def _convert(value: Any, tp: Any, path: str, error: type[Exception]) -> Any:

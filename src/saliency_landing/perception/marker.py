@@ -21,7 +21,6 @@ from ..config import MarkerParams
 
 _EYE = np.eye(3)
 _NO_DIST = np.zeros(5)
-_NEXT = np.array([1, 2, 3, 0])
 _PREV = np.array([3, 0, 1, 2])
 _REFINEMENT = {
     "none": cv2.aruco.CORNER_REFINE_NONE,

@@ -109,10 +109,6 @@ class SaliencyMaps:
     scale: int  #: full-image pixels per map pixel (``2**common_scale``)
     image_shape: tuple[int, int]  #: (H, W) of the input image
 
-    def to_map_px(self, point_px) -> tuple[float, float]:
-        """Map coordinates of a full-image point ``(x, y)``."""
-        return float(point_px[0]) / self.scale, float(point_px[1]) / self.scale
-
     def to_image_px(self, point_map) -> tuple[float, float]:
         """Full-image coordinates of a map point ``(u, v)``."""
         return float(point_map[0]) * self.scale, float(point_map[1]) * self.scale

@@ -239,6 +239,12 @@ class HoverSearch(_PatternSearch):
         return np.array([origin], dtype=np.int64)
 
 
+#: Each search class by its ``name``, the strategy name that :func:`make_search` takes.
+_CLASSES = {
+    cls.name: cls for cls in (GlobalSearch, LawnmowerSearch, ExpandingSquareSearch, HoverSearch)
+}
+
+
 def make_search(
     strategy: str,
     grid: GridSpec,
@@ -252,14 +258,8 @@ def make_search(
     ``"utility"`` is the paper's :class:`~.utility.GlobalSearch`; the others are the
     baselines of this module. All take the same arguments.
     """
-    classes = {
-        "utility": GlobalSearch,
-        "lawnmower": LawnmowerSearch,
-        "expanding-square": ExpandingSquareSearch,
-        "hover": HoverSearch,
-    }
-    if not isinstance(strategy, str) or strategy not in classes:
+    if not isinstance(strategy, str) or strategy not in _CLASSES:
         raise ValueError(
             f"strategy = {strategy!r}: must be one of {', '.join(repr(s) for s in STRATEGIES)}"
         )
-    return classes[strategy](grid, params, rng=rng, frame=frame)
+    return _CLASSES[strategy](grid, params, rng=rng, frame=frame)
