@@ -344,7 +344,7 @@ def _campaign(folder, seed, search="utility"):
     )  # fmt: skip
 
 
-def _cells(s, seed, search):
+def _cells(folder, s, seed, search):
     """The summarize row of an aggregate, computed here from its definition."""
 
     def pct(v):
@@ -354,7 +354,7 @@ def _cells(s, seed, search):
         return "–" if v is None else f"{v:.{d}f}"
 
     return [
-        "fake-asv", str(seed), search, "8", pct(s["success_rate"]),
+        str(folder), "fake-asv", str(seed), search, "8", pct(s["success_rate"]),
         f"{s['decoy_landings']} / {s['water_landings']}",
         num(s["time_to_find_s"]["median"]), num(s["time_to_find_s"]["p95"]),
         num(s["landing_error_m"]["median"], 2), pct(s["detector_rate"]),
@@ -365,10 +365,11 @@ def test_summarize_gives_one_markdown_row_a_folder(tmp_path, capsys):
     one, two = _campaign(tmp_path / "a", 1), _campaign(tmp_path / "b", 2, "hover")
     assert main(["summarize", str(tmp_path / "a"), str(tmp_path / "b"), "--markdown"]) == 0
     rows = capsys.readouterr().out.splitlines()
-    assert len(rows) == 4 and rows[0].startswith("| scenario | seed | search | missions |")
+    assert len(rows) == 4
+    assert rows[0].startswith("| campaign | scenario | seed | search | missions |")
     assert [r.strip("| ").split(" | ") for r in rows[2:]] == [
-        _cells(one.aggregate, 1, "utility"),
-        _cells(two.aggregate, 2, "hover"),
+        _cells(tmp_path / "a", one.aggregate, 1, "utility"),
+        _cells(tmp_path / "b", two.aggregate, 2, "hover"),
     ]
 
 
@@ -381,10 +382,10 @@ def test_summarize_plain_text_and_a_compare_folder(tmp_path, capsys):
     )  # fmt: skip
     assert main(["summarize", str(tmp_path)]) == 0
     rows = capsys.readouterr().out.splitlines()
-    assert rows[0].split("  ")[0] == "scenario"
-    assert [r.split()[:3] for r in rows[1:]] == [
-        ["fake-asv", "3", "lawnmower"],
-        ["fake-asv", "3", "utility"],
+    assert rows[0].split()[:2] == ["campaign", "scenario"]
+    assert [r.split()[:4] for r in rows[1:]] == [
+        [str(tmp_path / "lawnmower"), "fake-asv", "3", "lawnmower"],
+        [str(tmp_path / "utility"), "fake-asv", "3", "utility"],
     ]
 
 

@@ -13,6 +13,7 @@ from ..errors import ConfigError
 
 #: Column headers of the table.
 COLUMNS = (
+    "campaign",
     "scenario",
     "seed",
     "search",
@@ -32,8 +33,9 @@ def register(subparsers: Any) -> None:
         "summarize",
         help="tabulate campaign folders (one row each), for results tables",
         description="Print one row a campaign folder, read from its campaign.json and "
-        "run.json: scenario, seed, search, missions, success rate, decoy and water landings, "
-        "median and p95 time to find, median landing error, detector rate. A compare folder "
+        "run.json: the folder, scenario, seed, search, missions, success rate, decoy and "
+        "water landings, median and p95 time to find, median landing error, detector rate. "
+        "A compare folder "
         "gives a row for each strategy's campaign.",
     )
     p.add_argument("folders", nargs="+", metavar="DIR", help="campaign or compare folders")
@@ -69,6 +71,7 @@ def summary_row(folder: Path) -> tuple[str, ...]:
     s, manifest = _read_json(folder, "campaign.json"), _read_json(folder, "run.json")
     try:
         return (
+            str(folder),
             str(manifest["scenario"]),
             str(manifest["seed"]),
             str(manifest["search"]),
@@ -90,7 +93,7 @@ def summary_row(folder: Path) -> tuple[str, ...]:
 def format_table(rows: Sequence[Sequence[str]], *, markdown: bool = False) -> str:
     """The rows under :data:`COLUMNS`: aligned plain text, or a Markdown table."""
     if markdown:
-        lines = ["| " + " | ".join(COLUMNS) + " |", "|---|---:|---|" + "---:|" * 7]
+        lines = ["| " + " | ".join(COLUMNS) + " |", "|---|---|---:|---|" + "---:|" * 7]
         lines += ["| " + " | ".join(row) + " |" for row in rows]
         return "\n".join(lines) + "\n"
     table = [COLUMNS, *rows]
