@@ -1,9 +1,9 @@
 """The command line: ``saliency-landing COMMAND``, one module a command.
 
 ``simulate``, ``replay``, ``scenarios``, ``preview``, ``params``, ``campaign``, ``compare``,
-``tune`` and ``summarize``. Bad input (a malformed scenario or parameter file, an unknown
-scenario, a bad option) prints one line naming the value, with no traceback, and exits with
-code 2; Ctrl-C exits with 130.
+``tune``, ``summarize``, ``helipad`` and ``marker`` (printouts at scale). Bad input (a malformed
+scenario or parameter file, an unknown scenario, a bad option) prints one line naming the
+value, with no traceback, and exits with code 2; Ctrl-C exits with 130.
 """
 
 from __future__ import annotations
@@ -11,11 +11,11 @@ from __future__ import annotations
 import sys
 
 from ..errors import SaliencyLandingError
-from . import campaign, params, preview, replay, scenarios, simulate, summarize
+from . import campaign, params, preview, printouts, replay, scenarios, simulate, summarize
 from .common import Parser, exit_code
 
 #: The command modules, in the order ``--help`` lists them; each has ``register(subparsers)``.
-COMMANDS = (simulate, replay, scenarios, preview, params, campaign, summarize)
+COMMANDS = (simulate, replay, scenarios, preview, params, campaign, summarize, printouts)
 
 
 def build_parser() -> Parser:
