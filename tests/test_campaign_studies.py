@@ -16,7 +16,7 @@ from saliency_landing import campaign as cp
 from saliency_landing.cli import main
 from saliency_landing.config import Params, load_params, params_from_dict
 from saliency_landing.errors import ConfigError
-from saliency_landing.metrics import aggregate
+from saliency_landing.metrics import aggregate, paired_comparison
 from saliency_landing.search.patterns import STRATEGIES
 from test_campaign import RUN, FakeScenario, fake_draw, sorted_lines
 
@@ -59,6 +59,18 @@ def test_compare_flies_the_same_seeds_under_every_strategy(tmp_path):
     assert f"| {100 * by['utility']['success_rate']:.1f} % |" in utility_row
     assert result.figure == tmp_path / "figures" / "compare_time_to_find_cdf.png"
     assert result.figure.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    # Every strategy pair, paired on the same missions, in the table, the JSON and a figure.
+    n = len(STRATEGIES)
+    assert len(result.paired) == n * (n - 1) // 2 == len(stored["paired"])
+    first = result.paired[0]
+    assert (first["a"], first["b"]) == (STRATEGIES[0], STRATEGIES[1])
+    assert first == paired_comparison(
+        result.campaigns[first["a"]].lines, result.campaigns[first["b"]].lines
+    ) | {"a": first["a"], "b": first["b"]}
+    assert first["a_faster"] + first["b_faster"] + first["tied"] == first["pairs"] == 12
+    assert f"| {first['a']} | {first['b']} | 12 | {first['a_faster']} / " in md
+    assert result.paired_figure == tmp_path / "figures" / "compare_paired_time_to_find.png"
+    assert result.paired_figure.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
 # --------------------------------------------------------------------------- tune

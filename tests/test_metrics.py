@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+import math
+
 import pytest
 
-from saliency_landing.metrics import aggregate, is_success
+from saliency_landing.metrics import aggregate, is_success, paired_comparison, paired_times
 
 
 def _line(index, outcome, landed_on=None, err=None, ttf=None, sites=None, det=(0, 0)):
@@ -110,3 +112,77 @@ def test_non_finite_values_are_left_out_of_the_statistics():
     got = aggregate(lines)
     assert got["time_to_find_s"]["median"] == 50.0
     assert got["landing_error_m"]["median"] == 0.5
+
+
+# --------------------------------------------------------------------------- paired comparison
+
+
+def _timed(index, ttf, outcome="landed", seed=None):
+    return {
+        "index": index,
+        "seed": index if seed is None else seed,
+        "outcome": outcome,
+        "time_to_find_s": ttf,
+    }
+
+
+def test_paired_times_pair_by_index_and_seed_and_count_never_as_slowest():
+    a = [_timed(2, 30.0), _timed(0, 10.0), _timed(1, None), _timed(5, 7.0)]
+    b = [_timed(0, 12.0), _timed(1, 20.0), _timed(2, 5.0, outcome="error"), _timed(5, 7.0, seed=9)]
+    ta, tb = paired_times(a, b)
+    # Mission 5 has another seed under B: not a pair. Ordered by index.
+    assert ta.tolist() == [10.0, math.inf, 30.0]
+    assert tb.tolist() == [12.0, 20.0, math.inf]
+
+
+def test_paired_comparison_counts_and_medians_by_hand():
+    times_a = [10.0, 20.0, 30.0, 40.0, None]
+    times_b = [15.0, 20.0, 25.0, 60.0, 50.0]
+    a = [_timed(i, t) for i, t in enumerate(times_a)]
+    b = [_timed(i, t) for i, t in enumerate(times_b)]
+    r = paired_comparison(a, b)
+    assert (r["pairs"], r["both_found"]) == (5, 4)
+    assert (r["a_faster"], r["b_faster"], r["tied"]) == (2, 2, 1)
+    # Differences over the pairs both found: -5, 0, 5, -20 -> median -2.5.
+    assert r["median_difference_s"] == pytest.approx(-2.5)
+    # Medians over all pairs, never = slowest: A (10, 20, 30, 40, inf) -> 30; B -> 25.
+    assert r["median_ratio"] == pytest.approx(30.0 / 25.0)
+    lo, hi = r["median_difference_interval_s"]
+    assert -20.0 <= lo <= r["median_difference_s"] <= hi <= 5.0
+    assert 0.0 <= r["p_a_faster"] <= 1.0
+    assert paired_comparison(a, b) == r  # the bootstrap is seeded
+
+
+def test_paired_comparison_a_clearly_faster_and_swapped():
+    a = [_timed(i, 100.0 + 3 * i) for i in range(40)]
+    b = [_timed(i, 1.5 * (100.0 + 3 * i)) for i in range(40)]
+    r = paired_comparison(a, b)
+    assert (r["a_faster"], r["b_faster"]) == (40, 0)
+    assert r["p_a_faster"] == 1.0
+    assert r["median_ratio"] == pytest.approx(1 / 1.5)
+    lo, hi = r["median_ratio_interval"]
+    assert lo == pytest.approx(1 / 1.5) and hi == pytest.approx(1 / 1.5)
+    assert r["median_difference_interval_s"][1] < 0
+    s = paired_comparison(b, a)
+    assert (s["a_faster"], s["p_a_faster"], s["median_ratio"]) == (0, 0.0, pytest.approx(1.5))
+
+
+def test_paired_comparison_of_nothing_and_of_never_found():
+    r = paired_comparison([], [])
+    assert r["pairs"] == 0 and r["p_a_faster"] is None and r["median_ratio"] is None
+    a = [_timed(i, None) for i in range(3)]
+    b = [_timed(i, 50.0) for i in range(3)]
+    r = paired_comparison(a, b)
+    assert (r["b_faster"], r["both_found"]) == (3, 0)
+    assert r["median_difference_s"] is None and r["median_ratio"] is None
+    assert r["p_a_faster"] == 0.0
+    with pytest.raises(ValueError, match="resamples = 5"):
+        paired_comparison(a, b, resamples=5)
+
+
+def test_paired_comparison_with_missions_neither_found_is_a_tie():
+    a = [_timed(0, None), _timed(1, 10.0), _timed(2, 30.0)]
+    b = [_timed(0, None), _timed(1, 20.0), _timed(2, 20.0)]
+    r = paired_comparison(a, b)
+    assert (r["a_faster"], r["b_faster"], r["tied"], r["both_found"]) == (1, 1, 1, 2)
+    assert r["median_difference_s"] == pytest.approx(0.0)

@@ -71,3 +71,114 @@ def aggregate(
         "detector_rate": hits / frames if frames else None,
         "wall_time_s": float(sum(wall.get(int(ln["index"]), 0.0) for ln in lines if "index" in ln)),
     }
+
+
+def _time_to_find(line: Mapping[str, Any]) -> float:
+    """A mission's time to find; ``inf`` (slowest) when it never found the helipad or failed."""
+    v = line.get("time_to_find_s")
+    if line.get("outcome") == Outcome.ERROR.value or v is None or not math.isfinite(float(v)):
+        return math.inf
+    return float(v)
+
+
+def _pair_key(line: Mapping[str, Any]) -> tuple[Any, Any]:
+    return (line.get("index"), line.get("seed"))
+
+
+def paired_times(
+    lines_a: Sequence[Mapping[str, Any]], lines_b: Sequence[Mapping[str, Any]]
+) -> tuple[np.ndarray, np.ndarray]:
+    """Times to find of the missions flown under both A and B, paired by (index, seed).
+
+    Returns two float64 arrays of equal length, ordered by mission index; a mission that
+    never found the helipad (or ended in ``error``) counts as ``inf``: slowest.
+    """
+    b_by_key = {_pair_key(ln): ln for ln in lines_b}
+    pairs = [(ln, b_by_key[_pair_key(ln)]) for ln in lines_a if _pair_key(ln) in b_by_key]
+    pairs.sort(key=lambda p: (not isinstance(p[0].get("index"), int), p[0].get("index") or 0))
+    a = np.array([_time_to_find(p[0]) for p in pairs], np.float64)
+    b = np.array([_time_to_find(p[1]) for p in pairs], np.float64)
+    return a, b
+
+
+def _median_ratio(a: np.ndarray, b: np.ndarray) -> float:
+    """median(a) / median(b), ``inf``/``nan`` safe (``nan`` when it is undefined)."""
+    ma, mb = float(np.median(a)), float(np.median(b))
+    if not (math.isfinite(ma) and math.isfinite(mb)) or mb <= 0:
+        return math.nan
+    return ma / mb
+
+
+def paired_comparison(
+    lines_a: Sequence[Mapping[str, Any]],
+    lines_b: Sequence[Mapping[str, Any]],
+    *,
+    resamples: int = 4000,
+    level: float = 0.90,
+    seed: int = 0,
+) -> dict[str, Any]:
+    """A against B on the same missions: the paired difference of time to find.
+
+    Missions are paired by (index, seed) (:func:`paired_times`; never found = slowest).
+
+    - ``a_faster`` / ``b_faster`` / ``tied``: counts of pairs.
+    - ``median_difference_s``: median of ``t_a - t_b`` over the pairs both found, with its
+      bootstrap interval at ``level`` (pairs resampled with replacement).
+    - ``median_ratio``: median(t_a) / median(t_b) over all pairs, with its interval.
+    - ``p_a_faster``: the fraction of bootstrap resamples in which A's median time to find is
+      lower than B's.
+
+    The bootstrap draws from ``numpy.random.default_rng(seed)``, so the result is
+    deterministic. A statistic that is undefined (no pair, or a median that is "never") is
+    ``None``.
+    """
+    if not (isinstance(resamples, int) and resamples >= 100):
+        raise ValueError(f"resamples = {resamples!r}: must be an integer >= 100")
+    if not 0 < level < 1:
+        raise ValueError(f"level = {level!r}: must be in (0, 1)")
+    a, b = paired_times(lines_a, lines_b)
+    n = len(a)
+    both = np.isfinite(a) & np.isfinite(b)
+    out: dict[str, Any] = {
+        "pairs": n,
+        "both_found": int(both.sum()),
+        "a_faster": int(np.sum(a < b)),
+        "b_faster": int(np.sum(b < a)),
+        "tied": int(np.sum(a == b)),
+        "level": level,
+        "median_difference_s": None,
+        "median_difference_interval_s": None,
+        "median_ratio": None,
+        "median_ratio_interval": None,
+        "p_a_faster": None,
+    }
+    if n == 0:
+        return out
+    rng = np.random.default_rng(seed)
+    idx = rng.integers(0, n, size=(resamples, n))
+    lo_q, hi_q = 50 * (1 - level), 50 * (1 + level)
+    diff = np.full(n, np.nan)
+    diff[both] = a[both] - b[both]
+    if both.any():
+        out["median_difference_s"] = float(np.nanmedian(diff))
+        boot = diff[idx]
+        ok = ~np.all(np.isnan(boot), axis=1)
+        meds = np.nanmedian(boot[ok], axis=1)
+        out["median_difference_interval_s"] = [
+            float(np.percentile(meds, lo_q)),
+            float(np.percentile(meds, hi_q)),
+        ]
+    ma, mb = np.median(a[idx], axis=1), np.median(b[idx], axis=1)
+    out["p_a_faster"] = float(np.mean(ma < mb))
+    ratio = _median_ratio(a, b)
+    if math.isfinite(ratio):
+        out["median_ratio"] = ratio
+        with np.errstate(divide="ignore", invalid="ignore"):
+            r = np.where(np.isfinite(ma) & np.isfinite(mb) & (mb > 0), ma / mb, np.nan)
+        r = r[np.isfinite(r)]
+        if r.size:
+            out["median_ratio_interval"] = [
+                float(np.percentile(r, lo_q)),
+                float(np.percentile(r, hi_q)),
+            ]
+    return out

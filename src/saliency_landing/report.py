@@ -22,7 +22,7 @@ from typing import Any
 
 import numpy as np
 
-from .metrics import is_success
+from .metrics import is_success, paired_times
 
 Line = Mapping[str, Any]
 
@@ -278,6 +278,63 @@ def compare_cdf_figure(lines_by_strategy: Mapping[str, Sequence[Line]], path: st
     ax.set_title("Time to find, same missions under each search strategy")
     ax.grid(alpha=0.3)
     ax.legend(loc="lower right")
+    return _save(fig, path)
+
+
+def _paired_panels(axes, a: np.ndarray, b: np.ndarray, row: Mapping[str, Any]) -> None:
+    """Scatter of t_A against t_B (never found drawn on the frame's edge) and the histogram
+    of t_A - t_B over the pairs both found."""
+    scatter, hist = axes
+    finite = np.r_[a[np.isfinite(a)], b[np.isfinite(b)]]
+    top = float(finite.max()) * 1.08 if finite.size else 1.0
+    edge = top * 1.04
+    xa, xb = np.where(np.isfinite(a), a, edge), np.where(np.isfinite(b), b, edge)
+    scatter.scatter(xb, xa, s=12, alpha=0.7)
+    scatter.plot([0, edge], [0, edge], color="0.4", lw=1, ls="--", label="equal")
+    scatter.set_xlim(0, edge * 1.02)
+    scatter.set_ylim(0, edge * 1.02)
+    scatter.set_xlabel(f"{row['b']}: time to find (s); never = right edge")
+    scatter.set_ylabel(f"{row['a']}: time to find (s); never = top edge")
+    scatter.set_title(
+        f"{row['a']} faster on {row['a_faster']} (below the line), {row['b']} on {row['b_faster']}"
+    )
+    scatter.grid(alpha=0.3)
+    both = np.isfinite(a) & np.isfinite(b)
+    d = a[both] - b[both]
+    if d.size:
+        hist.hist(d, bins=min(30, max(5, d.size // 3)), color="C0", alpha=0.8)
+        hist.axvline(0.0, color="0.3", lw=1)
+        hist.axvline(float(np.median(d)), color="C3", lw=1.5, label="median")
+        iv = row.get("median_difference_interval_s")
+        if iv is not None:
+            hist.axvspan(iv[0], iv[1], color="C3", alpha=0.15, label="interval of the median")
+        hist.legend(loc="upper right", fontsize="small")
+    p = row.get("p_a_faster")
+    hist.set_title(
+        f"t_A - t_B, {d.size} pairs both found; P(A faster) = " + ("–" if p is None else f"{p:.2f}")
+    )
+    hist.set_xlabel(f"{row['a']} minus {row['b']} (s)")
+    hist.set_ylabel("missions")
+    hist.grid(alpha=0.3)
+
+
+def paired_difference_figure(
+    lines_by_strategy: Mapping[str, Sequence[Line]],
+    rows: Sequence[Mapping[str, Any]],
+    path: str | Path,
+) -> Path:
+    """One row a strategy pair: t_A against t_B on the same missions, and the histogram of
+    the paired differences with their median and its bootstrap interval."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    n = max(1, len(rows))
+    fig = Figure(figsize=(11.0, 4.2 * n), dpi=100, layout="constrained")
+    FigureCanvasAgg(fig)
+    axes = fig.subplots(n, 2, squeeze=False)
+    for k, row in enumerate(rows):
+        a, b = paired_times(lines_by_strategy[row["a"]], lines_by_strategy[row["b"]])
+        _paired_panels(axes[k], a, b, row)
     return _save(fig, path)
 
 

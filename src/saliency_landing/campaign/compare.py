@@ -9,7 +9,7 @@ from pathlib import Path
 from typing import Any
 
 from ..config import Params, check
-from ..metrics import aggregate
+from ..metrics import aggregate, paired_comparison
 from ..search.patterns import STRATEGIES
 from .executors import MissionExecutor, check_options, executor_for
 from .run import CampaignResult, finish_job, prepare_job, run_jobs
@@ -23,8 +23,10 @@ class CompareResult:
     out: Path
     rows: tuple[dict[str, Any], ...]  #: one a strategy, as in compare.json
     campaigns: dict[str, CampaignResult]  #: each strategy's campaign (in out/STRATEGY/)
-    markdown: str  #: the table, as in compare.md
+    markdown: str  #: the tables, as in compare.md
     figure: Path  #: the time-to-find CDF of every strategy
+    paired: tuple[dict[str, Any], ...] = ()  #: one a strategy pair, as in compare.json
+    paired_figure: Path | None = None  #: the paired differences of time to find
 
 
 def compare_row(strategy: str, lines: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
@@ -70,6 +72,49 @@ def compare_markdown(rows: Sequence[Mapping[str, Any]]) -> str:
     return "\n".join(out) + "\n"
 
 
+def paired_rows(lines_by_strategy: Mapping[str, Sequence[Mapping[str, Any]]]) -> list[dict]:
+    """:func:`~saliency_landing.metrics.paired_comparison` of every strategy pair (a, b), in
+    the order given (a before b), with the pair's names as ``a`` and ``b``."""
+    names = list(lines_by_strategy)
+    return [
+        {"a": a, "b": b, **paired_comparison(lines_by_strategy[a], lines_by_strategy[b])}
+        for i, a in enumerate(names)
+        for b in names[i + 1 :]
+    ]
+
+
+def _interval(values: Sequence[float] | None, digits: int) -> str:
+    if values is None:
+        return "–"
+    return f"{values[0]:.{digits}f} to {values[1]:.{digits}f}"
+
+
+def paired_markdown(rows: Sequence[Mapping[str, Any]]) -> str:
+    """The paired table in Markdown, one row a strategy pair (see :func:`paired_rows`)."""
+    level = f"{100 * rows[0]['level']:.0f} %" if rows else "90 %"
+    out = [
+        f"| A | B | pairs | A faster / B faster / tied | median of t_A - t_B (s) | {level} "
+        f"interval | median t_A / median t_B | {level} interval | P(A faster) |",
+        "|---|---|---:|---|---:|---|---:|---|---:|",
+    ]
+    for r in rows:
+        out.append(
+            f"| {r['a']} | {r['b']} | {r['pairs']} | {r['a_faster']} / {r['b_faster']} / "
+            f"{r['tied']} | {number(r['median_difference_s'], 1)} | "
+            f"{_interval(r['median_difference_interval_s'], 1)} | {number(r['median_ratio'], 3)} | "
+            f"{_interval(r['median_ratio_interval'], 3)} | {number(r['p_a_faster'], 3)} |"
+        )
+    return "\n".join(out) + "\n"
+
+
+PAIRED_NOTE = (
+    "Paired by mission (the same seed and variation under both strategies); a mission that "
+    "never found the helipad counts as slowest. The difference's median is over the pairs "
+    "both found; intervals and P(A faster) (the share of resamples in which A's median time "
+    "to find is lower) come from a bootstrap over the pairs."
+)
+
+
 def _check_strategies(strategies: Sequence[str]) -> None:
     """At least one strategy, each known, none twice; else :class:`ConfigError`."""
     check(len(strategies) > 0, "strategies", tuple(strategies), "must not be empty")
@@ -80,15 +125,20 @@ def _check_strategies(strategies: Sequence[str]) -> None:
     )
 
 
-def _write_table(out: Path, scenario: Any, seed: int, missions: int, rows: Sequence) -> str:
-    """Write ``out/compare.md`` and ``out/compare.json``; return the Markdown table."""
+def _write_table(
+    out: Path, scenario: Any, seed: int, missions: int, rows: Sequence, paired: Sequence
+) -> str:
+    """Write ``out/compare.md`` and ``out/compare.json``; return the Markdown tables."""
     table = compare_markdown(rows)
+    if paired:
+        table += "\n" + paired_markdown(paired) + "\n" + PAIRED_NOTE + "\n"
     (out / "compare.md").write_text(table, encoding="utf-8")
     stored = {
         "scenario": getattr(scenario, "name", None),
         "seed": seed,
         "missions": missions,
         "strategies": list(rows),
+        "paired": list(paired),
     }
     (out / "compare.json").write_text(
         json.dumps(stored, indent=2, allow_nan=False) + "\n", encoding="utf-8"
@@ -143,11 +193,15 @@ def compare(
             run_jobs(jobs, ex, desc=f"compare {getattr(scenario, 'name', '')}", progress=progress)
     campaigns = {job.label: finish_job(job, figures) for job in jobs}
     rows = tuple(compare_row(s, campaigns[s].lines) for s in strategies)
-    table = _write_table(out, scenario, seed, missions, rows)
-    from ..report import compare_cdf_figure
+    lines = {s: campaigns[s].lines for s in strategies}
+    paired = tuple(paired_rows(lines))
+    table = _write_table(out, scenario, seed, missions, rows, paired)
+    from ..report import compare_cdf_figure, paired_difference_figure
 
-    figure = compare_cdf_figure(
-        {s: campaigns[s].lines for s in strategies},
-        out / "figures" / "compare_time_to_find_cdf.png",
-    )
-    return CompareResult(out, rows, campaigns, table, figure)
+    figure = compare_cdf_figure(lines, out / "figures" / "compare_time_to_find_cdf.png")
+    paired_fig = None
+    if paired:
+        paired_fig = paired_difference_figure(
+            lines, paired, out / "figures" / "compare_paired_time_to_find.png"
+        )
+    return CompareResult(out, rows, campaigns, table, figure, paired, paired_fig)

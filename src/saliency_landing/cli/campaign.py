@@ -244,7 +244,9 @@ def register(subparsers: Any) -> None:
         help="run the same missions under every search strategy and tabulate",
         description="Fly the same seeds (same variations) under each search strategy and write "
         "DIR/compare.md and DIR/compare.json (success rate, decoy landings, median and p95 "
-        "time to find and sites visited per strategy), DIR/figures/compare_time_to_find_cdf.png, "
+        "time to find and sites visited per strategy; per strategy pair the paired difference "
+        "of time to find with its bootstrap interval and P(faster)), "
+        "DIR/figures/compare_time_to_find_cdf.png, DIR/figures/compare_paired_time_to_find.png "
         "and each strategy's campaign in DIR/STRATEGY/.",
     )
     _common_arguments(p)
