@@ -4,9 +4,12 @@
 :class:`ExpandingSquareSearch` and :class:`HoverSearch` are baselines with the same
 interface (:class:`SearchStrategy`); :func:`make_search` builds any of them by name.
 :func:`rollout` flies a strategy kinematically and :func:`plot_search_maps` draws the
-paper's Fig. 8. All positions are local ENU metres; maps are ``(n, m)`` arrays [i, j].
+paper's Fig. 8. :class:`DriftModel` predicts where the ASV has gone since a report (route,
+current and leeway, dead reckoning) as particles with Bayesian negative information. All
+positions are local ENU metres; maps are ``(n, m)`` arrays [i, j].
 """
 
+from .drift import DriftModel, Fix, Forecast, Leeway, Route
 from .patterns import (
     STRATEGIES,
     ExpandingSquareSearch,
@@ -30,11 +33,16 @@ from .utility import (
 __all__ = [
     "MAP_NAMES",
     "STRATEGIES",
+    "DriftModel",
     "ExpandingSquareSearch",
+    "Fix",
+    "Forecast",
     "GlobalSearch",
     "HoverSearch",
     "LawnmowerSearch",
+    "Leeway",
     "Rollout",
+    "Route",
     "SearchSnapshot",
     "SearchStrategy",
     "VantagePoint",
