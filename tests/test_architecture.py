@@ -99,6 +99,11 @@ BREAKS = [
         "from ..perception import saliency as _s",
         "The ports import no world and no logic",
     ),
+    (
+        "interfaces/mavlink/frames.py",
+        "from ...search import drift as _d",
+        "Adapters serve the ports from the world and hold no logic",
+    ),
 ]
 
 
