@@ -190,6 +190,15 @@ def test_position_reports_every_period_at_30_hz():
     assert sent == [0.0, 1.0, 2.0, 3.0]
 
 
+def test_position_reports_carry_the_asv_velocity_over_ground():
+    st = station(report_period_s=1.0)
+    (msg,) = st.step(0.0, _asv(0.0, velocity=(0.3, -0.4, 0.05)), None, []).messages
+    assert msg.velocity_enu_mps == (0.3, -0.4)
+    st = station(report_period_s=1.0)
+    (msg,) = st.step(0.0, _asv(0.0, velocity=(math.nan, 0.0)), None, []).messages
+    assert msg.velocity_enu_mps is None
+
+
 def test_position_reports_never_closer_than_the_period():
     # irregular steps: a report goes out at the first step a full period after the last one
     st = station(report_period_s=1.0)

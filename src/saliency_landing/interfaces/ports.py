@@ -84,11 +84,14 @@ class AsvState:
 
 @dataclass(frozen=True)
 class PositionReport:
-    """The ASV's GPS position, sent over the link when the scenario allows it."""
+    """The ASV's GPS position (and, when known, its velocity over ground), sent over the link
+    when the scenario allows it."""
 
     sent_time_s: float
     lat_deg: float
     lon_deg: float
+    #: velocity over ground, (east, north) m/s geographic (true north); None = not known
+    velocity_enu_mps: tuple[float, float] | None = None
 
 
 @dataclass(frozen=True, eq=False)

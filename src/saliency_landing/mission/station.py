@@ -42,6 +42,14 @@ def camera_to_enu(position_cam_m: np.ndarray, asv: AsvState) -> np.ndarray:
     return r @ np.asarray(position_cam_m, dtype=np.float64)
 
 
+def _ground_velocity(asv: AsvState) -> tuple[float, float] | None:
+    """The ASV's (east, north) velocity over ground, m/s, or None when it is not finite."""
+    v = np.asarray(asv.velocity_enu_mps, dtype=np.float64).ravel()
+    if v.size < 2 or not np.all(np.isfinite(v[:2])):
+        return None
+    return (float(v[0]), float(v[1]))
+
+
 @dataclass
 class StationOutput:
     """What one station step produced."""
@@ -100,7 +108,12 @@ class HelipadStation:
                 self._assist_until_s = time_s + self.assist_timeout_s if msg.active else -math.inf
         if time_s - self._last_report_s >= self.report_period_s:
             out.messages.append(
-                PositionReport(sent_time_s=time_s, lat_deg=asv.lat_deg, lon_deg=asv.lon_deg)
+                PositionReport(
+                    sent_time_s=time_s,
+                    lat_deg=asv.lat_deg,
+                    lon_deg=asv.lon_deg,
+                    velocity_enu_mps=_ground_velocity(asv),
+                )
             )
             self._last_report_s = time_s
         if frame is not None and self.camera_active(time_s):
