@@ -9,7 +9,6 @@ import pytest
 from saliency_landing.cli import main
 from saliency_landing.config import MarkerParams
 from saliency_landing.errors import ConfigError
-from saliency_landing.perception.helipad import RING_OUTER, RING_WIDTH
 from saliency_landing.printouts import (
     MARGIN_M,
     Page,
@@ -19,6 +18,9 @@ from saliency_landing.printouts import (
     save_helipad,
     save_marker,
 )
+
+# The built-in pad's documented geometry, in units of its side.
+RING_OUTER, RING_WIDTH = 0.45, 0.05
 
 INCH_M = 0.0254
 PT_PER_M = 72 / INCH_M

@@ -139,6 +139,27 @@ class LocalFrame:
         """ENU metres of WGS84 points."""
         return self.utm_to_enu(*self.latlon_to_utm(lat_deg, lon_deg))
 
+    def outside_domain(self, x_m, y_m) -> tuple[float, float, float] | None:
+        """The first ENU point (x, y, its latitude in degrees) outside the UTM domain
+        [-80, 84] degrees of latitude (to 1e-6 degree), or None when every point lies inside."""
+        x, y = np.broadcast_arrays(_finite("x_m", x_m), _finite("y_m", y_m))
+        lat, _ = self.enu_to_latlon(x.ravel(), y.ravel())
+        bad = np.flatnonzero(~((lat >= -80.0 - 1e-6) & (lat <= 84.0 + 1e-6)))
+        if bad.size == 0:
+            return None
+        k = int(bad[0])
+        return float(x.ravel()[k]), float(y.ravel()[k]), float(lat[k])
+
+    def box_outside_domain(self, points_xy, margin_m: float = 0.0):
+        """:meth:`outside_domain` of the box around ENU points ``(N, 2)`` widened by
+        ``margin_m`` metres: its corners and the middles of its edges (latitude is
+        monotonic along the grid's northing, so these bound it)."""
+        pts = _finite("points_xy", points_xy).reshape(-1, 2)
+        lo, hi = pts.min(axis=0) - margin_m, pts.max(axis=0) + margin_m
+        xs = np.array([lo[0], (lo[0] + hi[0]) / 2, hi[0]])
+        ys = np.array([lo[1], (lo[1] + hi[1]) / 2, hi[1]])
+        return self.outside_domain(*np.meshgrid(xs, ys))
+
 
 def sun_direction_enu(elevation_deg: float, azimuth_deg: float) -> np.ndarray:
     """Unit ENU vector (3,) towards the sun from its elevation and compass azimuth, in degrees.

@@ -25,7 +25,7 @@ import numpy as np
 from .config import MarkerParams
 from .config.declare import check, check_positive
 from .errors import ConfigError
-from .perception.helipad import RING_OUTER, RING_WIDTH, helipad_pattern
+from .perception.helipad import HelipadTemplate, helipad_pattern
 from .perception.marker import aruco_dictionary
 
 INCH_M = 0.0254  #: one inch, metres
@@ -249,7 +249,8 @@ def helipad_raster_px(size_m: float, dpi: int, fmt: str = "pdf") -> int:
 def helipad_sheet(size_m: float, *, dpi: int = 300, fmt: str = "pdf") -> Sheet:
     """The default helipad (black square of side ``size_m`` m, white ring and H) at scale.
 
-    The pattern is :func:`~saliency_landing.perception.helipad.helipad_pattern` rasterised at
+    The pattern is :func:`~saliency_landing.perception.helipad.helipad_pattern` (the geometry
+    in the caption from :meth:`HelipadTemplate.default`) rasterised at
     :func:`helipad_raster_px` pixels and placed with ``extent`` so its square is ``size_m`` m
     on paper; below it a 10 cm ruler and a caption (size, ring, "print at 100 %"). ``fmt``
     is the format it will be saved in: for ``"png"`` the raster is the PNG's pixel grid at
@@ -259,11 +260,12 @@ def helipad_sheet(size_m: float, *, dpi: int = 300, fmt: str = "pdf") -> Sheet:
     dpi = check_dpi(dpi)
     check(fmt in ("pdf", "png"), "fmt", fmt, "must be 'pdf' or 'png'")
     n = helipad_raster_px(size_m, dpi, fmt)
-    ring_d = 2 * RING_OUTER * size_m
+    pad = HelipadTemplate.default(size_m)
+    ring_d = 2 * pad.ring_outer_m
     caption = [
         f"Helipad: black square {size_m * 1000:.0f} x {size_m * 1000:.0f} mm, "
         f"white ring {ring_d * 1000:.0f} mm across (outer), "
-        f"{RING_WIDTH * size_m * 1000:.0f} mm wide",
+        f"{pad.ring_width * size_m * 1000:.0f} mm wide",
         "Print at 100 % / actual size (no 'fit to page'); check that the ruler is 10 cm.",
     ]
     sheet, x0, y0 = _new_sheet(size_m, size_m, caption, dpi)

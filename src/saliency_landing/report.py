@@ -22,6 +22,7 @@ from typing import Any
 
 import numpy as np
 
+from .errors import ConfigError
 from .metrics import is_success, paired_times
 
 Line = Mapping[str, Any]
@@ -354,40 +355,67 @@ def _jsonable(obj):
 
 
 def write_mission_outputs(result, out_dir, *, figures: bool = True) -> list[Path]:
-    """Write ``summary.json``, ``events.jsonl`` and ``figures/*.png`` of one mission; return
-    the paths written."""
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    written = []
-    p = out / "summary.json"
-    p.write_text(json.dumps(_jsonable(result.summary), indent=2) + "\n")
-    written.append(p)
-    p = out / "events.jsonl"
-    with p.open("w") as fh:
-        for ev in result.events:
-            fh.write(json.dumps(_jsonable(ev)) + "\n")
-    written.append(p)
-    if figures:
-        fig_dir = out / "figures"
-        fig_dir.mkdir(exist_ok=True)
-        written.append(plot_trajectory(result, fig_dir / "trajectory.png"))
-        # a baseline search (search.patterns) has no criteria maps to draw
-        snaps = [snap for snap in result.search_snapshots if snap[1]]
-        if snaps:
-            from .search.plot import plot_search_maps
+    """Write ``events.jsonl``, ``figures/*.png`` and, last, ``summary.json`` of one mission;
+    return the paths written.
 
-            picks = sorted({0, len(snaps) // 2, len(snaps) - 1})
-            written.append(
-                plot_search_maps(
-                    [snaps[i][1] for i in picks],
-                    fig_dir / "search_maps.png",
-                    titles=[snaps[i][0] for i in picks],
-                )
+    A previous mission's summary and figures in ``out_dir`` are removed first, so the folder
+    holds this mission's files only, and a ``summary.json`` means they are all there. A write
+    the disk refuses raises :class:`~.errors.ConfigError` naming ``out`` and the file.
+    """
+    out = Path(out_dir)
+    fig_dir = out / "figures"
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        (out / "summary.json").unlink(missing_ok=True)
+        for name in MISSION_FIGURES:
+            (fig_dir / name).unlink(missing_ok=True)
+        p = out / "events.jsonl"
+        written = [p]
+        with p.open("w") as fh:
+            for ev in result.events:
+                fh.write(json.dumps(_jsonable(ev)) + "\n")
+        if figures:
+            fig_dir.mkdir(exist_ok=True)
+            written += _mission_figures(result, fig_dir)
+        p = out / "summary.json"
+        text = json.dumps(_jsonable(result.summary), indent=2) + "\n"
+        partial = out / "summary.json.partial"
+        partial.write_text(text)
+        partial.replace(p)
+        written.insert(0, p)
+    except OSError as exc:
+        (out / "summary.json.partial").unlink(missing_ok=True)
+        raise ConfigError(
+            f"out = {str(out)!r}: cannot write {exc.filename or 'a file'} "
+            f"({exc.strerror or exc}); the mission's outputs there are incomplete"
+        ) from None
+    return written
+
+
+#: The figures :func:`write_mission_outputs` may write, in ``figures/``.
+MISSION_FIGURES = ("trajectory.png", "search_maps.png", "perception.png")
+
+
+def _mission_figures(result, fig_dir: Path) -> list[Path]:
+    """The figures of one mission in ``fig_dir`` (names from :data:`MISSION_FIGURES`)."""
+    written = [plot_trajectory(result, fig_dir / "trajectory.png")]
+    # a baseline search (search.patterns) has no criteria maps to draw
+    snaps = [snap for snap in result.search_snapshots if snap[1]]
+    if snaps:
+        from .search.plot import plot_search_maps
+
+        picks = sorted({0, len(snaps) // 2, len(snaps) - 1})
+        written.append(
+            plot_search_maps(
+                [snaps[i][1] for i in picks],
+                fig_dir / "search_maps.png",
+                titles=[snaps[i][0] for i in picks],
             )
-        if result.perception_snapshots:
-            written.append(
-                plot_perception_snapshots(result.perception_snapshots, fig_dir / "perception.png")
-            )
+        )
+    if result.perception_snapshots:
+        written.append(
+            plot_perception_snapshots(result.perception_snapshots, fig_dir / "perception.png")
+        )
     return written
 
 

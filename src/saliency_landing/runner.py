@@ -9,20 +9,31 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass
-from typing import Any
+from dataclasses import dataclass, replace
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from .camera import downward_camera, upward_camera
+from .camera import (
+    CAM_FROM_DECK,
+    FisheyeCamera,
+    PinholeCamera,
+    downward_camera,
+    nadir_rotation,
+    upward_camera,
+)
 from .config import Params
 from .geo import GridSpec
 from .interfaces.ports import AutopilotCommand, Outcome, Surface
 from .mission.controller import MissionController
 from .mission.phases import CloseInStep, Phase
 from .mission.station import HelipadStation
+from .perception.marker import MarkerPoseEstimator
 from .sim.scenario import Scenario
 from .sim.simulation import CONTROL_EVERY, STATION_DT_S, Simulation, mission_plan
+
+if TYPE_CHECKING:
+    from .interfaces.recording import McapRecorder
 
 
 @dataclass
@@ -49,7 +60,7 @@ def _detector_hit(detection, truth) -> bool:
     return d <= 0.5 * max(truth.helipad_radius_px, 2.0)
 
 
-def _outcome(touchdown) -> tuple[Outcome, Surface | None]:
+def outcome_of(touchdown) -> tuple[Outcome, Surface | None]:
     """How the mission ended and what it touched down on, from the simulator's touchdown."""
     if touchdown is None:
         return Outcome.TIMEOUT, None
@@ -61,7 +72,7 @@ def _outcome(touchdown) -> tuple[Outcome, Surface | None]:
     return (Outcome.CRASHED if touchdown.crashed else Outcome.LANDED), surface
 
 
-class _Recorder:
+class MissionLog:
     """What the runner keeps of a mission: events, trajectory, detector statistics,
     snapshots of the search's maps and of perception, and the time spent in each phase."""
 
@@ -137,6 +148,98 @@ class _Recorder:
         }
 
 
+class _MissionRecording:
+    """What a mission writes to an MCAP file: both cameras' frames, the world's frames and
+    positions (ENU, with the geodetic origin), perception on each down frame, the search's
+    maps when the runner snapshots them, and the transitions and events as logs."""
+
+    def __init__(self, recorder: McapRecorder, sim: Simulation):
+        from .interfaces import recording
+
+        self.rec, self.sim, self.fmt = recorder, sim, recording
+        self.decoys = [f"decoy_{k}_{d.kind}" for k, d in enumerate(sim.scenario.decoys)]
+        self.snaps_written = 0
+        self.steps = 0
+        self.up_q = recording.quaternion_from_matrix(CAM_FROM_DECK.T)
+
+    def step(self, out) -> None:
+        """One simulator step (30 Hz): its camera frames, and the frame transforms at the
+        control rate (10 Hz), or at every step while a camera frame comes with it."""
+        rec, fmt, t, truth = self.rec, self.fmt, out.time_s, out.truth
+        framed = out.uav.frame is not None or out.asv.frame is not None
+        self.steps += 1
+        if out.uav.frame is not None:
+            rec.image("/down_camera/image", t, out.uav.frame.image, frame_id="down_camera")
+        if out.asv.frame is not None:
+            rec.image("/up_camera/image", t, out.asv.frame.image, frame_id="up_camera")
+        centre, deck_R = self.sim.world.helipad_pose(t)
+        self.uav_p = [float(v) for v in truth.uav_position_enu]
+        self.uav_q = fmt.quaternion_from_rpy(*(float(v) for v in truth.uav_attitude_rpy))
+        self.asv_p, self.asv_q = [float(v) for v in centre], fmt.quaternion_from_matrix(deck_R)
+        if not framed and (self.steps - 1) % CONTROL_EVERY != 0:
+            return
+        yaw = float(truth.uav_attitude_rpy[2])
+        world = fmt.WORLD_FRAME
+        tfs = [
+            fmt.Transform(world, "uav", self.uav_p, self.uav_q),
+            fmt.Transform(world, "down_camera", self.uav_p, _nadir_quaternion(fmt, yaw)),
+            fmt.Transform(world, "asv", self.asv_p, self.asv_q),
+            fmt.Transform("asv", "up_camera", (0.0, 0.0, 0.0), self.up_q),
+        ]
+        for name, d in zip(self.decoys, truth.decoy_poses, strict=True):
+            q = fmt.quaternion_from_rpy(0.0, 0.0, d.heading_rad)
+            tfs.append(fmt.Transform(world, name, (d.x, d.y, 0.0), q))
+        rec.transforms(t, tfs)
+
+    def _positions(self, t: float, out) -> None:
+        """Poses and geodetic positions of the UAV and the ASV (at the control rate)."""
+        rec = self.rec
+        rec.pose("/uav/pose", t, self.uav_p, self.uav_q)
+        rec.pose("/asv/pose", t, self.asv_p, self.asv_q)
+        yaw = float(out.truth.uav_attitude_rpy[2])
+        rec.location("/uav/location", t, self.uav_p, frame_id="uav", heading_rad=yaw)
+        heading = out.truth.target_pose.heading_rad
+        rec.location("/asv/location", t, self.asv_p, frame_id="asv", heading_rad=heading)
+
+    def control(self, t: float, out, ctrl: MissionController, c, search_snaps: list) -> None:
+        """One control step ``c``: transitions and events, the runner's search snapshots
+        not yet written (``(label, maps)``, each map (n, m)) and perception on its frame."""
+        rec, fmt = self.rec, self.fmt
+        self._positions(t, out)
+        for tr in c.transitions:
+            rec.log(t, f"{tr.source.value} -> {tr.target.value}: {tr.reason}", name="transition")
+        for ev in c.events:
+            detail = ", ".join(f"{k} = {v}" for k, v in ev.items() if k not in ("time_s", "event"))
+            rec.log(t, f"{ev.get('event')}: {detail}", name="event")
+        for _, maps in search_snaps[self.snaps_written :]:
+            x0, _, y0, _ = ctrl.grid.extent_m
+            rec.grid("/search/maps", t, maps, cell_m=ctrl.grid.cell_m, corner_enu_m=(x0, y0))
+        self.snaps_written = len(search_snaps)
+        if out.uav.frame is None:
+            return
+        dbg = c.perception
+        if dbg.maps is not None:
+            rec.saliency("/down_camera/saliency", t, dbg.maps.saliency, frame_id="down_camera")
+        boxes = [fmt.Box(o.box_px) for o in dbg.objects]
+        texts = [
+            fmt.Text((o.box_px[0], o.box_px[1] - 16), f"v = {o.value:.2f}") for o in dbg.objects
+        ]
+        circles = []
+        if dbg.track is not None and not dbg.track.lost:
+            boxes.append(fmt.Box(dbg.track.box_px, color=(0.0, 0.9, 1.0, 1.0)))
+        if dbg.detection is not None:
+            det = dbg.detection
+            circles.append(fmt.Circle(det.center_px, det.radius_px))
+            x, y = det.center_px
+            texts.append(fmt.Text((x + det.radius_px, y), f"helipad d = {det.dissimilarity:.2f}"))
+        rec.annotations("/down_camera/annotations", t, circles=circles, boxes=boxes, texts=texts)
+
+
+def _nadir_quaternion(fmt, yaw_rad: float) -> tuple[float, ...]:
+    """The down camera's rotation (camera -> ENU) at UAV yaw ``yaw_rad``, as (x, y, z, w)."""
+    return fmt.quaternion_from_matrix(nadir_rotation(yaw_rad).T)
+
+
 def run_mission(
     scenario: Scenario,
     *,
@@ -145,19 +248,30 @@ def run_mission(
     search: str | None = None,
     progress: bool = False,
     snapshots: bool = True,
+    recorder: McapRecorder | None = None,
+    cameras: tuple[PinholeCamera, FisheyeCamera] | None = None,
 ) -> MissionResult:
     """Fly one mission in the simulator: controller at 10 Hz, station at 30 Hz, over the lossy link.
 
     Returns a :class:`MissionResult` whose summary is computed from the simulator's
     ground truth (touchdown point, what was in view), never from the controller's beliefs.
+    With ``recorder`` (an open :class:`~.interfaces.recording.McapRecorder`), every camera
+    frame, pose, perception result, search snapshot, transition and event is written to it.
+    ``cameras`` = (downward, upward) camera models (e.g. from calibration files) replace
+    :func:`~.camera.downward_camera` / :func:`~.camera.upward_camera` for the simulator's
+    rendering, the controller and the station alike.
     """
     wall0 = time.perf_counter()
-    sim, ctrl, station = _compose(scenario, seed, params or Params(), search)
+    args = (scenario, seed, params or Params(), search)
+    sim, ctrl, station = compose(*args, cameras=cameras)
     out = sim.reset(seed)
+    obs = None if recorder is None else _MissionRecording(recorder, sim)
+    if obs is not None:
+        obs.step(out)
     command = AutopilotCommand.hold()
-    rec = _Recorder(snapshots)
+    rec = MissionLog(snapshots)
     outcome = None
-    bar = _progress_bar(scenario) if progress else None
+    bar = progress_bar(scenario) if progress else None
     tick = 0
     last_phase = ctrl.phase
     last_wall = time.perf_counter()
@@ -172,6 +286,8 @@ def run_mission(
                 sim.send("uav", msg)
             command = c.command
             rec.control(t, out, ctrl, c)
+            if obs is not None:
+                obs.control(t, out, ctrl, c, rec.search_snaps)
             if ctrl.phase == Phase.ABORT:
                 outcome = (Outcome.ABORTED, None)
         now = time.perf_counter()
@@ -181,23 +297,28 @@ def run_mission(
         if outcome is not None:
             break
         render_down = command.camera_on and (tick + 1) % CONTROL_EVERY == 0
-        out = sim.step(
-            command,
-            STATION_DT_S,
-            render_down=render_down,
-            render_up=station.camera_active(t + STATION_DT_S),
-        )
+        render_up = station.camera_active(t + STATION_DT_S)
+        out = sim.step(command, STATION_DT_S, render_down=render_down, render_up=render_up)
+        if obs is not None:
+            obs.step(out)
         tick += 1
         if bar is not None and tick % 30 == 0:
             bar.update(1)
             bar.set_postfix_str(ctrl.phase.value)
         if out.truth.touchdown is not None or sim.done:
-            outcome = _outcome(out.truth.touchdown)
+            outcome = outcome_of(out.truth.touchdown)
             break
     if bar is not None:
         bar.close()
-    summary = _summary(scenario, seed, ctrl, station, sim, rec, outcome, out.truth.touchdown)
+    summary = mission_summary(scenario, seed, ctrl, station, sim, rec, outcome, out.truth.touchdown)
     summary["wall_time_s"] = round(time.perf_counter() - wall0, 3)
+    return mission_result(summary, rec, ctrl)
+
+
+def mission_result(
+    summary: dict[str, Any], rec: MissionLog, ctrl: MissionController
+) -> MissionResult:
+    """The :class:`MissionResult` of a finished mission."""
     return MissionResult(
         summary=summary,
         events=rec.events,
@@ -210,30 +331,52 @@ def run_mission(
     )
 
 
-def _compose(scenario: Scenario, seed: int, params: Params, search: str | None):
-    """The simulator, the controller (its own random stream of ``seed``) and the station."""
-    down_camera, up_camera = downward_camera(), upward_camera()
+def compose(
+    scenario: Scenario,
+    seed: int,
+    params: Params,
+    search: str | None,
+    *,
+    cameras: tuple[PinholeCamera, FisheyeCamera] | None = None,
+):
+    """The simulator, the controller (its own random stream of ``seed``) and the station;
+    ``cameras`` (downward, upward) default to the built-in models."""
+    down_camera, up_camera = (
+        cameras if cameras is not None else (downward_camera(), upward_camera())
+    )
     sim = Simulation(scenario, down_camera=down_camera, up_camera=up_camera)
+    target = scenario.target
+    if target.helipad_image is not None and params.helipad.template is None:
+        # The UAV knows the scenario's pad (image and side) unless the params name another.
+        pad = replace(params.helipad, template=target.helipad_image, size_m=target.helipad_size_m)
+        params = replace(params, helipad=pad)
     ctrl_rng = np.random.default_rng(np.random.SeedSequence([int(seed), 0x5EA7C4]))
     ctrl = MissionController(
         mission_plan(scenario), params, camera=down_camera, rng=ctrl_rng, search=search
     )
+    uav = scenario.uav
+    estimator = MarkerPoseEstimator(
+        up_camera, uav.marker_size_m, uav.marker_dictionary, params.marker
+    )
     station = HelipadStation(
         up_camera,
-        marker_size_m=scenario.uav.marker_size_m,
-        marker_id=scenario.uav.marker_id,
-        dictionary=scenario.uav.marker_dictionary,
+        marker_size_m=uav.marker_size_m,
+        marker_id=uav.marker_id,
+        dictionary=uav.marker_dictionary,
+        estimator=estimator,
     )
     return sim, ctrl, station
 
 
-def _progress_bar(scenario: Scenario):
+def progress_bar(scenario: Scenario):
     from tqdm import tqdm
 
     return tqdm(total=int(scenario.duration_s), unit="sim-s", desc=scenario.name, leave=False)
 
 
-def _summary(scenario, seed, ctrl, station, sim, rec: _Recorder, outcome, td) -> dict[str, Any]:
+def mission_summary(
+    scenario, seed, ctrl, station, sim, rec: MissionLog, outcome, td
+) -> dict[str, Any]:
     """The summary.json keys (``wall_time_s`` is set by the caller, in its place)."""
     summary = {
         "scenario": scenario.name,

@@ -23,7 +23,8 @@ Output folder (``out``):
 paper's empirical parameters with Optuna (TPE, seeded, stored in the folder so it resumes)
 and evaluates the best on held-out seeds.
 
-Modules: ``seeds``, ``task`` (one mission), ``store`` (the folder, resume), ``executors``,
+Modules: ``seeds``, ``task`` (one mission), ``store`` (the folder, resume), ``inputs`` (what a
+scenario and parameters must agree on), ``executors``,
 ``run``, ``replay``, ``compare``, ``tune``.
 """
 
@@ -33,8 +34,10 @@ from .executors import (
     check_options,
     default_workers,
     open_executor,
+    probe_scheduler,
     scheduler_address,
 )
+from .inputs import check_inputs
 from .replay import Replay, replay_task
 from .run import CampaignResult, run_campaign
 from .seeds import mission_seeds, variation_rng
@@ -62,6 +65,7 @@ __all__ = [
     "MissionTask",
     "Replay",
     "TuneResult",
+    "check_inputs",
     "check_options",
     "claim_folder",
     "compare",
@@ -74,6 +78,7 @@ __all__ = [
     "mission_seeds",
     "open_executor",
     "params_as_trial",
+    "probe_scheduler",
     "replay_task",
     "resolve_mission",
     "run_campaign",

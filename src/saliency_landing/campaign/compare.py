@@ -169,7 +169,7 @@ def compare(
     hold the table and the figure; ``figures`` also writes each strategy's campaign figures.
     Other arguments as in :func:`run_campaign`.
     """
-    check_options(missions=missions, workers=workers, scheduler=scheduler)
+    check_options(missions=missions, workers=workers, scheduler=scheduler, seed=seed)
     _check_strategies(strategies)
     out = Path(out)
     params = params if params is not None else Params()

@@ -2,22 +2,34 @@
 
 from __future__ import annotations
 
+import asyncio
 import contextlib
+import ctypes
 import multiprocessing
 import os
 import re
 import shutil
 import signal
+import socket
+import sys
 import tempfile
+import threading
+import time
 from collections.abc import Iterator, Sequence
-from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, ThreadPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
 from typing import Any, Protocol
 
 from ..config import check
 from ..errors import ConfigError, require
 from ..search.patterns import STRATEGIES
+from .seeds import MAX_MISSIONS, check_seed
 from .task import MissionTask, execute
+
+#: Seconds a Dask scheduler has to accept a connection and to answer.
+CONNECT_TIMEOUT_S = 3.0
+#: ``PR_SET_PDEATHSIG`` of Linux's prctl(2).
+_PR_SET_PDEATHSIG = 1
 
 _SCHEDULER_RE = re.compile(r"^tcp://(\[[0-9A-Fa-f:.]+\]|[A-Za-z0-9.\-]+):(\d{1,5})$")
 
@@ -44,9 +56,32 @@ def _single_threaded_opencv() -> Iterator[None]:
         cv2.setNumThreads(previous)
 
 
-def _init_pool_worker() -> None:
-    """Pool worker set-up: SIGINT ignored (the parent ends the workers), one OpenCV thread."""
+def _die_with_parent(parent_pid: int) -> None:
+    """End this process when ``parent_pid`` dies, even by SIGKILL: the kernel's parent-death
+    signal on Linux (``prctl(PR_SET_PDEATHSIG, SIGKILL)``), else a thread polling getppid."""
+    if sys.platform.startswith("linux"):
+        try:
+            libc = ctypes.CDLL(None, use_errno=True)
+            if libc.prctl(_PR_SET_PDEATHSIG, int(signal.SIGKILL), 0, 0, 0) == 0:
+                if os.getppid() != parent_pid:  # it died before the signal was armed
+                    os._exit(1)
+                return
+        except (OSError, AttributeError):
+            pass
+
+    def watch() -> None:
+        while os.getppid() == parent_pid:
+            time.sleep(0.5)
+        os._exit(1)
+
+    threading.Thread(target=watch, name="parent-watchdog", daemon=True).start()
+
+
+def _init_pool_worker(parent_pid: int) -> None:
+    """Pool worker set-up: SIGINT ignored (the parent ends the workers), death with the
+    parent, one OpenCV thread."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    _die_with_parent(parent_pid)
     import cv2
 
     cv2.setNumThreads(1)
@@ -82,6 +117,7 @@ class _PoolExecutor:
             max_workers=workers,
             mp_context=multiprocessing.get_context("spawn"),
             initializer=_init_pool_worker,
+            initargs=(os.getpid(),),
         )
 
     def run(self, tasks):
@@ -130,8 +166,11 @@ class _DaskExecutor:
         if scheduler == "local":
             self._client = self._local_client(workers)
         else:
+            probe_scheduler(scheduler)
             try:
-                self._client = distributed.Client(scheduler, timeout="10s", set_as_default=False)
+                self._client = distributed.Client(
+                    scheduler, timeout=f"{CONNECT_TIMEOUT_S:g}s", set_as_default=False
+                )
             except (OSError, TimeoutError) as exc:
                 raise ConfigError(f"scheduler = {scheduler!r}: cannot connect ({exc})") from None
 
@@ -187,6 +226,39 @@ class _DaskExecutor:
                 shutil.rmtree(self._scratch, ignore_errors=True)
 
 
+def probe_scheduler(scheduler: str, timeout_s: float = CONNECT_TIMEOUT_S) -> None:
+    """:class:`ConfigError` within about ``2 * timeout_s`` unless a Dask scheduler answers at
+    ``tcp://HOST:PORT``: a TCP connection, then Dask's ``identity`` request."""
+    host, port = scheduler_address(scheduler) or ("", 0)
+    try:
+        socket.create_connection((host.strip("[]"), port), timeout=timeout_s).close()
+    except OSError as exc:
+        reason = exc.strerror or type(exc).__name__
+        raise ConfigError(f"scheduler = {scheduler!r}: cannot connect ({reason})") from None
+    from distributed.comm import connect
+
+    async def identity() -> Any:
+        comm = await asyncio.wait_for(connect(scheduler, timeout=timeout_s), timeout_s + 1)
+        try:
+            await asyncio.wait_for(comm.write({"op": "identity"}), timeout_s)
+            return await asyncio.wait_for(comm.read(), timeout_s)
+        finally:
+            comm.abort()
+
+    with ThreadPoolExecutor(1) as pool:  # its own event loop, whatever runs here
+        future = pool.submit(asyncio.run, identity())
+        try:
+            reply = future.result(timeout=3 * timeout_s)
+        except Exception as exc:  # a silent or foreign service: timeout, bad frames, ...
+            reply = exc
+    if not (isinstance(reply, dict) and reply.get("type") == "Scheduler"):
+        what = type(reply).__name__ if isinstance(reply, Exception) else "not a scheduler"
+        raise ConfigError(
+            f"scheduler = {scheduler!r}: a service listens there, but no Dask scheduler "
+            f"answers ({what})"
+        )
+
+
 def default_workers() -> int:
     """The cores this process may use."""
     try:
@@ -216,10 +288,14 @@ def check_options(
     workers: int | None = None,
     scheduler: str | None = None,
     search: str | None = None,
+    seed: int | None = None,
 ) -> None:
     """Validate campaign options, raising :class:`ConfigError` naming the bad value."""
     if missions is not None:
         check(isinstance(missions, int) and missions >= 1, "missions", missions, "must be >= 1")
+        check(missions <= MAX_MISSIONS, "missions", missions, f"must be <= {MAX_MISSIONS}")
+    if seed is not None:
+        check_seed(seed)
     if workers is not None:
         check(isinstance(workers, int) and workers >= 1, "workers", workers, "must be >= 1")
     if scheduler is not None:

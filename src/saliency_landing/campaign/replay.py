@@ -10,8 +10,11 @@ from typing import Any
 
 from ..config import check, params_from_dict
 from ..errors import ConfigError
-from .seeds import mission_seeds, variation_rng
-from .store import dumps, read_jsonl, read_manifest, scenario_digest
+from ..sim.scenario import Scenario
+from .executors import check_options
+from .inputs import check_inputs
+from .seeds import check_seed, mission_seeds, variation_rng
+from .store import dumps, read_manifest, read_rows, scenario_digest
 from .task import DEFAULT_MISSION, DrawFn, MissionTask, default_draw, is_timing_key, jsonable
 
 #: Keys of a missions.jsonl line that a mission's summary does not hold.
@@ -47,9 +50,12 @@ def _read_campaign(folder: Path, index: int) -> tuple[dict[str, Any], dict[str, 
     for key in ("scenario_digest", "seed", "search", "params"):
         if not isinstance(identity, dict) or key not in identity:
             raise ConfigError(f"{manifest}: no {key!r} (not a campaign's manifest)")
+    _check_manifest(manifest, identity)
     lines: dict[int, dict[str, Any]] = {}
-    for row in read_jsonl(folder / "missions.jsonl", repair=False):
-        lines.setdefault(int(row["index"]), row)
+    for row in read_rows(
+        folder / "missions.jsonl", {"index": "index", "seed": "int"}, repair=False
+    ):
+        lines.setdefault(row["index"], row)
     check(
         isinstance(index, int) and not isinstance(index, bool) and index in lines,
         "mission",
@@ -58,6 +64,20 @@ def _read_campaign(folder: Path, index: int) -> tuple[dict[str, Any], dict[str, 
         + (f" (it holds {len(lines)} missions, {min(lines)}..{max(lines)})" if lines else ""),
     )
     return identity, lines[index]
+
+
+def _check_manifest(manifest: Path, identity: Mapping[str, Any]) -> None:
+    """:class:`ConfigError` naming the first manifest key of the wrong kind."""
+    try:
+        check_seed(identity["seed"])
+        check_options(search=identity["search"])
+        for key in ("scenario", "scenario_digest", "mission"):
+            value = identity.get(key)
+            check(value is None or isinstance(value, str), key, value, "must be a string")
+        check(isinstance(identity["params"], dict), "params", identity["params"], "must be a table")
+        params_from_dict(identity["params"])
+    except ConfigError as exc:
+        raise ConfigError(f"{manifest}: {exc}") from None
 
 
 def _campaign_scenario(folder: Path, identity: Mapping[str, Any], scenario: Any) -> Any:
@@ -98,6 +118,9 @@ def replay_task(
     folder = Path(directory)
     identity, line = _read_campaign(folder, index)
     scenario = _campaign_scenario(folder, identity, scenario)
+    params = params_from_dict(identity["params"])
+    if isinstance(scenario, Scenario):
+        check_inputs(scenario, params)
     (mission_seed,) = mission_seeds(int(identity["seed"]), 1, start=index)
     if mission_seed != line.get("seed"):
         raise ConfigError(
@@ -117,7 +140,7 @@ def replay_task(
         identity["search"],
         varied,
         variation,
-        params_from_dict(identity["params"]),
-        identity.get("mission", DEFAULT_MISSION),
+        params,
+        identity.get("mission") or DEFAULT_MISSION,
     )
     return Replay(task, line)

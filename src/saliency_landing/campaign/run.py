@@ -11,9 +11,11 @@ from typing import Any
 
 from ..config import Params, check, to_dict
 from ..metrics import aggregate, is_success
+from ..sim.scenario import Scenario
 from .executors import MissionExecutor, check_options, executor_for
+from .inputs import check_inputs
 from .seeds import mission_seeds, variation_rng
-from .store import MissionLog, scenario_digest
+from .store import MissionLog, output_error, scenario_digest
 from .task import (
     DEFAULT_MISSION,
     DrawFn,
@@ -54,7 +56,8 @@ def prepare_job(
     draw: DrawFn | None,
     first_index: int,
 ) -> Job:
-    """Open (or resume) the folder ``out`` and draw the tasks of its unfinished missions."""
+    """Check (or resume) the folder ``out`` and draw the tasks of its unfinished missions;
+    nothing is written there until :func:`run_jobs` claims it."""
     identity = {
         "scenario": getattr(scenario, "name", None),
         "scenario_digest": scenario_digest(scenario),
@@ -64,6 +67,8 @@ def prepare_job(
         "mission": mission_name(mission),
     }
     resolve_mission(mission)  # fail here, not once a mission on every worker
+    if isinstance(scenario, Scenario):
+        check_inputs(scenario, params)
     log = MissionLog(out, identity).open()
     indices = range(first_index, first_index + missions)
     seeds = mission_seeds(seed, missions, start=first_index)
@@ -89,7 +94,9 @@ def _progress_bar(total: int, initial: int, desc: str, enabled: bool | None):
 
 
 def run_jobs(jobs: Sequence[Job], executor: Any, *, desc: str, progress: bool | None) -> None:
-    """Run every job's tasks on one executor, streaming each line to its folder."""
+    """Claim every job's folder, then run its tasks on one executor, streaming each line."""
+    for job in jobs:
+        job.log.claim()
     # Executors hand back the very task objects they were given.
     job_of = {id(t): job for job in jobs for t in job.tasks}
     tasks = [t for job in jobs for t in job.tasks]
@@ -132,16 +139,19 @@ class CampaignResult:
 
 def finish_job(job: Job, figures: bool) -> CampaignResult:
     """Write the job's ``campaign.json`` (and with ``figures`` its figures); return it all."""
+    job.log.claim()
     lines = job.log.select(job.indices)
     summary = aggregate(lines, wall_times=job.log.wall_times)
-    (job.log.directory / "campaign.json").write_text(
-        json.dumps(summary, indent=2, allow_nan=False) + "\n", encoding="utf-8"
-    )
+    path = job.log.directory / "campaign.json"
     written: list[Path] = []
-    if figures:
-        from ..report import campaign_figures
+    try:
+        path.write_text(json.dumps(summary, indent=2, allow_nan=False) + "\n", encoding="utf-8")
+        if figures:
+            from ..report import campaign_figures
 
-        written = campaign_figures(lines, job.log.directory / "figures")
+            written = campaign_figures(lines, job.log.directory / "figures")
+    except OSError as exc:
+        raise output_error(getattr(exc, "filename", None) or path, exc) from None
     return CampaignResult(job.log.directory, tuple(lines), summary, tuple(written))
 
 
@@ -183,7 +193,7 @@ def run_campaign(
     Returns the lines, the aggregate and the figures. ``KeyboardInterrupt`` propagates after
     the workers are ended; missions.jsonl then holds only whole lines.
     """
-    check_options(missions=missions, workers=workers, scheduler=scheduler, search=search)
+    check_options(missions=missions, workers=workers, scheduler=scheduler, search=search, seed=seed)
     check(
         isinstance(first_index, int) and first_index >= 0,
         "first_index",

@@ -17,7 +17,7 @@ from ..config import Params, check, dump_params_toml, to_dict
 from ..errors import require
 from .executors import MissionExecutor, check_options, executor_for
 from .run import run_campaign
-from .store import claim_folder, scenario_digest
+from .store import check_folder, claim_folder, scenario_digest
 from .task import DEFAULT_MISSION, DrawFn, MissionFn, mission_name, resolve_mission
 
 #: The ω weights of eq. (1), as SearchParams names them.
@@ -309,16 +309,17 @@ def tune(
     """
     holdout = missions_per_trial if holdout_missions is None else holdout_missions
     _check_tune_options(trials, missions_per_trial, holdout)
-    check_options(workers=workers, scheduler=scheduler, search=search)
+    check_options(workers=workers, scheduler=scheduler, search=search, seed=seed)
     optuna = require("optuna", "tune")
     base = params if params is not None else Params()
     setup = _TuneSetup(scenario, Path(out), base, seed, search, missions_per_trial, holdout)
     resolve_mission(mission)
-    claim_folder(setup.out, setup.identity(mission), "tuning run")
-    study = _open_study(optuna, setup.out, base)
+    check_folder(setup.out, setup.identity(mission), "tuning run")
     common = {"seed": seed, "search": search, "mission": mission, "draw": draw}
     show = progress if progress is not None else sys.stderr.isatty()
     with executor_for(executor, workers, scheduler) as ex:
+        claim_folder(setup.out, setup.identity(mission), "tuning run")  # once it can run
+        study = _open_study(optuna, setup.out, base)
         fly = {**common, "figures": False, "progress": False, "executor": ex}
         done = _run_trials(optuna, study, trials, setup, fly, show)
         best = study.best_trial

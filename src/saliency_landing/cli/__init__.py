@@ -1,9 +1,13 @@
 """The command line: ``saliency-landing COMMAND``, one module a command.
 
 ``simulate``, ``replay``, ``scenarios``, ``preview``, ``params``, ``campaign``, ``compare``,
-``tune``, ``summarize``, ``helipad`` and ``marker`` (printouts at scale). Bad input (a malformed
-scenario or parameter file, an unknown scenario, a bad option) prints one line naming the
-value, with no traceback, and exits with code 2; Ctrl-C exits with 130.
+``tune``, ``summarize``, ``helipad`` and ``marker`` (printouts at scale), ``track``
+(perception on recorded or live imagery), and the field commands: ``uav`` (the mission on a
+PX4 or ArduPilot vehicle's companion computer), ``station`` (the deck camera's tracker on the
+ASV), ``sim-vehicle`` (the simulator served as a PX4 or ArduPilot vehicle for them) and
+``keygen`` (their MAVLink 2 signing key). Bad input (a malformed scenario or
+parameter file, an unknown scenario, a bad option) prints one line naming the value, with no
+traceback, and exits with code 2; Ctrl-C exits with 130.
 """
 
 from __future__ import annotations
@@ -11,11 +15,39 @@ from __future__ import annotations
 import sys
 
 from ..errors import SaliencyLandingError
-from . import campaign, params, preview, printouts, replay, scenarios, simulate, summarize
+from . import (
+    campaign,
+    keygen,
+    params,
+    preview,
+    printouts,
+    replay,
+    scenarios,
+    sim_vehicle,
+    simulate,
+    station,
+    summarize,
+    track,
+    uav,
+)
 from .common import Parser, exit_code
 
 #: The command modules, in the order ``--help`` lists them; each has ``register(subparsers)``.
-COMMANDS = (simulate, replay, scenarios, preview, params, campaign, summarize, printouts)
+COMMANDS = (
+    simulate,
+    replay,
+    scenarios,
+    preview,
+    params,
+    campaign,
+    summarize,
+    printouts,
+    track,
+    uav,
+    station,
+    sim_vehicle,
+    keygen,
+)
 
 
 def build_parser() -> Parser:

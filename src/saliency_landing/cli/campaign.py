@@ -80,7 +80,11 @@ def _where(args: argparse.Namespace) -> dict[str, Any]:
 def run_campaign_command(args: argparse.Namespace) -> int:
     """``campaign``: run the missions, print the aggregate."""
     check_options(
-        missions=args.missions, workers=args.workers, scheduler=args.scheduler, search=args.search
+        missions=args.missions,
+        workers=args.workers,
+        scheduler=args.scheduler,
+        search=args.search,
+        seed=args.seed,
     )
     resolve_mission(args.mission)
     scenario, params = _load_inputs(args)
@@ -100,7 +104,9 @@ def run_campaign_command(args: argparse.Namespace) -> int:
 def run_compare_command(args: argparse.Namespace) -> int:
     """``compare``: run the missions under each strategy, print the table."""
     strategies = tuple(s.strip() for s in args.strategies.split(",") if s.strip())
-    check_options(missions=args.missions, workers=args.workers, scheduler=args.scheduler)
+    check_options(
+        missions=args.missions, workers=args.workers, scheduler=args.scheduler, seed=args.seed
+    )
     for s in strategies:
         check_options(search=s)
     resolve_mission(args.mission)
@@ -132,7 +138,9 @@ def run_tune_command(args: argparse.Namespace) -> int:
         args.missions_per_trial,
         "must be >= 1",
     )
-    check_options(workers=args.workers, scheduler=args.scheduler, search=args.search)
+    check_options(
+        workers=args.workers, scheduler=args.scheduler, search=args.search, seed=args.seed
+    )
     resolve_mission(args.mission)
     scenario, params = _load_inputs(args)
     out = _default_out("tune", args, scenario, f"-{args.search}")

@@ -13,6 +13,7 @@ import dataclasses
 import functools
 import math
 import numbers
+import types
 import typing
 from dataclasses import dataclass
 from typing import Any, Literal
@@ -37,12 +38,21 @@ MISSING: Any = _Missing()
 # --------------------------------------------------------------------------- check helpers
 
 
+def brief(value: Any, limit: int = 80) -> str:
+    """``repr(value)`` cut to ``limit`` characters (``...`` marks a cut), for one-line errors."""
+    try:
+        text = repr(value)
+    except RecursionError:
+        text = f"<a {type(value).__name__} nested too deeply>"
+    return text if len(text) <= limit else text[: limit - 3] + "..."
+
+
 def check(
     cond: bool, name: str, value: Any, expectation: str, error: type[Exception] = ConfigError
 ):
     """Raise ``error`` with ``"<name> = <value>: <expectation>"`` unless ``cond`` holds."""
     if not cond:
-        raise error(f"{name} = {value!r}: {expectation}")
+        raise error(f"{name} = {brief(value)}: {expectation}")
 
 
 def _is_finite_number(value: Any) -> bool:
@@ -243,6 +253,11 @@ def _is_integer(value: Any) -> bool:
 
 def _check_field(name: str, value: Any, tp: Any, decl: Declaration, error: type[Exception]):
     """Check one field's value against its annotation's kind and its declaration."""
+    if typing.get_origin(tp) in (typing.Union, types.UnionType):
+        args = [a for a in typing.get_args(tp) if a is not type(None)]
+        if value is None and len(args) < len(typing.get_args(tp)):
+            return  # an optional field left unset
+        tp = args[0] if len(args) == 1 else tp
     options = choices_of(tp, decl)
     if options is not None:
         listed = ", ".join(repr(a) for a in options)

@@ -38,7 +38,12 @@ class MissionParams:
     touchdown_altitude_m: float = param(
         0.4, gt=0, unit="m", doc="the motors are cut when the marker is seen this low"
     )
-    cruise_speed_mps: float = param(5.0, gt=0, unit="m/s", doc="horizontal cruise speed")
+    cruise_speed_mps: float | None = param(
+        None,
+        gt=0,
+        unit="m/s",
+        doc="horizontal cruise speed; unset: the mission plan's (a scenario's uav.speed_mps)",
+    )
     descent_speed_mps: float = param(1.0, gt=0, unit="m/s", doc="descent speed of the inspection")
     landing_descent_mps: float = param(
         0.3, gt=0, unit="m/s", doc="descent speed of the assisted landing"

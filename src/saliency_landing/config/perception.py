@@ -145,12 +145,18 @@ class TrackerParams:
 class HelipadParams:
     """The moment detector and the decision rule (Sec. V-C, eq. 12-15).
 
-    The ring's outer radius r of gamma = f r / a is ``RING_OUTER * size_m``
-    (:mod:`saliency_landing.perception.helipad` defines the pattern's geometry).
+    The pad's geometry comes with its template (``template``, or the built-in pad): the
+    ring's outer radius r of gamma = f r / a is the template's ring fraction times ``size_m``.
     """
 
     size_m: float = param(
-        1.0, gt=0, unit="m", paper=1.0, eq="Sec. VII", doc="side of the black square helipad"
+        1.0, gt=0, unit="m", paper=1.0, eq="Sec. VII", doc="side of the helipad's square"
+    )
+    template: str | None = param(
+        None,
+        eq="Sec. V-C",
+        doc="image file of the helipad (its square filling the image), relative to the "
+        "parameter file; unset: the built-in pad",
     )
     delta: float = param(
         0.25,
@@ -201,7 +207,11 @@ class HelipadParams:
         see="docs/decisions/0036-hu-floor.md",
     )
     interior_fraction: float = param(
-        0.85, gt=0, lt=1, doc="the moments are those of the disk of this fraction of the ring"
+        0.85,
+        gt=0,
+        lt=1,
+        doc="the moments are those of the disk of this fraction of the ring's centre line "
+        "(at most the template's clear interior)",
     )
     min_contrast: float = param(
         40.0, ge=0, doc="grey levels between the binarised H and its background"
@@ -217,6 +227,9 @@ class HelipadParams:
     )
 
     def __post_init__(self):
+        if self.template is not None:
+            ok = isinstance(self.template, str) and bool(self.template.strip())
+            check(ok, "template", self.template, "must be an image file's path")
         validate(self)
 
 

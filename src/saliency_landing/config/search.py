@@ -13,6 +13,10 @@ StrategyName = Literal["utility", "lawnmower", "expanding-square", "hover"]
 
 #: The paper's cell side, metres: (n, m) = (30, 30) cells of 900 m^2 (Sec. VII).
 PAPER_CELL_M = 30.0
+#: Most cells along each grid axis (the paper's grid has 30); its maps stay a few MB.
+MAX_GRID_CELLS = 500
+#: Largest cell side, metres.
+MAX_CELL_M = 1000.0
 
 
 @dataclass(frozen=True)
@@ -33,11 +37,14 @@ class SearchParams:
     (``report_memory``) and G_l's own time constant (``visit_tau_s``).
     """
 
-    grid_n: int = param(30, ge=1, paper=30, eq="Sec. IV", doc="cells east-west")
-    grid_m: int = param(30, ge=1, paper=30, eq="Sec. IV", doc="cells north-south")
+    grid_n: int = param(30, ge=1, le=MAX_GRID_CELLS, paper=30, eq="Sec. IV", doc="cells east-west")
+    grid_m: int = param(
+        30, ge=1, le=MAX_GRID_CELLS, paper=30, eq="Sec. IV", doc="cells north-south"
+    )
     cell_m: float = param(
         0.0,
         ge=0,
+        le=MAX_CELL_M,
         unit="m",
         paper=PAPER_CELL_M,
         as_paper=0.0,

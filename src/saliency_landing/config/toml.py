@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import re
 import tomllib
 import types
 import typing
@@ -11,8 +12,11 @@ from pathlib import Path
 from typing import Any, Literal
 
 from ..errors import ConfigError
-from .declare import type_name
+from .declare import brief, type_name
 from .params import Params
+
+#: A key written as it is in messages; any other is quoted (``repr``).
+_BARE_KEY = re.compile(r"[A-Za-z0-9_-]{1,40}")
 
 
 def _convert_union(value: Any, args: tuple[Any, ...], path: str, error: type[Exception]) -> Any:
@@ -33,10 +37,10 @@ def _convert_union(value: Any, args: tuple[Any, ...], path: str, error: type[Exc
 def _convert_sequence(value: Any, tp: Any, path: str, error: type[Exception]) -> tuple:
     origin, args = typing.get_origin(tp), typing.get_args(tp)
     if not isinstance(value, list | tuple):
-        raise error(f"{path} = {value!r}: must be an array")
+        raise error(f"{path} = {brief(value)}: must be an array")
     if origin is tuple and args and args[-1] is not Ellipsis:
         if len(value) != len(args):
-            raise error(f"{path} = {value!r}: must have {len(args)} elements")
+            raise error(f"{path} = {brief(value)}: must have {len(args)} elements")
         return tuple(
             _convert(v, a, f"{path}[{k}]", error)
             for k, (v, a) in enumerate(zip(value, args, strict=True))
@@ -48,19 +52,19 @@ def _convert_sequence(value: Any, tp: Any, path: str, error: type[Exception]) ->
 def _convert_scalar(value: Any, tp: Any, path: str, error: type[Exception]) -> Any:
     if tp is float:
         if isinstance(value, bool) or not isinstance(value, int | float):
-            raise error(f"{path} = {value!r}: must be a number")
+            raise error(f"{path} = {brief(value)}: must be a number")
         return float(value)
     if tp is int:
         if isinstance(value, bool) or not isinstance(value, int):
-            raise error(f"{path} = {value!r}: must be an integer")
+            raise error(f"{path} = {brief(value)}: must be an integer")
         return value
     if tp is bool:
         if not isinstance(value, bool):
-            raise error(f"{path} = {value!r}: must be true or false")
+            raise error(f"{path} = {brief(value)}: must be true or false")
         return value
     if tp is str:
         if not isinstance(value, str):
-            raise error(f"{path} = {value!r}: must be a string")
+            raise error(f"{path} = {brief(value)}: must be a string")
         return value
     raise error(f"{path}: unsupported type {type_name(tp)}")  # pragma: no cover
 
@@ -72,14 +76,16 @@ def _convert(value: Any, tp: Any, path: str, error: type[Exception]) -> Any:
         return value
     if dataclasses.is_dataclass(tp):
         if not isinstance(value, Mapping):
-            raise error(f"{path} = {value!r}: must be a table")
+            raise error(f"{path} = {brief(value)}: must be a table")
         return from_mapping(tp, value, path=path, error=error)
     if origin in (typing.Union, types.UnionType):
         return _convert_union(value, typing.get_args(tp), path, error)
     if origin is Literal:
         args = typing.get_args(tp)
         if value not in args:
-            raise error(f"{path} = {value!r}: must be one of {', '.join(repr(a) for a in args)}")
+            raise error(
+                f"{path} = {brief(value)}: must be one of {', '.join(repr(a) for a in args)}"
+            )
         return value
     if origin in (tuple, list):
         return _convert_sequence(value, tp, path, error)
@@ -100,7 +106,10 @@ def from_mapping(
     prefix = f"{path}." if path else ""
     for key in data:
         if key not in names:
-            raise error(f"{prefix}{key}: unknown key (expected one of: {', '.join(sorted(names))})")
+            shown = key if _BARE_KEY.fullmatch(str(key)) else brief(key, 40)
+            raise error(
+                f"{prefix}{shown}: unknown key (expected one of: {', '.join(sorted(names))})"
+            )
     kwargs = {
         key: _convert(value, hints[key], f"{prefix}{key}", error) for key, value in data.items()
     }
@@ -133,6 +142,14 @@ def read_toml(path: str | Path, error: type[Exception] = ConfigError) -> dict[st
         raise error(f"{p}: no such file") from None
     except tomllib.TOMLDecodeError as exc:
         raise error(f"{p}: not valid TOML ({exc})") from None
+    except UnicodeDecodeError as exc:
+        raise error(
+            f"{p}: not UTF-8 text (byte 0x{exc.object[exc.start]:02x} at offset {exc.start})"
+        ) from None
+    except RecursionError:
+        raise error(f"{p}: not valid TOML (arrays or tables nested too deeply)") from None
+    except IsADirectoryError:
+        raise error(f"{p}: is a folder, not a file") from None
     except OSError as exc:
         raise error(f"{p}: cannot read ({exc.strerror})") from None
 
@@ -143,10 +160,22 @@ def params_from_dict(data: Mapping[str, Any]) -> Params:
 
 
 def load_params(path: str | Path | None) -> Params:
-    """Load a parameter TOML file; ``None`` gives the defaults."""
+    """Load a parameter TOML file; ``None`` gives the defaults.
+
+    ``[helipad] template`` is a path relative to the file's folder; it is made absolute
+    and must name an existing file.
+    """
     if path is None:
         return Params()
-    return params_from_dict(read_toml(path))
+    data = read_toml(path)
+    helipad = data.get("helipad")
+    if isinstance(helipad, Mapping) and isinstance(helipad.get("template"), str):
+        given = helipad["template"]
+        resolved = (Path(path).parent / Path(given).expanduser()).resolve()
+        if not resolved.is_file():
+            raise ConfigError(f"helipad.template = {given!r}: no such file ({resolved})")
+        data = {**data, "helipad": {**helipad, "template": str(resolved)}}
+    return params_from_dict(data)
 
 
 def dump_params_toml(params: Params) -> str:
@@ -155,7 +184,8 @@ def dump_params_toml(params: Params) -> str:
     for section, values in to_dict(params).items():
         lines.append(f"[{section}]")
         for key, value in values.items():
-            lines.append(f"{key} = {_toml_value(value)}")
+            if value is not None:  # TOML has no null: a missing key is the default
+                lines.append(f"{key} = {_toml_value(value)}")
         lines.append("")
     return "\n".join(lines)
 

@@ -26,7 +26,7 @@ from ..interfaces.ports import (
     VehicleState,
 )
 from ..perception.appearance import AppearanceMemory
-from ..perception.helipad import HelipadDetector, InspectionDecision
+from ..perception.helipad import HelipadDetector, InspectionDecision, template_from_params
 from ..perception.objects import SalientObject
 from ..perception.saliency import SaliencyModel
 from ..perception.tracking import SaliencyTracker
@@ -170,7 +170,7 @@ class MissionContext:
             saliency=saliency,
             memory=AppearanceMemory(p.appearance, map_names=saliency.map_names),
             tracker=SaliencyTracker(p.tracking),
-            detector=HelipadDetector(camera, p.helipad),
+            detector=HelipadDetector(camera, p.helipad, template_from_params(p.helipad)),
             decision=InspectionDecision(p.helipad),
         )
         mp = p.mission

@@ -13,6 +13,7 @@ in the controller's ``Phase -> state`` table; they share a typed :class:`.Missio
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from typing import Any, Protocol
 
@@ -48,7 +49,7 @@ from .states.local_search import LocalSearch
 from .states.takeoff import TakeoffLearn
 from .states.transit import Abort, Return, Task, Transit
 
-__all__ = ["STATES", "MissionController", "State", "check_budget"]
+__all__ = ["GOVERNED_PHASES", "STATES", "MissionController", "State", "check_budget"]
 
 
 class State(Protocol):
@@ -80,14 +81,20 @@ STATES: dict[Phase, State] = {
 }
 
 
+#: phases the time and battery budget governs: every flight phase away from the pad
+GOVERNED_PHASES = BUDGET_PHASES | {Phase.TRANSIT, Phase.TASK}
+
+
 def check_budget(ctx: MissionContext, time_s: float, state: VehicleState) -> None:
-    """Abort in the return, the searches and the close-in when the way home is at risk.
+    """Abort in the transit, the task, the return, the searches and the close-in when the
+    way home is at risk.
 
     That is when the time left or the battery does not cover ``battery_reserve_s`` +
     distance / cruise speed, or the global search has used ``max_sites`` vantage points
-    (docs/decisions/0035-max-sites.md).
+    (docs/decisions/0035-max-sites.md). The takeoff (over home) and the landing (over the
+    deck, the nearest place to come down) are not cut short.
     """
-    if ctx.phase not in BUDGET_PHASES:
+    if ctx.phase not in GOVERNED_PHASES:
         return
     mp, log = ctx.params.mission, ctx.log
     home_dist = float(np.hypot(*state.position_enu_m[:2]))
@@ -124,7 +131,13 @@ class MissionController:
         rng: np.random.Generator,
         search: str | None = None,
     ):
-        """``search`` names the global search strategy; None takes ``params.search.strategy``."""
+        """``search`` names the global search strategy; None takes ``params.search.strategy``.
+
+        A set ``params.mission.cruise_speed_mps`` replaces the plan's cruise speed.
+        """
+        cruise = None if params is None else params.mission.cruise_speed_mps
+        if cruise is not None:
+            plan = dataclasses.replace(plan, cruise_speed_mps=float(cruise))
         self._ctx = MissionContext.create(plan, params, camera=camera, rng=rng, search=search)
 
     # ------------------------------------------------------------------ read-only views

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..interfaces.ports import AutopilotCommand, CommandKind, VehicleState
-from ..perception.helipad import RING_OUTER, HelipadDetection
+from ..perception.helipad import HelipadDetection
 from .context import MissionContext
 
 
@@ -90,8 +90,11 @@ def well_in_view(ctx: MissionContext, state: VehicleState, enu_m):
 
 
 def pad_box(det: HelipadDetection) -> tuple[int, int, int, int]:
-    """The helipad square's box (x, y, w, h) px around a detected ring (radius RING_OUTER side)."""
-    half = det.radius_px / (2 * RING_OUTER)
+    """The helipad square's box (x, y, w, h) px around a detected ring (``det.ring_outer``: the
+    detector's template's ring radius / side)."""
+    if det.ring_outer is None:
+        raise ValueError(f"det.ring_outer = None: a detector's detection is needed, got {det!r}")
+    half = det.radius_px / (2 * det.ring_outer)
     cx, cy = det.center_px
     side = max(2, round(2 * half))
     return (round(cx - half), round(cy - half), side, side)

@@ -1,7 +1,8 @@
 """Perception: saliency, appearance, objects of interest, tracking, H-pad detector, marker pose.
 
 Pure functions and small classes over numpy arrays (BGR ``uint8`` images); no I/O
-except :meth:`AppearanceMemory.save` / :meth:`AppearanceMemory.load`. Boxes are
+except :meth:`AppearanceMemory.save` / :meth:`AppearanceMemory.load` and
+:meth:`HelipadTemplate.load` (an image file). Boxes are
 ``(x, y, w, h)`` in full-image pixels; saliency maps are float32 in [0, 1] at the
 pyramid's common scale (``SaliencyMaps.scale`` full-image pixels per map pixel).
 """
@@ -10,9 +11,11 @@ from .appearance import AppearanceEntry, AppearanceMemory, instantaneous_weights
 from .helipad import (
     HelipadDetection,
     HelipadDetector,
+    HelipadTemplate,
     InspectionDecision,
     InspectionVerdict,
     helipad_pattern,
+    template_from_params,
 )
 from .marker import MarkerPose, MarkerPoseEstimator
 from .objects import SalientObject, box_similarity, find_objects
@@ -24,6 +27,7 @@ __all__ = [
     "AppearanceMemory",
     "HelipadDetection",
     "HelipadDetector",
+    "HelipadTemplate",
     "InspectionDecision",
     "InspectionVerdict",
     "MarkerPose",
@@ -37,4 +41,5 @@ __all__ = [
     "find_objects",
     "helipad_pattern",
     "instantaneous_weights",
+    "template_from_params",
 ]

@@ -1,10 +1,8 @@
-"""The helipad's pattern, the moment detector (eq. 12-13) and the inspection decision (eq. 14-15).
+"""The helipad detector: Hough circles and Hu moments (eq. 12-13), the inspection decision
+(eq. 14-15).
 
-The helipad is a black square of side L with a white ring (outer radius 0.45 L, width
-0.05 L) around a white H (bars 0.10 L wide and 0.50 L tall centred at x = +-0.17 L,
-crossbar 0.10 L tall). The constants below are the single definition of that geometry:
-:func:`helipad_pattern` draws it (for the simulator and the detector's reference moments)
-and the ring's outer radius r of gamma = f r / a is ``RING_OUTER * HelipadParams.size_m``.
+The reference model is a :class:`~.helipad_template.HelipadTemplate` (re-exported here with
+:func:`helipad_pattern`, :func:`hu_log_moments` and :func:`template_from_params`).
 """
 
 from __future__ import annotations
@@ -17,78 +15,27 @@ import numpy as np
 
 from ..camera import PinholeCamera, check_altitude
 from ..config import HelipadParams
+from .helipad_template import (
+    HelipadTemplate,
+    helipad_pattern,
+    hu_log_moments,
+    otsu_threshold,
+    template_from_params,
+)
 from .saliency import check_bgr_image
 
-#: Geometry in units of the helipad's side L (centre at 0, x right, y down).
-RING_OUTER = 0.45  #: outer radius of the white ring
-RING_WIDTH = 0.05  #: radial width of the ring
-BAR_WIDTH = 0.10  #: width of each of the H's two vertical bars
-BAR_HEIGHT = 0.50  #: height of the bars
-BAR_OFFSET = 0.17  #: x of the bars' centre lines, +-
-CROSS_HEIGHT = 0.10  #: height of the crossbar, which spans the bars' centre lines
-
-
-def helipad_pattern(size_px: int, *, supersample: int = 4) -> np.ndarray:
-    """The helipad seen straight from above, ``size_px x size_px`` ``uint8`` (0 black, 255 white).
-
-    Drawn at ``supersample`` times the size and area-averaged, so edges are anti-aliased.
-    """
-    if not (isinstance(size_px, int | np.integer) and size_px >= 4):
-        raise ValueError(f"size_px must be an integer >= 4, got {size_px!r}")
-    n = int(size_px) * supersample
-    img = np.zeros((n, n), np.uint8)
-    c = (n - 1) / 2
-    shift = 4
-    k = 1 << shift
-
-    def px(v: float) -> int:
-        return round(v * n * k)
-
-    centre = (round(c * k), round(c * k))
-    ring_r = RING_OUTER - RING_WIDTH / 2
-    cv2.circle(
-        img,
-        centre,
-        px(ring_r),
-        255,
-        thickness=max(1, round(RING_WIDTH * n)),
-        lineType=cv2.LINE_AA,
-        shift=shift,
-    )
-    for sx in (-1, 1):
-        x0 = c + (sx * BAR_OFFSET - BAR_WIDTH / 2) * n
-        x1 = c + (sx * BAR_OFFSET + BAR_WIDTH / 2) * n
-        y0, y1 = c - BAR_HEIGHT / 2 * n, c + BAR_HEIGHT / 2 * n
-        cv2.rectangle(img, (round(x0), round(y0)), (round(x1), round(y1)), 255, thickness=-1)
-    x0, x1 = c - BAR_OFFSET * n, c + BAR_OFFSET * n
-    y0, y1 = c - CROSS_HEIGHT / 2 * n, c + CROSS_HEIGHT / 2 * n
-    cv2.rectangle(img, (round(x0), round(y0)), (round(x1), round(y1)), 255, thickness=-1)
-    if supersample > 1:
-        img = cv2.resize(img, (int(size_px), int(size_px)), interpolation=cv2.INTER_AREA)
-    return img
-
+__all__ = [
+    "HelipadDetection",
+    "HelipadDetector",
+    "HelipadTemplate",
+    "InspectionDecision",
+    "InspectionVerdict",
+    "helipad_pattern",
+    "hu_log_moments",
+    "template_from_params",
+]
 
 # --------------------------------------------------------------------------- moment detector
-
-
-def hu_log_moments(binary: np.ndarray, floor: float = 1e-4) -> np.ndarray:
-    """``m_i = -log10(max(|h_i|, floor))`` of the 7 Hu moments of a binary image (eq. 12).
-
-    ``binary``: 2-D array, non-zero = foreground. Returns float64 ``(7,)``; an empty image
-    gives the floor's value everywhere.
-    """
-    hu = cv2.HuMoments(cv2.moments(np.asarray(binary, np.uint8), binaryImage=True)).ravel()
-    return -np.log10(np.maximum(np.abs(hu), floor))
-
-
-def _ring_radius_px(size_px: float) -> float:
-    """Radius of the ring's centre line for a helipad of side ``size_px``."""
-    return (RING_OUTER - RING_WIDTH / 2) * size_px
-
-
-def _otsu(values: np.ndarray) -> float:
-    t, _ = cv2.threshold(values.reshape(-1, 1), 0, 255, cv2.THRESH_BINARY | cv2.THRESH_OTSU)
-    return float(t)
 
 
 @dataclass(frozen=True)
@@ -96,8 +43,14 @@ class HelipadDetection:
     """An accepted circle q(t) of eq. (13): centre and ring radius (full-image px) and d_q."""
 
     center_px: tuple[float, float]
-    radius_px: float  #: outer radius of the white ring
-    dissimilarity: float  #: eq. (12) between the H's log-Hu moments and the template's
+    radius_px: float  #: outer radius of the ring
+    dissimilarity: float  #: eq. (12) between the symbol's log-Hu moments and the template's
+    ring_outer: float | None = None  #: the template's ring outer radius / side (None: unknown)
+
+    @property
+    def side_px(self) -> float | None:
+        """Side of the pad's square, px (None without ``ring_outer``)."""
+        return None if self.ring_outer is None else self.radius_px / self.ring_outer
 
 
 @dataclass(frozen=True)
@@ -110,27 +63,33 @@ class _Inspection:
 class HelipadDetector:
     """Hough circles + Hu moments (Sec. V-C, eq. 12-13) for a nadir pinhole camera.
 
-    For each frame:
+    Every reference value comes from ``template`` (default: ``params.template``'s image,
+    or the built-in pad). For each frame:
 
-    1. ``HoughCircles`` restricted to radii ``[gamma(1-delta), gamma(1+delta)]``,
-       ``gamma = f r / a``, on the pyramid level where gamma is nearest
-       ``hough_target_radius_px`` (so a 4 m frame costs as little as a 15 m one).
-    2. For each of the ``max_candidates`` strongest circles, at full resolution: the
-       ring's radius from the radial grey profile (the brightest annulus), then the
-       disk of ``interior_fraction`` of that radius is binarised (Otsu after a 3x3
-       blur) and its white centroid becomes the centre (iterated; the H is centrally
-       symmetric, so this is sub-pixel and undoes Hough's centre error).
-    3. The log-scaled Hu moments of that binary H (``hu_floor``) are compared with the
-       template's, rendered offline from :func:`helipad_pattern`: eq. (12).
-    4. Structural checks reject look-alikes the moments alone cannot: the binarised
-       region must have contrast (``min_contrast``, so a ring without an H fails), a
-       bright ring must surround it (``min_ring_contrast``, so buoys fail), its centroid
-       must be near the circle's centre (``max_center_shift``) and its area fraction
-       near the template's (``fill_tolerance``).
+    1. ``HoughCircles`` with radii in ``gamma (1 +- delta)``, ``gamma = f r / a``,
+       ``r = template.ring_outer_m``, on the pyramid level where gamma is nearest
+       ``hough_target_radius_px``.
+    2. Per strongest circle (``max_candidates``), at full resolution (inverted for a dark
+       pad), at Hough's radius (with ``template.at_scale``, while no circle has passed,
+       a circle that fails there is retried at gamma when they differ by over half the
+       ring's width): the ring's centre line (brightest annulus near that radius), then
+       the interior disk (``interior_fraction`` of it, inside the template's ring)
+       binarised by Otsu; its bright centroid becomes the centre (iterated, sub-pixel
+       for a symmetric symbol).
+    3. Eq. (12): the symbol's log-scaled Hu moments against the template's.
+    4. Structural checks: contrast (``min_contrast``), the ring brighter than the
+       template's gap band (``min_ring_contrast``), the centroid near the circle's centre
+       (``max_center_shift``), the fill near the template's (``fill_tolerance``; at the
+       frame's scale with ``template.at_scale``).
     5. Eq. (13): the candidate with the smallest d_c < ``params.xi`` wins.
     """
 
-    def __init__(self, camera: PinholeCamera, params: HelipadParams | None = None):
+    def __init__(
+        self,
+        camera: PinholeCamera,
+        params: HelipadParams | None = None,
+        template: HelipadTemplate | None = None,
+    ):
         if params is None:
             params = HelipadParams()
         if not isinstance(params, HelipadParams):
@@ -138,23 +97,24 @@ class HelipadDetector:
         focal = getattr(camera, "focal_px", None)
         if not isinstance(focal, float) or not math.isfinite(focal) or focal <= 0:
             raise ValueError(f"camera must be a PinholeCamera with focal_px > 0, got {camera!r}")
+        if template is None:
+            template = template_from_params(params)
+        if not isinstance(template, HelipadTemplate):
+            raise ValueError(f"template must be a HelipadTemplate or None, got {template!r}")
         self.camera = camera
         self.params = params
-        n = 256
-        binary = helipad_pattern(n) >= 128
-        c = (n - 1) / 2
-        rho = params.interior_fraction * _ring_radius_px(n)
-        grid = np.arange(n) - c
-        disk = grid[None, :] ** 2 + grid[:, None] ** 2 <= rho * rho
-        h = binary & disk
-        #: h_r: raw Hu moments of the template's H (inside the ring), eq. (12).
-        self.reference_moments = cv2.HuMoments(
-            cv2.moments(h.astype(np.uint8), binaryImage=True)
-        ).ravel()
+        #: The reference model (Sec. V-C): ring geometry, symbol, size.
+        self.template = template
+        #: The interior disk's radius / the ring's centre line (inside the template's ring).
+        self.interior_fraction = min(params.interior_fraction, template.interior_limit)
+        raw, logm, fill = template.reference(self.interior_fraction, params.hu_floor)
+        #: h_r: raw Hu moments of the template's symbol (inside the ring), eq. (12).
+        self.reference_moments = raw
         #: The log-scaled reference that eq. (12) compares against.
-        self.reference_log_moments = hu_log_moments(h, params.hu_floor)
-        #: Fraction of the interior disk that the H covers.
-        self.reference_fill = float(h.sum() / disk.sum())
+        self.reference_log_moments = logm
+        #: Fraction of the interior disk that the symbol covers.
+        self.reference_fill = fill
+        self._fills: dict[int, float] = {}  # template.fill_at by a quarter px of disk radius
 
     @property
     def threshold(self) -> float:
@@ -162,8 +122,8 @@ class HelipadDetector:
         return self.params.xi
 
     def expected_radius_px(self, altitude_m: float) -> float:
-        """gamma = f r / a, r = ``RING_OUTER * size_m``: the ring's outer radius in px."""
-        radius_m = RING_OUTER * self.params.size_m
+        """gamma = f r / a, r = ``template.ring_outer_m``: the ring's outer radius in px."""
+        radius_m = self.template.ring_outer_m
         return self.camera.focal_px * radius_m / check_altitude(altitude_m)
 
     def circles(self, grey: np.ndarray, altitude_m: float) -> list[tuple[float, float, float]]:
@@ -214,18 +174,38 @@ class HelipadDetector:
         grey = cv2.cvtColor(img, cv2.COLOR_BGR2GRAY)
         best: _Inspection | None = None
         xi = self.threshold
+        tpl = self.template
+        gamma = self.expected_radius_px(alt)
+        off = 0.5 * tpl.ring_width / tpl.ring_outer * gamma if tpl.at_scale else None
         for x, y, r in self.circles(grey, alt):
             found = self._inspect(grey, x, y, r)
-            if found is None or found.dissimilarity >= xi:
-                continue
-            if best is None or found.dissimilarity < best.dissimilarity:
+            if found is not None and found.dissimilarity >= xi:
+                found = None
+            if found is None and best is None and off is not None and abs(r - gamma) > off:
+                found = self._inspect(grey, x, y, gamma)  # Hough's radius off the ring
+                if found is not None and found.dissimilarity >= xi:
+                    found = None
+            if found is not None and (best is None or found.dissimilarity < best.dissimilarity):
                 best = found
         if best is None:
             return None
-        outer = best.ring_radius_px * RING_OUTER / (RING_OUTER - RING_WIDTH / 2)
+        outer = best.ring_radius_px * tpl.ring_outer / tpl.ring_mid
         return HelipadDetection(
-            center_px=best.center_px, radius_px=float(outer), dissimilarity=best.dissimilarity
+            center_px=best.center_px,
+            radius_px=float(outer),
+            dissimilarity=best.dissimilarity,
+            ring_outer=tpl.ring_outer,
         )
+
+    def _reference_fill(self, disk_px: float) -> float:
+        """The template's fill to compare with an interior disk of ``disk_px`` px radius."""
+        if not self.template.at_scale:
+            return self.reference_fill
+        key = round(4 * disk_px)
+        fill = self._fills.get(key)
+        if fill is None:
+            fill = self._fills[key] = self.template.fill_at(self.interior_fraction, key / 4)
+        return fill
 
     def _inspect(self, grey: np.ndarray, x: float, y: float, r: float) -> _Inspection | None:
         """Steps 2-4 for one Hough circle; None when a check fails."""
@@ -237,6 +217,8 @@ class HelipadDetector:
         if x1 - x0 < 5 or y1 - y0 < 5:
             return None
         patch = cv2.GaussianBlur(grey[y0:y1, x0:x1], (3, 3), 0)
+        if not self.template.light:
+            patch = 255 - patch  # a dark symbol and ring on a light square
         xs = np.arange(x0, x1, dtype=np.float32)
         ys = np.arange(y0, y1, dtype=np.float32)
         cx, cy = x, y
@@ -259,14 +241,14 @@ class HelipadDetector:
         rr = distances(cx, cy)
         ring_r, _ = ring_radius(rr)
         for _ in range(4):
-            rho = p.interior_fraction * ring_r
+            rho = self.interior_fraction * ring_r
             if cx - rho < 0 or cy - rho < 0 or cx + rho > W - 1 or cy + rho > H - 1:
                 return None  # the H is not fully in view
             inside = rr <= rho
             values = patch[inside]
             if values.size < 16:
                 return None
-            t = _otsu(values)
+            t = otsu_threshold(values)
             white = inside & (patch > t)
             m = cv2.moments(white.view(np.uint8), binaryImage=True)
             if m["m00"] <= 0:
@@ -287,12 +269,13 @@ class HelipadDetector:
         contrast = float(bright.mean()) - float(dark.mean())
         if contrast < p.min_contrast:
             return None  # a flat interior: a ring without an H, or texture
-        gap = patch[(rr >= 0.75 * ring_r) & (rr <= 0.88 * ring_r)]
+        lo, hi = self.template.gap_band
+        gap = patch[(rr >= lo * ring_r) & (rr <= hi * ring_r)]
         if gap.size == 0 or ring_grey - float(gap.mean()) < p.min_ring_contrast * contrast:
             return None  # no bright ring around it
         fill = float(np.count_nonzero(white)) / float(np.count_nonzero(inside))
-        if abs(fill / self.reference_fill - 1.0) > p.fill_tolerance:
-            return None
+        if abs(fill / self._reference_fill(rho) - 1.0) > p.fill_tolerance:
+            return None  # not the symbol's share of the interior
         logm = hu_log_moments(white, p.hu_floor)
         d = float(np.sqrt(np.sum((logm - self.reference_log_moments) ** 2)))
         return _Inspection(center_px=(float(cx), float(cy)), ring_radius_px=ring_r, dissimilarity=d)

@@ -34,8 +34,6 @@ from ..errors import ScenarioError
 
 _check = functools.partial(check, error=ScenarioError)
 _finite = functools.partial(check_finite, error=ScenarioError)
-_positive = functools.partial(check_positive, error=ScenarioError)
-_nonnegative = functools.partial(check_nonnegative, error=ScenarioError)
 _unit = functools.partial(check_unit, error=ScenarioError)
 
 RGB = tuple[int, int, int]
@@ -47,14 +45,37 @@ BUOY_COLOR: RGB = (255, 120, 0)
 DEBRIS_COLOR: RGB = (120, 100, 80)
 BUOY_HEIGHT_M = 0.6  #: height of a buoy's top above the water
 DEBRIS_HEIGHT_M = 0.05
+#: Bounds of what a scenario may hold: positions from home (m), wind (m/s), sizes (m), times (s).
+MAX_RANGE_M, MAX_WIND_MPS, MAX_SIZE_M, MAX_TIME_S = 20_000.0, 30.0, 100.0, 86_400.0
+AREA_MARGIN_M = 1000.0  #: the flying area beyond the scenario's positions, metres
 
 
 def _rgb(name: str, value: RGB) -> None:
     _check(all(0 <= c <= 255 for c in value), name, value, "must be RGB values in 0..255")
 
 
-def _xy(name: str, value: XY) -> None:
+def _xy(name: str, value: XY, limit: float = MAX_RANGE_M, unit: str = "m of home") -> None:
     _check(all(math.isfinite(v) for v in value), name, value, "must be finite")
+    _check(math.hypot(*value) <= limit, name, value, f"must be within {limit:g} {unit}")
+
+
+def _between(name: str, value: float, lo: float, hi: float, right: str = "]") -> None:
+    ok = math.isfinite(value) and lo <= value and (value <= hi if right == "]" else value < hi)
+    _check(ok, name, value, f"must be in [{lo:g}, {hi:g}{right}")
+
+
+def _at_most(name: str, value: float, hi: float) -> None:
+    _check(value <= hi, name, value, f"must be <= {hi:g}")
+
+
+def _positive(name: str, value: float, hi: float = math.inf) -> None:
+    check_positive(name, value, error=ScenarioError)
+    _at_most(name, value, hi)
+
+
+def _nonnegative(name: str, value: float, hi: float = math.inf) -> None:
+    check_nonnegative(name, value, error=ScenarioError)
+    _at_most(name, value, hi)
 
 
 def _intervals(name: str, value: tuple[Interval, ...]) -> None:
@@ -132,8 +153,7 @@ class Home:
     def __post_init__(self):
         _finite("lat", self.lat)
         _check(-80 <= self.lat <= 84, "lat", self.lat, "must be in [-80, 84] (the UTM domain)")
-        _finite("lon", self.lon)
-        _check(-180 <= self.lon <= 180, "lon", self.lon, "must be in [-180, 180]")
+        _between("lon", self.lon, -180, 180)
 
 
 @dataclass(frozen=True)
@@ -149,26 +169,10 @@ class Surface:
     def __post_init__(self):
         _check(0 <= self.sea_state <= 5, "sea_state", self.sea_state, "must be in 0..5")
         _finite("sun_elevation_deg", self.sun_elevation_deg)
-        _check(
-            5 <= self.sun_elevation_deg <= 90,
-            "sun_elevation_deg",
-            self.sun_elevation_deg,
-            "must be in [5, 90]",
-        )
+        _between("sun_elevation_deg", self.sun_elevation_deg, 5, 90)
         _finite("sun_azimuth_deg", self.sun_azimuth_deg)
-        _check(
-            0 <= self.sun_azimuth_deg < 360,
-            "sun_azimuth_deg",
-            self.sun_azimuth_deg,
-            "must be in [0, 360)",
-        )
-        _nonnegative("patches_per_100m2", self.patches_per_100m2)
-        _check(
-            self.patches_per_100m2 <= 20,
-            "patches_per_100m2",
-            self.patches_per_100m2,
-            "must be <= 20",
-        )
+        _between("sun_azimuth_deg", self.sun_azimuth_deg, 0, 360, ")")
+        _nonnegative("patches_per_100m2", self.patches_per_100m2, 20)
 
 
 @dataclass(frozen=True)
@@ -178,7 +182,8 @@ class Target:
     hull_color: RGB = (250, 250, 245)
     length_m: float = 3.0
     width_m: float = 2.0
-    helipad_size_m: float = 1.0  #: side of the black helipad square
+    helipad_size_m: float = 1.0  #: side of the helipad's square
+    helipad_image: str | None = None  #: the pad's image (its square filling it); None: built-in
     deck_height_m: float = 0.5  #: deck top above the water (or ground) at rest
     route: tuple[XY, ...] = ((0.0, 0.0),)  #: ENU waypoints; the first is home, (0, 0)
     speed_mps: float = 0.0
@@ -188,10 +193,11 @@ class Target:
 
     def __post_init__(self):
         _rgb("hull_color", self.hull_color)
-        _positive("length_m", self.length_m)
-        _positive("width_m", self.width_m)
-        _positive("helipad_size_m", self.helipad_size_m)
-        _nonnegative("deck_height_m", self.deck_height_m)
+        for name in ("length_m", "width_m", "helipad_size_m"):
+            _positive(name, getattr(self, name), MAX_SIZE_M)
+        if self.helipad_image is not None:
+            _check_helipad_image(self.helipad_image, self.helipad_size_m)
+        _nonnegative("deck_height_m", self.deck_height_m, MAX_SIZE_M)
         _check(len(self.route) >= 1, "route", self.route, "must hold at least one waypoint")
         for k, p in enumerate(self.route):
             _xy(f"route[{k}]", p)
@@ -201,10 +207,21 @@ class Target:
             self.route[0],
             "must be [0, 0], the helipad's position at takeoff (home)",
         )
-        _nonnegative("speed_mps", self.speed_mps)
+        _nonnegative("speed_mps", self.speed_mps, 10.0)
         _nonnegative("depart_after_s", self.depart_after_s)
         if self.heading_deg is not None:
             _finite("heading_deg", self.heading_deg)
+
+
+def _check_helipad_image(path: str, size_m: float) -> None:
+    """ScenarioError unless ``path`` is a readable image of a valid helipad template."""
+    from ..perception.helipad import HelipadTemplate
+
+    _check(isinstance(path, str) and bool(path.strip()), "helipad_image", path, "must be a path")
+    try:
+        HelipadTemplate.load(path, size_m, key="helipad_image")
+    except ValueError as exc:
+        raise ScenarioError(str(exc)) from None
 
 
 @dataclass(frozen=True)
@@ -230,13 +247,13 @@ class Decoy:
         for name in ("hull_color", "color"):
             if getattr(self, name) is not None:
                 _rgb(name, getattr(self, name))
-        _positive("radius_m", self.radius_m)
+        _positive("radius_m", self.radius_m, MAX_SIZE_M)
         for name in ("length_m", "width_m"):
             if getattr(self, name) is not None:
-                _positive(name, getattr(self, name))
+                _positive(name, getattr(self, name), MAX_SIZE_M)
         _finite("heading_deg", self.heading_deg)
         if self.deck_height_m is not None:
-            _nonnegative("deck_height_m", self.deck_height_m)
+            _nonnegative("deck_height_m", self.deck_height_m, MAX_SIZE_M)
 
     def footprint_radius_m(self) -> float:
         """Radius of a circle around the decoy's planform, metres (for overlap checks)."""
@@ -258,9 +275,9 @@ class Uav:
 
     def __post_init__(self):
         _xy("remote_site", self.remote_site)
-        _nonnegative("task_s", self.task_s)
-        _positive("speed_mps", self.speed_mps)
-        _positive("marker_size_m", self.marker_size_m)
+        _nonnegative("task_s", self.task_s, MAX_TIME_S)
+        _positive("speed_mps", self.speed_mps, 30.0)
+        _positive("marker_size_m", self.marker_size_m, 5.0)
         size = _aruco_dictionary_size(self.marker_dictionary)
         _check(
             size is not None,
@@ -294,9 +311,9 @@ class Wind:
     gust_tau_s: float = 2.0
 
     def __post_init__(self):
-        _xy("mean_mps", self.mean_mps)
-        _nonnegative("gust_std_mps", self.gust_std_mps)
-        _positive("gust_tau_s", self.gust_tau_s)
+        _xy("mean_mps", self.mean_mps, MAX_WIND_MPS, "m/s of calm (its speed)")
+        _nonnegative("gust_std_mps", self.gust_std_mps, MAX_WIND_MPS / 2)
+        _positive("gust_tau_s", self.gust_tau_s, MAX_TIME_S)
 
 
 @dataclass(frozen=True)
@@ -308,7 +325,7 @@ class Comms:
 
     def __post_init__(self):
         _positive("range_m", self.range_m)
-        _nonnegative("latency_s", self.latency_s)
+        _nonnegative("latency_s", self.latency_s, 60.0)
 
 
 @dataclass(frozen=True)
@@ -327,8 +344,8 @@ class Faults:
 
     def __post_init__(self):
         _times("gps_glitch_at_s", self.gps_glitch_at_s)
-        _nonnegative("gps_glitch_m", self.gps_glitch_m)
-        _positive("gps_glitch_duration_s", self.gps_glitch_duration_s)
+        _nonnegative("gps_glitch_m", self.gps_glitch_m, 1000.0)
+        _positive("gps_glitch_duration_s", self.gps_glitch_duration_s, MAX_TIME_S)
         _intervals("blackout", self.blackout)
         _unit("frame_drop_rate", self.frame_drop_rate)
         _unit("frame_corrupt_rate", self.frame_corrupt_rate)
@@ -339,7 +356,7 @@ class Faults:
             f"must be <= 1 - frame_drop_rate = {1 - self.frame_drop_rate:g}",
         )
         _times("gust_spike_at_s", self.gust_spike_at_s)
-        _nonnegative("gust_spike_mps", self.gust_spike_mps)
+        _nonnegative("gust_spike_mps", self.gust_spike_mps, MAX_WIND_MPS)
         _intervals("marker_occlusion", self.marker_occlusion)
 
 
@@ -380,7 +397,7 @@ class Scenario:
 
     def __post_init__(self):
         _check(bool(self.name.strip()), "name", self.name, "must not be empty")
-        _positive("duration_s", self.duration_s)
+        _positive("duration_s", self.duration_s, MAX_TIME_S)
         target = self.target
         shape = hull_shape(self.surface.kind)
         fit = _max_helipad_m(target.length_m, target.width_m, shape)
@@ -393,6 +410,7 @@ class Scenario:
         )
         decoys = tuple(_resolve_decoy(d, target) for d in self.decoys)
         object.__setattr__(self, "decoys", decoys)
+        _check_area(self)
         r_target = _circumradius(target.length_m, target.width_m)
         ends = [("start", target.route[0]), ("end", target.route[-1])]
         for k, d in enumerate(decoys):
@@ -417,6 +435,20 @@ class Scenario:
                     f"overlaps decoys[{j}] at {other.position} "
                     f"({gap:.2f} m apart, must be >= {need:.2f} m)",
                 )
+
+
+def _check_area(sc: Scenario) -> None:
+    """ScenarioError unless the positions' box, AREA_MARGIN_M wider, is in the UTM domain."""
+    from ..geo import LocalFrame
+
+    pts = [*sc.target.route, sc.uav.remote_site, *(d.position for d in sc.decoys)]
+    bad = LocalFrame(sc.home.lat, sc.home.lon).box_outside_domain(pts, AREA_MARGIN_M)
+    if bad is not None:
+        raise ScenarioError(
+            f"home.lat = {sc.home.lat!r}: the mission area ({AREA_MARGIN_M:g} m around its "
+            f"positions) reaches latitude {bad[2]:.4f} at ENU ({bad[0]:.0f}, {bad[1]:.0f}) m, "
+            "outside the UTM domain [-80, 84]"
+        )
 
 
 def _resolve_decoy(d: Decoy, target: Target) -> Decoy:
@@ -471,7 +503,8 @@ def builtin_scenarios() -> dict[str, str]:
 def load_scenario(name_or_path: str | Path) -> Scenario:
     """Load a built-in scenario by name (``"quick"``) or a scenario TOML file by path.
 
-    A file's errors are prefixed with its path: ``my.toml: target.speed_mps = -1.0: ...``.
+    ``target.helipad_image`` is relative to the file's folder (made absolute). A file's
+    errors are prefixed with its path: ``my.toml: target.speed_mps = -1.0: ...``.
     """
     if not isinstance(name_or_path, str | Path):
         raise ScenarioError(f"scenario = {name_or_path!r}: must be a name or a path")
@@ -488,6 +521,10 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
             )
     path = Path(name_or_path)
     data = _read_toml(path, error=ScenarioError)
+    target = data.get("target")
+    if isinstance(target, Mapping) and isinstance(target.get("helipad_image"), str):
+        image = str((path.parent / Path(target["helipad_image"]).expanduser()).resolve())
+        data = {**data, "target": {**target, "helipad_image": image}}
     try:
         return scenario_from_dict(data)
     except ScenarioError as exc:

@@ -23,6 +23,7 @@ class MavCmd(enum.IntEnum):
     NAV_LAND = 21
     NAV_TAKEOFF = 22
     DO_SET_MODE = 176
+    DO_CHANGE_SPEED = 178
     COMPONENT_ARM_DISARM = 400
     SET_MESSAGE_INTERVAL = 511
 

@@ -12,7 +12,7 @@ from __future__ import annotations
 import logging
 import re
 import time
-from collections import Counter
+from collections import Counter, deque
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any, Literal
@@ -160,6 +160,10 @@ class MavlinkLink:
         self.rejected_mavlink1 = 0
         self.bad_data = 0
         self.warnings: list[str] = []
+        #: accepted messages per source ``(system id, component id)``
+        self.received_from: Counter[tuple[int, int]] = Counter()
+        self.forwarded = 0  #: packets written as given (:meth:`forward`)
+        self._held: deque[Any] = deque()
 
     @property
     def mav(self) -> Any:
@@ -177,8 +181,44 @@ class MavlinkLink:
         self._conn.mav.send(message)
         self.sent[message.get_type()] += 1
 
+    @property
+    def total_sent(self) -> int:
+        """Packets written: sent (all types) and forwarded."""
+        return sum(self.sent.values()) + self.forwarded
+
+    def pack(self, message: Any) -> bytes:
+        """One message as our packet (signed when the link has a key), not sent: the bytes
+        another link :meth:`forward` s, as a radio repeats a vehicle's packets."""
+        mav = self._conn.mav
+        packet = bytes(message.pack(mav))
+        mav.seq = (mav.seq + 1) % 256
+        return packet
+
+    def forward(self, packet: bytes) -> None:
+        """Write a packed MAVLink packet (another system's, signature intact) as it is."""
+        self._conn.write(packet)
+        self.forwarded += 1
+
+    def prefetch(self, ready: Callable[[], bool], timeout_s: float = 5.0) -> bool:
+        """Read accepted messages ahead (:meth:`receive` returns them first) until ``ready()``
+        holds; False if ``timeout_s`` seconds of the monotonic clock pass first."""
+        deadline = time.monotonic() + timeout_s
+        while not ready():
+            got = self._read(1000)
+            self._held.extend(got)
+            if not got:
+                if time.monotonic() >= deadline:
+                    return False
+                self.wait(0.01)
+        return True
+
     def receive(self, limit: int = 1000) -> list[Any]:
         """Every accepted message waiting on the link (non-blocking), oldest first."""
+        out = list(self._held)
+        self._held.clear()
+        return out + self._read(limit)
+
+    def _read(self, limit: int) -> list[Any]:
         out = []
         for _ in range(limit):
             msg = self._conn.recv_msg()
@@ -193,6 +233,7 @@ class MavlinkLink:
                 self.rejected_mavlink1 += 1
                 continue
             self.received[kind] += 1
+            self.received_from[(msg.get_srcSystem(), msg.get_srcComponent())] += 1
             out.append(msg)
         return out
 
@@ -209,6 +250,8 @@ class MavlinkLink:
         out.update(self.guard.counters())
         out["rejected_mavlink1"] = self.rejected_mavlink1
         out["bad_data"] = self.bad_data
+        if self.forwarded:
+            out["forwarded"] = self.forwarded
         return out
 
     def close(self) -> None:

@@ -2,7 +2,8 @@
 
 ``type_mask`` bits say which fields the autopilot ignores (MAVLink ``POSITION_TARGET_TYPEMASK``):
 x, y, z = 1, 2, 4; vx, vy, vz = 8, 16, 32; ax, ay, az = 64, 128, 256; yaw = 1024;
-yaw rate = 2048. Ignored fields are sent as 0.
+yaw rate = 2048. Ignored fields are sent as 0. :func:`target_from_command` (ENU in, NED
+out) and :func:`command_from_target` (NED in, ENU out, the autopilot's reading) are a pair.
 """
 
 from __future__ import annotations
@@ -84,3 +85,48 @@ def target_from_command(
     else:
         yaw = frame.yaw_enu_to_ned(command.yaw_rad)
     return LocalNedTarget(mask, np.asarray(position, float), np.asarray(velocity, float), yaw)
+
+
+def command_from_target(
+    target: LocalNedTarget, frame: LocalNedFrame, *, max_speed_mps: float | None = None
+) -> AutopilotCommand:
+    """The AutopilotCommand a ``SET_POSITION_TARGET_LOCAL_NED`` asks for (NED in, ENU out).
+
+    Position given: POSITION (velocity as feed-forward unless ignored); position ignored:
+    VELOCITY. ``max_speed_mps`` is the speed limit the autopilot holds (``DO_CHANGE_SPEED``).
+    ValueError when both position and velocity are ignored.
+    """
+    mask = int(target.type_mask)
+    yaw = None if mask & IGNORE_YAW else frame.yaw_ned_to_enu(float(target.yaw_ned_rad))
+    velocity = None
+    if not mask & IGNORE_VELOCITY:
+        velocity = frame.ned_to_enu_velocity(target.velocity_ned_mps)
+    if not mask & IGNORE_POSITION:
+        position = frame.ned_to_enu_position(target.position_ned_m)
+        return AutopilotCommand(
+            CommandKind.POSITION,
+            position_enu_m=position,
+            velocity_enu_mps=velocity,
+            yaw_rad=yaw,
+            max_speed_mps=max_speed_mps,
+        )
+    if velocity is None:
+        raise ValueError(f"type_mask = {mask}: ignores both the position and the velocity")
+    return AutopilotCommand(
+        CommandKind.VELOCITY, velocity_enu_mps=velocity, yaw_rad=yaw, max_speed_mps=max_speed_mps
+    )
+
+
+def target_from_message(message) -> LocalNedTarget:
+    """The :class:`LocalNedTarget` of a received ``SET_POSITION_TARGET_LOCAL_NED``."""
+    if int(message.coordinate_frame) != MAV_FRAME_LOCAL_NED:
+        raise ValueError(
+            f"coordinate_frame = {message.coordinate_frame}: only MAV_FRAME_LOCAL_NED "
+            f"({MAV_FRAME_LOCAL_NED}) is read"
+        )
+    return LocalNedTarget(
+        int(message.type_mask),
+        np.array([message.x, message.y, message.z], dtype=np.float64),
+        np.array([message.vx, message.vy, message.vz], dtype=np.float64),
+        float(message.yaw),
+    )

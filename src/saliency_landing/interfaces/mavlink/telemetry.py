@@ -42,6 +42,7 @@ class Telemetry:
     samples: dict[str, Sample] = field(default_factory=dict)
     latest_boot_s: float | None = None  #: the newest vehicle time seen, seconds since boot
     pilot_input_s: float | None = None  #: local time of the last RC override / manual control
+    _frame_cache: tuple | None = field(default=None, repr=False, compare=False)
 
     def update(self, message: Any, received_s: float) -> bool:
         """Take one pymavlink message; True if it came from this vehicle and was kept."""
@@ -113,6 +114,14 @@ class Telemetry:
         home = self.get("HOME_POSITION")
         if home is None:
             return None
+        key = (geo_frame, *(home[k] for k in ("latitude", "longitude", "x", "y", "z")))
+        if self._frame_cache is not None and self._frame_cache[0] == key:
+            return self._frame_cache[1]
+        frame = self._local_frame(home, geo_frame)
+        self._frame_cache = (key, frame)
+        return frame
+
+    def _local_frame(self, home: dict[str, Any], geo_frame: LocalFrame | None) -> LocalNedFrame:
         home_ned = np.array([home["x"], home["y"], home["z"]], dtype=np.float64)
         if geo_frame is None:
             return LocalNedFrame(home_ned)

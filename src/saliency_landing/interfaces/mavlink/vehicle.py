@@ -13,6 +13,7 @@ setpoint; ``vehicle.safety_stop`` says why commanding stopped.
 
 from __future__ import annotations
 
+import logging
 import math
 from typing import Any
 
@@ -25,6 +26,7 @@ from .commands import CommandFailed, CommandResult, MavCmd, run_command
 from .setpoints import target_from_command
 from .vehicle_io import VehicleIO
 
+LOG = logging.getLogger(__name__)
 FORCE_DISARM_MAGIC = 21196  #: param2 of COMPONENT_ARM_DISARM that disarms in flight
 FAST_STREAMS = {"ATTITUDE": 30, "LOCAL_POSITION_NED": 32, "GLOBAL_POSITION_INT": 33}
 SLOW_STREAMS = {
@@ -39,8 +41,18 @@ class VehicleNotReady(SaliencyLandingError):
     """The vehicle is not in a state the request needs (no heartbeat, no home, stopped)."""
 
 
+SPEED_TYPE_GROUND = 1  #: DO_CHANGE_SPEED param1: ground speed
+SPEED_DEFAULT = -2.0  #: DO_CHANGE_SPEED param2: back to the vehicle's default speed
+SPEED_NO_CHANGE = -1.0
+
+
 class MavlinkVehicle(VehicleIO):
     """One vehicle: connect, then arm / take off / stream setpoints / land / disarm."""
+
+    def __init__(self, *args, **kwargs):
+        super().__init__(*args, **kwargs)
+        self.speed_limit_mps: float | None = None  #: the last speed limit the vehicle accepted
+        self.speed_commands = True  #: False once the vehicle refused DO_CHANGE_SPEED
 
     # ----------------------------------------------------------------- connection
 
@@ -183,9 +195,24 @@ class MavlinkVehicle(VehicleIO):
         if command.kind is CommandKind.DISARM:
             self.disarm(force=not self.telemetry.landed)
             return True
+        self._change_speed(command.max_speed_mps)
         self._set_target(command)
         self._send_setpoint(self.clock())
         return True
+
+    def _change_speed(self, speed_mps: float | None) -> None:
+        """``MAV_CMD_DO_CHANGE_SPEED`` when the horizontal speed limit changes (None: the
+        vehicle's default); a vehicle that refuses it is not asked again."""
+        if not self.speed_commands or speed_mps == self.speed_limit_mps:
+            return
+        value = SPEED_DEFAULT if speed_mps is None else float(speed_mps)
+        try:
+            self.command(MavCmd.DO_CHANGE_SPEED, SPEED_TYPE_GROUND, value, SPEED_NO_CHANGE)
+        except CommandFailed as exc:
+            LOG.warning("speed limits are not sent: %s", exc)
+            self.speed_commands = False
+            return
+        self.speed_limit_mps = speed_mps
 
     def _set_target(self, command: AutopilotCommand) -> None:
         frame = self.frame

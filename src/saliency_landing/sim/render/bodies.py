@@ -259,7 +259,8 @@ class SpriteCompositor:
         blend_premultiplied(frame[y0:y1, x0:x1], warped, self._scratch, gain)
 
     def _helipad_level(self, mip: Mip, k: int):
-        """Mip level ``k`` of the helipad, its texel -> deck metres affine and its edge DN."""
+        """Mip level ``k`` of the helipad (grey or BGR), its texel -> deck metres affine and
+        its edge DN (an int, or a BGR tuple)."""
         level = self._sprite_levels.get((id(mip), k))
         if level is None:
             img, tpm = mip.levels[k], mip.texels_per_m[k]
@@ -267,13 +268,15 @@ class SpriteCompositor:
             T = np.array(
                 [[1 / tpm, 0.0, 0.5 / tpm - s], [0.0, -1 / tpm, s - 0.5 / tpm], [0, 0, 1.0]]
             )
-            level = self._sprite_levels[(id(mip), k)] = (img, T, int(img[0, 0]))
+            edge = img[0, 0]
+            edge_dn = int(edge) if img.ndim == 2 else tuple(float(v) for v in edge)
+            level = self._sprite_levels[(id(mip), k)] = (img, T, edge_dn)
         return level
 
     def _draw_helipad(self, frame, mip: Mip, centre, R, corners, C, R_cam, gain) -> None:
-        """Draw the helipad: its pattern warped by the homography of the deck's plane, over
-        the square's exact coverage (an anti-aliased polygon moved in by OpenCV's spill:
-        ``frame (1 - coverage) + gain pattern coverage``). ``corners``: its pixels."""
+        """Draw the helipad: its pattern (grey or BGR) warped by the homography of the deck's
+        plane, over the square's exact coverage (an anti-aliased polygon moved in by OpenCV's
+        spill: ``frame (1 - coverage) + gain pattern coverage``). ``corners``: its pixels."""
         W, H = self._size
         img, T, edge_dn = self._helipad_level(mip, mip.level(self._focal / (C[2] - centre[2])))
         poly = corners.tolist()
@@ -292,12 +295,16 @@ class SpriteCompositor:
         q -= np.array([16 * x0, 16 * y0], np.int32)
         cv2.fillConvexPoly(cover, q, 255, cv2.LINE_AA, 4)
         Hm = plane_homography(self.camera.K, R_cam, R, (centre - C).tolist(), T, x0, y0)
+        grey = img.ndim == 2
         pattern = cv2.warpPerspective(
-            img, Hm, (w, h), dst=buf.get("pw", (h, w)), flags=cv2.INTER_LINEAR,
-            borderMode=cv2.BORDER_CONSTANT, borderValue=edge_dn,
+            img, Hm, (w, h), dst=buf.get("pw", (h, w) if grey else (h, w, 3)),
+            flags=cv2.INTER_LINEAR, borderMode=cv2.BORDER_CONSTANT, borderValue=edge_dn,
         )  # fmt: skip
-        cv2.multiply(pattern, cover, dst=pattern, scale=gain / 255)
         roi = frame[y0:y1, x0:x1]
-        cv2.add(
-            roi, cv2.cvtColor(pattern, cv2.COLOR_GRAY2BGR, dst=buf.get("p3", (h, w, 3))), dst=roi
-        )
+        if grey:
+            cv2.multiply(pattern, cover, dst=pattern, scale=gain / 255)
+            pattern = cv2.cvtColor(pattern, cv2.COLOR_GRAY2BGR, dst=buf.get("p3", (h, w, 3)))
+        else:
+            cover3 = cv2.cvtColor(cover, cv2.COLOR_GRAY2BGR, dst=buf.get("p3", (h, w, 3)))
+            cv2.multiply(pattern, cover3, dst=pattern, scale=gain / 255)
+        cv2.add(roi, pattern, dst=roi)

@@ -18,12 +18,11 @@ import cv2
 import numpy as np
 
 from ...camera import PinholeCamera, downward_camera, nadir_rotation
-from ...perception.helipad import RING_OUTER
 from ..world import World
 from .blur import MotionBlur
 from .bodies import BodyLayout, SpriteCompositor, project_pinhole
 from .raster import Scratch, add_noise, as_vector, clip_box, coarse_rays, line_kernel, noise_tile
-from .scene import scene_appearance
+from .scene import helipad_template, scene_appearance
 from .sea import GlintShader, WhitecapShader, add_glitter
 from .textures import TileWarper
 
@@ -272,7 +271,7 @@ class DownCameraRenderer:
         in_view = clip_box(corners, W, H) is not None
         return DownTruth(
             helipad_center_px=(float(px[0, 0]), float(px[0, 1])),
-            helipad_radius_px=float(self._focal * RING_OUTER * s / depth),
+            helipad_radius_px=float(self._focal * helipad_template(world).ring_outer * s / depth),
             helipad_in_view=bool(in_view),
             helipad_fully_in_view=inside,
             target_box_px=target_box,

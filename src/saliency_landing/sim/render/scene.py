@@ -3,8 +3,9 @@
 :class:`SceneAppearance` synthesises once per world (from ``World.appearance_seed``) the
 surface's tileable layers and each platform's parts: a deck is the convex polygons of its
 outline, gunwale and equipment (deck frame: x bow, y port, metres), the target's helipad a
-grey mip-map of :func:`perception.helipad.helipad_pattern` printed 18..238 DN; a buoy is a
-shaded disc sprite, debris a flat irregular sprite.
+mip-map of its template's pattern (the scenario's ``target.helipad_image``, grey or BGR as
+the image is, or the built-in pad) printed 18..238 DN; a buoy is a shaded disc sprite,
+debris a flat irregular sprite.
 """
 
 from __future__ import annotations
@@ -15,7 +16,7 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
-from ...perception.helipad import helipad_pattern
+from ...perception.helipad import HelipadTemplate
 from ..world import World, hull_outline
 from .raster import Mip, flat_part, inset_convex, premultiply, rgb_to_bgr
 from .textures import (
@@ -110,15 +111,16 @@ def platform_design(
     shape: str,
     hull_rgb,
     helipad_size_m: float | None,
+    template: HelipadTemplate | None = None,
 ) -> tuple[list, Mip | None, float, np.ndarray]:
     """The deck of an ASV (or of a structure on grass) seen from above.
 
     Returns the flat parts as convex polygons in the deck frame with their BGR colours,
     in drawing order (the hull's edge, the deck inside its 5 cm gunwale, equipment fore
-    and aft, a hatch), the helipad's pattern (a grey mip-map of the square drawn by
-    :func:`helipad_pattern`, centred on the deck) or None, the side in metres of the square
-    with a 16-texel margin (the box of the target when its top is flat), and the hull's
-    planform (N, 2).
+    and aft, a hatch), the helipad's pattern (a mip-map of ``template``'s square, BGR when
+    its image has colour, else grey; default the built-in pad; centred on the deck) or
+    None, the side in metres of the square with a 16-texel margin (the box of the target
+    when its top is flat), and the hull's planform (N, 2).
     """
     outline = hull_outline(length_m, width_m, shape)
     hull = rgb_to_bgr(hull_rgb)
@@ -149,9 +151,10 @@ def platform_design(
     side_px = max(32, round(SPRITE_PPM * helipad_size_m / 32) * 32)
     ppm = side_px / helipad_size_m
     margin = 16  # the extent: the square and 16 texels around it (the sprite's box)
-    pad = helipad_pattern(side_px).astype(np.float32)
-    grey = np.clip(18.0 + pad * ((238.0 - 18.0) / 255.0) + 0.5, 0, 255).astype(np.uint8)
-    return polys, Mip(grey, ppm, levels=6), (side_px + 2 * margin) / ppm, outline
+    template = template or HelipadTemplate.default(helipad_size_m)
+    pad = template.pattern(side_px, colour=template.coloured).astype(np.float32)
+    printed = np.clip(18.0 + pad * ((238.0 - 18.0) / 255.0) + 0.5, 0, 255).astype(np.uint8)
+    return polys, Mip(printed, ppm, levels=6), (side_px + 2 * margin) / ppm, outline
 
 
 def buoy_sprite(radius_m: float, rgb, sun_enu: np.ndarray) -> tuple[Mip, tuple[float, float]]:
@@ -276,6 +279,7 @@ class SceneAppearance:
             world.hull_shape,
             target.hull_color,
             target.helipad_size_m,
+            helipad_template(world),
         )
         side = _side_bgr(target.hull_color, 0.55)
         bound = math.hypot(target.length_m, target.width_m) / 2 + target.deck_height_m * (
@@ -330,3 +334,16 @@ def scene_appearance(world: World) -> SceneAppearance:
     if "appearance" not in cache:
         cache["appearance"] = SceneAppearance(world)
     return cache["appearance"]
+
+
+def helipad_template(world: World) -> HelipadTemplate:
+    """The target's helipad: ``target.helipad_image`` at its size, or the built-in pad;
+    built on first use and kept with the world."""
+    cache = world.__dict__.setdefault("_render_cache", {})
+    if "helipad" not in cache:
+        target = world.scenario.target
+        if target.helipad_image is None:
+            cache["helipad"] = HelipadTemplate.default(target.helipad_size_m)
+        else:
+            cache["helipad"] = HelipadTemplate.load(target.helipad_image, target.helipad_size_m)
+    return cache["helipad"]

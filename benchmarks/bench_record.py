@@ -1,0 +1,81 @@
+"""What ``simulate --record`` costs: a mission's wall time with and without the MCAP recording.
+
+    python benchmarks/bench_record.py [--scenario quick] [--seed 0] [--pairs 3]
+
+One thread for OpenCV (``cv2.setNumThreads(1)``). Each pair flies the same mission twice,
+without and with a :class:`~saliency_landing.interfaces.recording.McapRecorder` (in
+alternating order, so a slow spell of the machine hits both), and takes the ratio of the
+two wall times (and of the CPU times of all threads: the JPEGs are encoded on the
+recorder's writer thread). Prints each pair, the median wall times and ratios, the file's
+size and its messages per topic. Budget: wall ratio <= 1.15.
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import tempfile
+import time
+from pathlib import Path
+
+import cv2
+
+from saliency_landing.interfaces.recording import McapRecorder
+from saliency_landing.runner import run_mission
+from saliency_landing.sim.scenario import load_scenario
+
+
+def _fly(scenario, seed: int, path: Path | None) -> tuple[float, float, dict[str, int]]:
+    """Wall and CPU seconds (all threads) of one mission, recording to ``path`` unless None,
+    and the messages per topic."""
+    t0, c0 = time.perf_counter(), time.process_time()
+    if path is None:
+        run_mission(scenario, seed=seed)
+        return time.perf_counter() - t0, time.process_time() - c0, {}
+    with McapRecorder(path, origin_latlon=(scenario.home.lat, scenario.home.lon)) as rec:
+        run_mission(scenario, seed=seed, recorder=rec)
+    return time.perf_counter() - t0, time.process_time() - c0, dict(rec.message_counts)
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    ap.add_argument("--scenario", default="quick")
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--pairs", type=int, default=3)
+    args = ap.parse_args()
+    cv2.setNumThreads(1)
+    scenario = load_scenario(args.scenario)
+    plain, recorded, ratios, cpu_ratios = [], [], [], []
+    with tempfile.TemporaryDirectory() as tmp:
+        path = Path(tmp) / "mission.mcap"
+        _fly(scenario, args.seed, None)  # warm-up: imports, textures, caches
+        for k in range(args.pairs):
+            if k % 2 == 0:
+                a, ca, _ = _fly(scenario, args.seed, None)
+                b, cb, counts = _fly(scenario, args.seed, path)
+            else:
+                b, cb, counts = _fly(scenario, args.seed, path)
+                a, ca, _ = _fly(scenario, args.seed, None)
+            plain.append(a)
+            recorded.append(b)
+            ratios.append(b / a)
+            cpu_ratios.append(cb / ca)
+            print(
+                f"pair {k}: {a:6.2f} s plain, {b:6.2f} s recorded: wall ratio {b / a:.3f}, "
+                f"CPU ratio {cb / ca:.3f} ({ca:.2f} -> {cb:.2f} CPU s)"
+            )
+        size_mb = path.stat().st_size / 1e6
+    print(
+        f"\nmedian {statistics.median(plain):.2f} s plain, {statistics.median(recorded):.2f} s "
+        f"recorded; median wall ratio {statistics.median(ratios):.3f} (budget <= 1.15), "
+        f"median CPU ratio {statistics.median(cpu_ratios):.3f}"
+    )
+    print(f"file {size_mb:.1f} MB; messages per topic:")
+    for topic, n in sorted(counts.items()):
+        print(f"  {topic:28s} {n:6d}")
+
+
+if __name__ == "__main__":
+    main()
