@@ -32,9 +32,11 @@ from .config import Params, param, validate
 from .interfaces.mavlink import MavlinkVehicle
 from .interfaces.mavlink.station_link import PAYLOAD_ASSIST, decode_station, encode_assist
 from .interfaces.ports import AssistRequest, CommandKind, Frame, MissionPlan, Outcome, VehicleState
+from .interfaces.recording import McapRecorder, quaternion_from_rpy
 from .interfaces.video import FrameFeed
 from .mission.controller import MissionController
 from .mission.phases import Phase
+from .mission_recording import DOWN_IMAGE, record_control
 
 CONTROL_RATE_HZ = 10.0  #: the paper's control rate
 
@@ -118,8 +120,10 @@ class Companion:
         config: CompanionConfig | None = None,
         *,
         idle: Callable[[float], Any] | None = None,
+        recorder: McapRecorder | None = None,
     ):
         self.vehicle, self.controller, self.feed = vehicle, controller, feed
+        self.recorder = recorder  #: an open McapRecorder (origin = home), or None
         self.config = config or CompanionConfig()
         self.clock = vehicle.clock  #: the vehicle's injected monotonic clock, seconds
         self._idle = idle or vehicle.link.wait  #: wait up to dt seconds for data
@@ -218,7 +222,19 @@ class Companion:
         for msg in out.messages:
             if isinstance(msg, AssistRequest):
                 self._send_assist(msg)
+        if self.recorder is not None:
+            self._record(t, state, frame, out)
         self._command(t, out.command)
+
+    def _record(self, t: float, state: VehicleState, frame: Frame | None, out) -> None:
+        """The step's frame, the UAV's pose and position, and the controller's output."""
+        rec = self.recorder
+        if frame is not None:
+            rec.image(DOWN_IMAGE, t, frame.image, frame_id="down_camera")
+        p = [float(v) for v in state.position_enu_m]
+        rec.pose("/uav/pose", t, p, quaternion_from_rpy(0.0, 0.0, float(state.yaw_rad)))
+        rec.location("/uav/location", t, p, frame_id="uav", heading_rad=float(state.yaw_rad))
+        record_control(rec, t, out, framed=frame is not None)
 
     def _command(self, t: float, command) -> None:
         v, ctrl = self.vehicle, self.controller
@@ -267,6 +283,8 @@ class Companion:
 
     def _end(self, t: float, outcome: Outcome, reason: str) -> None:
         self.events.append({"kind": "end", "time_s": round(t, 3), "outcome": str(outcome)})
+        if self.recorder is not None:
+            self.recorder.log(t, f"{outcome}: {reason}", name="end")
         self.result = CompanionResult(outcome, reason, self.summary(t, outcome, reason))
 
     def summary(self, t: float, outcome: Outcome, reason: str) -> dict[str, Any]:

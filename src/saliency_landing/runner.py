@@ -28,6 +28,7 @@ from .interfaces.ports import AutopilotCommand, Outcome, Surface
 from .mission.controller import MissionController
 from .mission.phases import CloseInStep, Phase
 from .mission.station import HelipadStation
+from .mission_recording import DOWN_IMAGE, record_control
 from .perception.marker import MarkerPoseEstimator
 from .sim.scenario import Scenario
 from .sim.simulation import CONTROL_EVERY, STATION_DT_S, Simulation, mission_plan
@@ -169,7 +170,7 @@ class _MissionRecording:
         framed = out.uav.frame is not None or out.asv.frame is not None
         self.steps += 1
         if out.uav.frame is not None:
-            rec.image("/down_camera/image", t, out.uav.frame.image, frame_id="down_camera")
+            rec.image(DOWN_IMAGE, t, out.uav.frame.image, frame_id="down_camera")
         if out.asv.frame is not None:
             rec.image("/up_camera/image", t, out.asv.frame.image, frame_id="up_camera")
         centre, deck_R = self.sim.world.helipad_pose(t)
@@ -204,35 +205,13 @@ class _MissionRecording:
     def control(self, t: float, out, ctrl: MissionController, c, search_snaps: list) -> None:
         """One control step ``c``: transitions and events, the runner's search snapshots
         not yet written (``(label, maps)``, each map (n, m)) and perception on its frame."""
-        rec, fmt = self.rec, self.fmt
+        rec = self.rec
         self._positions(t, out)
-        for tr in c.transitions:
-            rec.log(t, f"{tr.source.value} -> {tr.target.value}: {tr.reason}", name="transition")
-        for ev in c.events:
-            detail = ", ".join(f"{k} = {v}" for k, v in ev.items() if k not in ("time_s", "event"))
-            rec.log(t, f"{ev.get('event')}: {detail}", name="event")
         for _, maps in search_snaps[self.snaps_written :]:
             x0, _, y0, _ = ctrl.grid.extent_m
             rec.grid("/search/maps", t, maps, cell_m=ctrl.grid.cell_m, corner_enu_m=(x0, y0))
         self.snaps_written = len(search_snaps)
-        if out.uav.frame is None:
-            return
-        dbg = c.perception
-        if dbg.maps is not None:
-            rec.saliency("/down_camera/saliency", t, dbg.maps.saliency, frame_id="down_camera")
-        boxes = [fmt.Box(o.box_px) for o in dbg.objects]
-        texts = [
-            fmt.Text((o.box_px[0], o.box_px[1] - 16), f"v = {o.value:.2f}") for o in dbg.objects
-        ]
-        circles = []
-        if dbg.track is not None and not dbg.track.lost:
-            boxes.append(fmt.Box(dbg.track.box_px, color=(0.0, 0.9, 1.0, 1.0)))
-        if dbg.detection is not None:
-            det = dbg.detection
-            circles.append(fmt.Circle(det.center_px, det.radius_px))
-            x, y = det.center_px
-            texts.append(fmt.Text((x + det.radius_px, y), f"helipad d = {det.dissimilarity:.2f}"))
-        rec.annotations("/down_camera/annotations", t, circles=circles, boxes=boxes, texts=texts)
+        record_control(rec, t, c, framed=out.uav.frame is not None)
 
 
 def _nadir_quaternion(fmt, yaw_rad: float) -> tuple[float, ...]:

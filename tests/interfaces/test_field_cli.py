@@ -98,6 +98,8 @@ def test_uav_flies_its_takeoff_and_stops_on_a_silent_heartbeat(flavour, field_fi
                 str(key),
                 "--out",
                 str(tmp_path / "out"),
+                "--record",
+                str(tmp_path / "flight.mcap"),
             ]
         )
         watcher.join()
@@ -116,6 +118,17 @@ def test_uav_flies_its_takeoff_and_stops_on_a_silent_heartbeat(flavour, field_fi
     assert summary["mavlink"]["sent"]["SET_POSITION_TARGET_LOCAL_NED"] >= 10
     events = [json.loads(line) for line in (tmp_path / "out" / "events.jsonl").open()]
     assert [e["kind"] for e in events if e["kind"] in ("handover", "end")] == ["handover", "end"]
+    # The recording: a pose a control tick, the camera's frames, the end as the last log.
+    from mcap.reader import make_reader
+
+    with (tmp_path / "flight.mcap").open("rb") as f:
+        messages = [(c.topic, m.log_time) for _, c, m in make_reader(f).iter_messages()]
+    poses = [t for topic, t in messages if topic == "/uav/pose"]
+    assert len(poses) == summary["control_ticks"] and poses == sorted(poses)
+    assert sum(topic == "/down_camera/image" for topic, _ in messages) >= 1
+    with (tmp_path / "flight.mcap").open("rb") as f:
+        logs = [m for _, c, m in make_reader(f).iter_messages(topics=["/log"])]
+    assert logs and b"aborted: safety stop: heartbeat lost" in logs[-1].data
 
 
 def test_station_insecure_warns_at_every_start(field_files, tmp_path, capsys):
@@ -168,3 +181,19 @@ def test_station_checks_ids_before_anything_is_sent(field_files, capsys):
     assert capsys.readouterr().err.strip() == (
         "saliency-landing: error: --uav-sysid = 2: must differ from --sysid"
     )
+
+
+@pytest.mark.parametrize(
+    ("record", "message"),
+    [("flight.txt", "must be a file name ending in .mcap"), ("no/such/dir/f.mcap", "not writable")],
+)
+def test_uav_refuses_a_bad_record_path_before_connecting(
+    field_files, tmp_path, capsys, record, message
+):
+    key, cal, frames = field_files
+    argv = ["uav", "--connect", "udpout:127.0.0.1:9", "--camera", str(frames)]
+    argv += ["--calibration", str(cal), "--signing-key", str(key), "--out", str(tmp_path / "o")]
+    assert main([*argv, "--record", str(tmp_path / record)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "--record = " in err[0] and message in err[0]
+    assert not (tmp_path / "o").exists()

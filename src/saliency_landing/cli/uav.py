@@ -8,8 +8,10 @@ off, flies and writes ``OUT/summary.json`` (with the link's counters) and ``OUT/
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import math
+import os
 import sys
 from pathlib import Path
 from typing import Any
@@ -70,6 +72,13 @@ def add_link_options(p: argparse.ArgumentParser, *, sysid_default: int, sysid_he
         help="the camera's OpenCV or ROS calibration file",
     )
     p.add_argument("--out", default=None, help="output folder")
+    p.add_argument(
+        "--record",
+        default=None,
+        metavar="FILE.mcap",
+        help="also write an MCAP recording for Foxglove: the camera, the UAV's pose and "
+        "position, saliency, detections, transitions and events, on mission time",
+    )
 
 
 def link_security(args: argparse.Namespace) -> bytes | None:
@@ -196,6 +205,18 @@ def _configs(args: argparse.Namespace):
     return link, vehicle, companion, load_params(args.params)
 
 
+def check_record_path(path: str | None) -> None:
+    """A :class:`UsageError` naming ``--record`` unless it is a writable ``.mcap`` path."""
+    if path is None:
+        return
+    p = Path(path)
+    if p.suffix.lower() != ".mcap":
+        raise UsageError(f"--record = {path!r}: must be a file name ending in .mcap")
+    parent = p.parent if str(p.parent) else Path(".")
+    if not parent.is_dir() or not os.access(parent, os.W_OK):
+        raise UsageError(f"--record = {path!r}: its folder does not exist or is not writable")
+
+
 def run(args: argparse.Namespace) -> int:
     """Check everything, connect, fly; print the outcome and where the summary is."""
     from ..companion import Companion, controller_for
@@ -206,11 +227,14 @@ def run(args: argparse.Namespace) -> int:
 
     link_cfg, vehicle_cfg, companion_cfg, params = _configs(args)
     key = link_security(args)
+    check_record_path(args.record)
     source, camera = open_camera(args, "down")
     out_dir = make_out(args.out)
     feed = LatestFrame(source)
     link = open_link(link_cfg, key=key)
     companion = None
+    recorder = None
+    stack = contextlib.ExitStack()
     try:
         vehicle = MavlinkVehicle(link, vehicle_cfg)
         vehicle.connect()
@@ -227,8 +251,13 @@ def run(args: argparse.Namespace) -> int:
             cruise_speed_mps=params.mission.cruise_speed_mps or args.cruise_speed,
         )
         controller = controller_for(plan, params, camera, seed=args.seed)
+        if args.record is not None:
+            from ..interfaces.recording import McapRecorder
+
+            home_latlon = (plan.home_lat_deg, plan.home_lon_deg)
+            recorder = stack.enter_context(McapRecorder(args.record, origin_latlon=home_latlon))
         feed.start()
-        companion = Companion(vehicle, controller, feed, companion_cfg)
+        companion = Companion(vehicle, controller, feed, companion_cfg, recorder=recorder)
         result = companion.run()
     except KeyboardInterrupt:
         if companion is not None:
@@ -238,6 +267,7 @@ def run(args: argparse.Namespace) -> int:
             )
         raise
     finally:
+        stack.close()  # the recording is closed (and readable) however the flight ended
         feed.stop()
         source.close()
         link.close()
