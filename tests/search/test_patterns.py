@@ -255,3 +255,69 @@ def test_bad_inputs(call, message):
     with pytest.raises(ValueError) as info:
         call()
     assert str(info.value) == message
+
+
+# --------------------------------------------------------------------------- predicted datum
+
+SMALL = GridSpec(11, 11, 10.0)  # cells of 10 m, home cell (5, 5) at the ENU origin
+
+
+def _square(datum):
+    params = SearchParams(
+        grid_n=11, grid_m=11, cell_m=10.0, strategy="expanding-square", datum=datum
+    )
+    return ExpandingSquareSearch(SMALL, params, rng=np.random.default_rng(0))
+
+
+def _advance(search, seconds):
+    for _ in range(round(seconds / 0.5)):
+        search.step(0.5, uav_enu_m=(0.0, 0.0))
+
+
+def test_the_predicted_datum_moves_with_the_reported_velocity():
+    s = _square("predicted")
+    assert s.report((0.0, 0.0), velocity_enu_mps=(0.5, 0.0), age_s=0.0)
+    _advance(s, 40.0)  # 20 m east
+    np.testing.assert_allclose(s.datum_enu(), (20.0, 0.0), atol=1e-9)
+    assert s.next_vantage_point().cell == (7, 5)  # the square starts at the datum's cell
+    s.visit(s.next_vantage_point().enu_m)
+    assert s.next_vantage_point().cell == (7, 6)  # first leg north of the datum
+    _advance(s, 20.0)  # the centre moved on 10 m: the same leg, one cell east
+    assert s.next_vantage_point().cell == (8, 6)
+    assert s.last_known_cell == (8, 5)
+
+
+def test_a_report_s_age_is_drift_already_done_and_no_velocity_is_no_drift():
+    s = _square("predicted")
+    _advance(s, 10.0)
+    s.report((-20.0, 0.0), velocity_enu_mps=(0.0, 0.5), age_s=30.0)  # 15 m north by now
+    np.testing.assert_allclose(s.datum_enu(), (-20.0, 15.0), atol=1e-9)
+    s.report((-20.0, 0.0))
+    _advance(s, 100.0)
+    np.testing.assert_allclose(s.datum_enu(), (-20.0, 0.0))
+
+
+def test_the_last_known_datum_ignores_the_velocity():
+    s = _square("last-known")
+    s.report((0.0, 0.0), velocity_enu_mps=(0.5, 0.0))
+    _advance(s, 40.0)
+    assert s.next_vantage_point().cell == (5, 5)
+    np.testing.assert_allclose(s.datum_enu(), (0.0, 0.0))
+
+
+def test_a_predicted_square_skips_cells_off_the_grid():
+    s = _square("predicted")
+    s.report((50.0, 50.0), velocity_enu_mps=(0.0, 0.0))  # the grid's north-east corner cell
+    seen = []
+    for _ in range(SMALL.n * SMALL.m):
+        cell = s.next_vantage_point().cell
+        assert 0 <= cell[0] < 11 and 0 <= cell[1] < 11
+        seen.append(cell)
+        s.visit(s.next_vantage_point().enu_m)
+    assert seen[0] == (10, 10) and len(set(seen)) == 11 * 11
+
+
+@pytest.mark.parametrize("age", [-1.0, math.inf, "3"])
+def test_a_bad_report_age_names_it(age):
+    with pytest.raises(ValueError, match="age_s = "):
+        _square("predicted").report((0.0, 0.0), age_s=age)

@@ -149,6 +149,13 @@ class SearchParams:
     strategy: StrategyName = param(
         "utility", doc="which search flies: the paper's utility grid or a baseline"
     )
+    datum: Literal["last-known", "predicted"] = param(
+        "last-known",
+        doc='where the expanding square is centred: the "last-known" position, or the '
+        '"predicted" one (the last report moved with its velocity to the present, the centre '
+        "moving on with it, as IAMSAR prescribes)",
+        see="docs/decisions/0046-datum.md",
+    )
     w_v: float = param(0.1, ge=0, le=1, paper=0.1, eq="eq. 1", doc="omega_v")
     w_p: float = param(0.47, ge=0, le=1, paper=0.47, eq="eq. 1", doc="omega_p")
     w_l: float = param(0.4, ge=0, le=1, paper=0.4, eq="eq. 1", doc="omega_l")

@@ -16,7 +16,11 @@ def handle_messages(ctx: MissionContext, time_s: float, messages) -> None:
             x, y = ctx.local_frame.latlon_to_enu(msg.lat_deg, msg.lon_deg)
             ctx.last_known_enu = np.array([float(x), float(y)])
             ctx.last_report_s = msg.sent_time_s
-            ctx.search.report(ctx.last_known_enu)
+            ctx.search.report(
+                ctx.last_known_enu,
+                velocity_enu_mps=msg.velocity_enu_mps,
+                age_s=max(0.0, time_s - msg.sent_time_s),
+            )
         elif isinstance(msg, RelativePoseReport):
             landing = ctx.landing
             if landing.last_pose_s is None or msg.sent_time_s > landing.last_pose_s:

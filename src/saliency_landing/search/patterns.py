@@ -132,10 +132,11 @@ class _PatternSearch:
         self._pattern = self._cells(self._origin)
         self._index = 0
 
-    def report(self, enu_m) -> bool:
+    def report(self, enu_m, *, velocity_enu_mps=None, age_s: float = 0.0) -> bool:
         """A helipad position report at ENU ``enu_m`` (m): restart the pattern at its cell.
 
-        Returns ``False`` (counted in ``reports_ignored``) when outside the grid.
+        Returns ``False`` (counted in ``reports_ignored``) when outside the grid. The
+        report's velocity and age are not used by a fixed pattern.
         """
         cell = self.grid.enu_to_cell(*enu_xy("enu_m", enu_m))
         if cell is None:
@@ -222,12 +223,105 @@ class LawnmowerSearch(_PatternSearch):
 
 
 class ExpandingSquareSearch(_PatternSearch):
-    """IAMSAR expanding square from the last known position (:func:`expanding_square_cells`)."""
+    """IAMSAR expanding square (:func:`expanding_square_cells`) from the datum.
+
+    ``SearchParams.datum = "last-known"``: the last reported position's cell, as the other
+    baselines. ``"predicted"``: the drift-corrected datum, the last report moved on with its
+    reported velocity (dead reckoning) to the search's present, and the square's centre moving
+    on with it while it is flown; a report without a velocity predicts no motion. The search's
+    present is the sum of its steps (:attr:`elapsed_s`); a report's age when it arrives is
+    ``age_s``.
+    """
 
     name = "expanding-square"
 
+    def __init__(self, grid, params=None, *, rng, frame=None):
+        self._datum_xy: np.ndarray | None = None  #: the last report (x, y), m
+        self._datum_v = np.zeros(2)  #: its velocity over ground (x, y), m/s
+        self._datum_s = 0.0  #: when it was true, on the search's clock
+        super().__init__(grid, params, rng=rng, frame=frame)
+        # Spiral offsets from the datum's cell, long enough to cover the grid from any cell.
+        big = GridSpec(2 * grid.n + 1, 2 * grid.m + 1, grid.cell_m)
+        self._offsets = expanding_square_cells(big, big.home_cell) - np.array(big.home_cell)
+
     def _cells(self, origin):
         return expanding_square_cells(self.grid, origin)
+
+    @property
+    def predicting(self) -> bool:
+        """Whether the square follows the predicted datum (``datum = "predicted"``)."""
+        return self.params.datum == "predicted"
+
+    def report(self, enu_m, *, velocity_enu_mps=None, age_s: float = 0.0) -> bool:
+        """A position report at ENU ``enu_m`` (m), ``age_s`` old, with its velocity over ground
+        ``velocity_enu_mps`` ((2,) m/s, or None): the square starts again from it."""
+        xy = enu_xy("enu_m", enu_m)
+        v = (
+            np.zeros(2)
+            if velocity_enu_mps is None
+            else enu_xy("velocity_enu_mps", velocity_enu_mps)
+        )
+        age = check_age(age_s)
+        if not self.predicting:
+            return super().report(xy, velocity_enu_mps=velocity_enu_mps, age_s=age)
+        self._datum_xy, self._datum_v, self._datum_s = xy, v, self.elapsed_s - age
+        self.reports_applied += 1
+        self._index = 0
+        return True
+
+    def datum_enu(self) -> np.ndarray:
+        """The square's centre now: ENU (x, y) m (the last known cell's centre without a report)."""
+        if self._datum_xy is None:
+            return np.asarray(self.grid.cell_to_enu(*self._origin), dtype=np.float64)
+        if not self.predicting:
+            return self._datum_xy.copy()
+        return self._datum_xy + self._datum_v * (self.elapsed_s - self._datum_s)
+
+    def _current(self) -> tuple[int, int]:
+        if not self.predicting or self._datum_xy is None:
+            return super()._current()
+        fi, fj = self.grid.enu_to_cell_float(*self.datum_enu())
+        ci, cj = math.floor(float(fi) + 0.5), math.floor(float(fj) + 0.5)
+        n, m = self.grid.shape
+        for _ in range(len(self._offsets)):
+            di, dj = self._offsets[self._index % len(self._offsets)]
+            i, j = ci + int(di), cj + int(dj)
+            if 0 <= i < n and 0 <= j < m:
+                return i, j
+            self._index = (self._index + 1) % len(self._offsets)  # off the grid: skip it
+        return min(max(ci, 0), n - 1), min(max(cj, 0), m - 1)
+
+    def visit(self, enu_m) -> bool:
+        """A visit of the current cell advances the square (see :class:`_PatternSearch`)."""
+        if not self.predicting or self._datum_xy is None:
+            return super().visit(enu_m)
+        cell = self.grid.enu_to_cell(*enu_xy("enu_m", enu_m))
+        if cell is None:
+            return False
+        self.visits += 1
+        if cell == self._current():
+            self._index += 1
+            if self._index == len(self._offsets):
+                self._index = 0
+                self.laps += 1
+        return True
+
+    @property
+    def last_known_cell(self) -> tuple[int, int]:
+        """The datum's cell now (the predicted one with ``datum = "predicted"``)."""
+        if not self.predicting or self._datum_xy is None:
+            return self._origin
+        cell = self.grid.enu_to_cell(*self.datum_enu())
+        return self._origin if cell is None else cell
+
+
+def check_age(age_s) -> float:
+    """A report's age as a float >= 0 (s); ``ValueError`` naming it otherwise."""
+    if isinstance(age_s, bool) or not isinstance(age_s, int | float | np.integer | np.floating):
+        raise ValueError(f"age_s = {age_s!r}: must be a number of seconds")
+    if not (math.isfinite(float(age_s)) and age_s >= 0):
+        raise ValueError(f"age_s = {age_s!r}: must be a finite number >= 0")
+    return float(age_s)
 
 
 class HoverSearch(_PatternSearch):

@@ -70,7 +70,7 @@ class SearchStrategy(Protocol):
 
     name: str
 
-    def report(self, enu_m) -> bool: ...
+    def report(self, enu_m, *, velocity_enu_mps=None, age_s: float = 0.0) -> bool: ...
     def visit(self, enu_m) -> bool: ...
     def sighting(self, enu_m) -> bool: ...
     def rule_out(self, enu_m) -> bool: ...
@@ -310,8 +310,11 @@ class GlobalSearch:
 
     # ----------------------------------------------------------------- inputs
 
-    def report(self, enu_m) -> bool:
+    def report(self, enu_m, *, velocity_enu_mps=None, age_s: float = 0.0) -> bool:
         """A helipad position report at ENU ``enu_m`` (m) arrived: kappa = 1 at its cell (eq. 4).
+
+        ``velocity_enu_mps`` and ``age_s`` (the report's velocity and age) are not used by
+        eq. (4); they are accepted so that every strategy takes the same report.
 
         Returns ``False`` (and counts it in ``reports_ignored``) when the position is
         outside the grid, which leaves the maps unchanged; ``True`` otherwise. With
