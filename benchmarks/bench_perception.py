@@ -4,6 +4,8 @@
 
 * ``SaliencyModel.compute`` (3 channels, on/off, all pairs, Itti scaling, weighted fusion)
   against ``cv2.saliency.StaticSaliencyFineGrained`` on the same frame: target <= 0.1.
+* ``find_objects`` on the saliency of the 30 m frame: one threshold, and refined with a
+  recalled box (four thresholds, nests resolved): target <= 0.7 ms.
 * ``HelipadDetector.detect`` on frames of the pad at 15 m and 4 m, and on empty sea:
   target <= 3 ms.
 * ``MarkerPoseEstimator.estimate`` against ``ArucoDetector.detectMarkers`` alone (the same
@@ -27,6 +29,7 @@ from saliency_landing.perception import (
     HelipadDetector,
     MarkerPoseEstimator,
     SaliencyModel,
+    find_objects,
     helipad_pattern,
 )
 
@@ -136,6 +139,14 @@ def main() -> None:
         lambda: model.compute(frame30, weights), lambda: fine.computeSaliency(frame30), runs
     )
 
+    maps30 = model.compute(frame30, weights)
+    down = downward_camera()
+    hull_box = (0, 0, round(down.size_px(3.0, 30.0)), round(down.size_px(2.0, 30.0)))  # 3 x 2 m
+    objects = {
+        label: (median_time(lambda box=box: find_objects(maps30, recalled_box_px=box), runs), box)
+        for label, box in (("one threshold", None), ("refined, recalled box", hull_box))
+    }
+
     detector = HelipadDetector(downward_camera())
     helipad = {}
     for label, img, alt in (
@@ -167,6 +178,9 @@ def main() -> None:
         ("SaliencyModel.compute", t_ours, f"{t_ours / t_ref:.3f} of FineGrained", "<= 0.1"),
         ("StaticSaliencyFineGrained", t_ref, "reference", ""),
     ]
+    for label, (t, box) in objects.items():
+        n = len(find_objects(maps30, recalled_box_px=box))
+        rows.append((f"find_objects, {label}", t, f"{n} objects", "<= 0.7 ms"))
     for label, (t, found) in helipad.items():
         note = "found" if found is not None else "none"
         rows.append((f"HelipadDetector.detect, {label}", t, note, "<= 3 ms"))

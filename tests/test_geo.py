@@ -49,6 +49,23 @@ def test_enu_latlon_round_trip_within_a_millimetre_over_the_grid(home):
 
 
 @pytest.mark.parametrize("home", HOMES)
+def test_one_point_converts_bit_for_bit_as_through_utm(home):
+    # A single point takes a shortcut past the arrays' checks; it must give the very same
+    # floats as the general ENU -> UTM -> lat/lon path, for Python and NumPy floats alike.
+    frame = LocalFrame(*home)
+    rng = np.random.default_rng(5)
+    for x, y in rng.uniform(-800.0, 800.0, (200, 2)):
+        want = frame.utm_to_latlon(*frame.enu_to_utm(np.asarray(x), np.asarray(y)))
+        for point in ((float(x), float(y)), (np.float64(x), np.float64(y))):
+            got = frame.enu_to_latlon(*point)
+            assert [float(v) for v in got] == [float(v) for v in want]
+            assert all(isinstance(v, np.float64) for v in got)
+    lat, lon = frame.enu_to_latlon(0.0, 0.0)
+    assert lat == pytest.approx(home[0], abs=1e-8)  # ~1 mm
+    assert (lon - home[1] + 180.0) % 360.0 - 180.0 == pytest.approx(0.0, abs=1e-7)
+
+
+@pytest.mark.parametrize("home", HOMES)
 def test_latlon_enu_round_trip(home):
     frame = LocalFrame(*home)
     x, y = _grid_points(GridSpec(), per_cell=1)
@@ -255,6 +272,10 @@ def test_cell_size_from_the_camera_footprint():
             "x_m must be finite, got nan",
         ),
         (
+            lambda: LocalFrame(*PAPER_HOME).enu_to_latlon(0.0, -math.inf),
+            "y_m must be finite, got -inf",
+        ),
+        (
             lambda: LocalFrame(*PAPER_HOME).latlon_to_enu(95.0, 0.0),
             "lat_deg must be in [-80, 84] (the UTM domain), got 95.0",
         ),
@@ -272,3 +293,31 @@ def test_bad_input_names_the_argument_and_value(build, message):
     with pytest.raises(ValueError) as info:
         build()
     assert str(info.value) == message
+
+
+def test_one_pixel_grounds_bit_for_bit_as_an_array_of_pixels():
+    # The nadir camera's single-pixel shortcut (the objects' ground points) against the
+    # general path, which a list of points takes.
+    cam = downward_camera()
+    rng = np.random.default_rng(9)
+    for _ in range(300):
+        u, v = rng.uniform(-50.0, 700.0), rng.uniform(-50.0, 530.0)
+        kw = dict(
+            altitude_m=float(rng.uniform(0.5, 60.0)),
+            position_enu=rng.uniform(-500.0, 500.0, 3),
+            yaw_rad=float(rng.uniform(-7.0, 7.0)),
+        )
+        want = cam.pixel_to_ground([[u, v]], **kw)
+        for pixel in (np.array([u, v]), np.array([[u, v]])):
+            got = cam.pixel_to_ground(pixel, **kw)
+            assert got.shape == (1, 2) and got.tolist() == want.tolist()
+        # and it is the inverse of ground_to_pixel
+        back = cam.ground_to_pixel(
+            want,
+            altitude_m=kw["altitude_m"],
+            position_enu=kw["position_enu"][:2],
+            yaw_rad=kw["yaw_rad"],
+        )
+        assert back[0] == pytest.approx((u, v), abs=1e-6)
+    with pytest.raises(ValueError, match=r"pixels must be finite, got \[\[nan, 1.0\]\]"):
+        cam.pixel_to_ground(np.array([math.nan, 1.0]), altitude_m=10.0)

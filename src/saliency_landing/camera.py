@@ -34,6 +34,16 @@ def _as_points(points, dims: int, name: str) -> np.ndarray:
     return arr
 
 
+def _one_point(points) -> tuple[float, float] | None:
+    """``(x, y)`` of a float64 array holding one finite 2-D point, (2,) or (1, 2); else None."""
+    if isinstance(points, np.ndarray) and points.dtype == np.float64 and points.size == 2:
+        if points.shape in ((2,), (1, 2)):
+            x, y = points.ravel().tolist()
+            if math.isfinite(x) and math.isfinite(y):
+                return x, y
+    return None
+
+
 def check_altitude(altitude_m: float) -> float:
     """``altitude_m`` as a float, or ``ValueError`` naming it unless it is a finite number > 0."""
     if not (
@@ -159,6 +169,14 @@ class PinholeCamera:
     ):
         """ENU ground points ``(N, 2)`` m under ``pixels`` ``(N, 2)``: ground_to_pixel inverted."""
         a = check_altitude(altitude_m)
+        one = _one_point(pixels)
+        if one is not None:
+            # one pixel: the same arithmetic on floats (bit for bit), without the arrays
+            x_cam = (one[0] - float(self.K[0, 2])) * a / float(self.K[0, 0])
+            y_cam = (one[1] - float(self.K[1, 2])) * a / float(self.K[1, 1])
+            s, c = math.sin(yaw_rad), math.cos(yaw_rad)
+            p = np.asarray(position_enu, dtype=np.float64)
+            return np.array([[p[0] + (x_cam * s - y_cam * c), p[1] + (-x_cam * c - y_cam * s)]])
         px = _as_points(pixels, 2, "pixels")
         x_cam = (px[:, 0] - self.K[0, 2]) * a / self.K[0, 0]
         y_cam = (px[:, 1] - self.K[1, 2]) * a / self.K[1, 1]

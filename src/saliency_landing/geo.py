@@ -42,6 +42,11 @@ def _finite(name: str, value) -> np.ndarray:
     return arr
 
 
+def _is_finite_float(value) -> bool:
+    """Whether ``value`` is one finite float (Python's or NumPy's float64)."""
+    return isinstance(value, float) and math.isfinite(value)
+
+
 def _is_number(value) -> bool:
     return isinstance(value, int | float | np.integer | np.floating) and not isinstance(value, bool)
 
@@ -133,6 +138,11 @@ class LocalFrame:
 
     def enu_to_latlon(self, x_m, y_m):
         """WGS84 (lat, lon) degrees of ENU points."""
+        if _is_finite_float(x_m) and _is_finite_float(y_m):
+            # one point: the same conversion without the arrays' checks (bit for bit)
+            zone, letter = self.utm_zone
+            e0, n0 = self.utm_origin
+            return utm.to_latlon(e0 + float(x_m), n0 + float(y_m), zone, letter, strict=False)
         return self.utm_to_latlon(*self.enu_to_utm(x_m, y_m))
 
     def latlon_to_enu(self, lat_deg, lon_deg):

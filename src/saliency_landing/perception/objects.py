@@ -57,9 +57,28 @@ class SalientObject:
     surround_ratio: float = 0.0
 
 
-def _box_sum(integral: np.ndarray, x0: int, y0: int, x1: int, y1: int) -> float:
-    """Sum of the map over ``[y0, y1) x [x0, x1)`` from its ``cv2.integral``."""
-    return float(integral[y1, x1] - integral[y0, x1] - integral[y1, x0] + integral[y0, x0])
+def _box_sums(integral: np.ndarray, x0, y0, x1, y1) -> np.ndarray:
+    """Sums (N,) float64 of the map over ``[y0, y1) x [x0, x1)`` (int arrays (N,)) from its
+    ``cv2.integral``."""
+    return integral[y1, x1] - integral[y0, x1] - integral[y1, x0] + integral[y0, x0]
+
+
+def surround_ratios(integral: np.ndarray, boxes_map) -> np.ndarray:
+    """:func:`surround_ratio` of every box of ``boxes_map`` (N, 4) int map pixels: (N,) float64."""
+    b = np.asarray(boxes_map, dtype=np.int64).reshape(-1, 4)
+    u, v, w, h = b[:, 0], b[:, 1], b[:, 2], b[:, 3]
+    mh, mw = integral.shape[0] - 1, integral.shape[1] - 1
+    inner = _box_sums(integral, u, v, u + w, v + h)
+    m = np.maximum(w, h) // 2 + 1
+    x0, y0 = np.maximum(0, u - m), np.maximum(0, v - m)
+    x1, y1 = np.minimum(mw, u + w + m), np.minimum(mh, v + h + m)
+    ring_area = (x1 - x0) * (y1 - y0) - w * h
+    ring = _box_sums(integral, x0, y0, x1, y1) - inner
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ratio = (ring / ring_area) / (inner / (w * h))
+    ratio[inner <= 0] = math.inf
+    ratio[ring_area <= 0] = 0.0
+    return ratio
 
 
 def surround_ratio(integral: np.ndarray, box_map: tuple[int, int, int, int]) -> float:
@@ -68,18 +87,7 @@ def surround_ratio(integral: np.ndarray, box_map: tuple[int, int, int, int]) -> 
     The ring is ``max(w, h) // 2 + 1`` map pixels wide, clipped to the map; ``inf`` when
     the box is flat zero, 0 when the ring is empty (the box fills the map).
     """
-    u, v, w, h = box_map
-    mh, mw = integral.shape[0] - 1, integral.shape[1] - 1
-    inner = _box_sum(integral, u, v, u + w, v + h)
-    m = max(w, h) // 2 + 1
-    x0, y0, x1, y1 = max(0, u - m), max(0, v - m), min(mw, u + w + m), min(mh, v + h + m)
-    ring_area = (x1 - x0) * (y1 - y0) - w * h
-    if ring_area <= 0:
-        return 0.0
-    ring = _box_sum(integral, x0, y0, x1, y1) - inner
-    if inner <= 0:
-        return math.inf
-    return (ring / ring_area) / (inner / (w * h))
+    return float(surround_ratios(integral, [box_map])[0])
 
 
 def saliency_threshold(saliency: np.ndarray, params: ObjectParams) -> float:
@@ -89,6 +97,9 @@ def saliency_threshold(saliency: np.ndarray, params: ObjectParams) -> float:
     s8 = np.clip(saliency * 255.0 + 0.5, 0, 255).astype(np.uint8)
     t, _ = cv2.threshold(s8, 0, 255, cv2.THRESH_BINARY | cv2.THRESH_OTSU)
     return float(t) / 255.0
+
+
+_DEFAULT_PARAMS: list[ObjectParams] = []  # ObjectParams(), built on first use
 
 
 def find_objects(
@@ -102,37 +113,23 @@ def find_objects(
     """
     if not isinstance(maps, SaliencyMaps):
         raise ValueError(f"maps must be SaliencyMaps, got {type(maps).__name__}")
-    p = params or ObjectParams()
+    if params is None:
+        if not _DEFAULT_PARAMS:
+            _DEFAULT_PARAMS.append(ObjectParams())
+        params = _DEFAULT_PARAMS[0]
+    p = params
     recalled = None if recalled_box_px is None else check_box(recalled_box_px, "recalled_box_px")
     s = maps.saliency
-    if float(s.max()) - float(s.min()) <= 1e-6:
+    peak = float(s.max())
+    if peak - float(s.min()) <= 1e-6:
         return []
     base = saliency_threshold(s, p)
     thresholds = [base]
     if recalled is not None and p.refine_fractions:
-        peak = float(s.max())
         thresholds += sorted({f * peak for f in p.refine_fractions if f * peak > base})
-    integral = cv2.integral(s, sdepth=cv2.CV_64F)
-    rows: list[tuple] = []
-    parent_labels = None
-    paths: dict[int, tuple[int, ...]] = {}
-    for t in thresholds:
-        level_rows, labels, level_paths = _components(s, t, maps, recalled, p, parent_labels, paths)
-        rows += level_rows
-        parent_labels, paths = labels, level_paths
+    rows = _component_rows(s, thresholds, maps, recalled, p)
     if len(thresholds) > 1 and rows:
-        # Components of several thresholds nest (S > t2 lies inside S > t1): of each chain of
-        # nested components only the best-valued one stands; disjoint ones never compete.
-        rows.sort(key=lambda r: r[5], reverse=True)
-        kept, kept_paths, kept_prefixes = [], set(), set()
-        for r in rows:
-            path = r[7]
-            if path in kept_prefixes or any(path[:i] in kept_paths for i in range(1, len(path))):
-                continue  # a kept component lies inside it, or it lies inside a kept one
-            kept.append(r)
-            kept_paths.add(path)
-            kept_prefixes.update(path[:i] for i in range(1, len(path) + 1))
-        rows = kept
+        rows = _outermost_or_best(rows)
     objects = [
         SalientObject(
             box_px=box,
@@ -141,38 +138,80 @@ def find_objects(
             mean_saliency=mean_s,
             box_similarity=phi,
             value=value,
-            surround_ratio=surround_ratio(integral, box_map),
+            surround_ratio=ratio,
         )
-        for box, centroid, area_px, mean_s, phi, value, box_map, _ in rows
+        for box, centroid, area_px, mean_s, phi, value, _, ratio in rows
     ]
     objects.sort(key=lambda o: o.value, reverse=True)
     return objects
 
 
-def _components(s, t, maps, recalled, p, parent_labels, parent_paths):
-    """The objects of ``S > t`` as rows ``(box, centroid, area, mean S, Phi, value, map box,
-    path)``, with the label image and each label's path: the labels of the components that
-    hold it at the lower thresholds, then its own."""
-    mask = (s > t).astype(np.uint8)
-    n, labels, stats, centroids = cv2.connectedComponentsWithStats(mask, connectivity=8)
-    if parent_labels is None:
-        paths = {k: (k,) for k in range(1, n)}
-    else:
-        # every pixel of a component at a higher threshold lies in one component below it
-        parent = np.zeros(n, np.int64)
-        inside = mask.astype(bool)
-        parent[labels[inside]] = parent_labels[inside]
-        paths = {k: parent_paths[int(parent[k])] + (k,) for k in range(1, n)}
+def _outermost_or_best(rows: list[tuple]) -> list[tuple]:
+    """Of each chain of nested components (S > t2 lies inside S > t1) the best-valued row
+    only; disjoint ones never compete. Rows as :func:`_component_rows`'s, path at 6."""
+    rows = sorted(rows, key=lambda r: r[5], reverse=True)
+    kept, kept_paths, kept_prefixes = [], set(), set()
+    for r in rows:
+        path = r[6]
+        if path in kept_prefixes or any(path[:i] in kept_paths for i in range(1, len(path))):
+            continue  # a kept component lies inside it, or it lies inside a kept one
+        kept.append(r)
+        kept_paths.add(path)
+        kept_prefixes.update(path[:i] for i in range(1, len(path) + 1))
+    return kept
+
+
+def _labelled_levels(s: np.ndarray, thresholds: list[float]):
+    """The 8-connected components of ``S > t`` for each of the rising ``thresholds``.
+
+    Labels are numbered across the levels (level k's component j is ``offset_k + j``; the
+    ``offset_k`` are background). Returns the flat indices ``pixels`` (P,) of every level's
+    pixels in raster order, level by level, their labels ``lab`` (P,), each label's
+    ``parent`` (L,): the label of the component holding it one level down (0 at the
+    first level), and the count ``L`` of labels.
+    """
+    pixels, lab, parent_px, child_px = [], [], [], []
+    offset, previous, previous_offset = 0, None, 0
+    for t in thresholds:
+        mask = s > t
+        n, labels = cv2.connectedComponents(mask.view(np.uint8), connectivity=8)
+        flat = np.flatnonzero(mask)
+        level = labels.ravel()[flat] + offset
+        if previous is not None:
+            # every pixel of a component at a higher threshold lies in one component below it
+            child_px.append(level)
+            parent_px.append(previous.ravel()[flat] + previous_offset)
+        pixels.append(flat)
+        lab.append(level)
+        previous, previous_offset, offset = labels, offset, offset + n
+    parent = np.zeros(offset, np.int64)
+    if child_px:
+        parent[np.concatenate(child_px)] = np.concatenate(parent_px)
+    return np.concatenate(pixels), np.concatenate(lab), parent, offset
+
+
+def _component_rows(s, thresholds, maps: SaliencyMaps, recalled, p: ObjectParams) -> list[tuple]:
+    """The objects of ``S > t`` for each threshold, as rows ``(box, centroid, area, mean S,
+    Phi, value, path, surround ratio)``, level by level in label order; a path is the
+    labels of the components that hold it at the lower thresholds, then its own.
+
+    Only components of at least ``min_area_px`` are kept: a component's parent is at
+    least as large, so every kept one's parent is kept.
+    """
+    pixels, lab, parent, n = _labelled_levels(s, thresholds)
     scale = maps.scale
-    H, W = maps.image_shape
     area_scale = scale * scale
-    keep = np.flatnonzero(stats[:, 4] * area_scale >= p.min_area_px)
-    keep = keep[keep > 0]
+    area = np.bincount(lab, minlength=n)
+    keep = np.flatnonzero(area * area_scale >= p.min_area_px)  # backgrounds have no area
     if keep.size == 0:
-        return [], labels, paths
-    # Mean saliency per label in one pass.
-    sums = np.bincount(labels.ravel(), weights=s.ravel().astype(np.float64), minlength=n)
-    st = stats[keep].astype(np.int64)
+        return []
+    keys = keep.tolist()
+    paths: dict[int, tuple[int, ...]] = {0: ()}
+    for k, q in zip(keys, parent[keep].tolist(), strict=True):
+        paths[k] = paths[q] + (k,)
+    st, centroids = _label_stats(pixels, lab, area, s.shape[1], keep)
+    sums = np.bincount(lab, weights=s.ravel().astype(np.float64)[pixels], minlength=n)
+    H, W = maps.image_shape
     half = scale // 2
     # box_from_map, clipped to the image
     x0 = scale * st[:, 0] - half
@@ -188,18 +227,45 @@ def _components(s, t, maps, recalled, p, parent_labels, parent_paths):
     else:
         phi = np.zeros(len(keep))
     value = p.alpha_s * mean_s + (1.0 - p.alpha_s) * phi
-    cents = centroids[keep] * scale
-    rows = [
-        (
-            (int(x0[i]), int(y0[i]), int(bw[i]), int(bh[i])),
-            (float(cents[i, 0]), float(cents[i, 1])),
-            int(st[i, 4] * area_scale),
-            float(mean_s[i]),
-            float(phi[i]),
-            float(value[i]),
-            tuple(int(v) for v in st[i, :4]),
-            paths[int(keep[i])],
+    integral = cv2.integral(s, sdepth=cv2.CV_64F)
+    return list(
+        zip(
+            map(tuple, np.stack([x0, y0, bw, bh], axis=1).tolist()),
+            map(tuple, (centroids * scale).tolist()),
+            (st[:, 4] * area_scale).tolist(),
+            mean_s.tolist(),
+            phi.tolist(),
+            value.tolist(),
+            [paths[k] for k in keys],
+            surround_ratios(integral, st[:, :4]).tolist(),
+            strict=True,
         )
-        for i in range(len(keep))
-    ]
-    return rows, labels, paths
+    )
+
+
+_NO_ROW = np.iinfo(np.int64).max
+
+
+def _label_stats(pixels, lab, area, width: int, keep) -> tuple[np.ndarray, np.ndarray]:
+    """OpenCV's component statistics of the labels ``keep`` (K,): ``(left, top, width,
+    height, area)`` (K, 5) int64 and centroids ``(x, y)`` (K, 2) float64, map pixels.
+
+    ``pixels`` (P,) are the flat indices of the labelled pixels, ``lab`` (P,) their labels,
+    ``area`` (n,) each label's pixel count and ``width`` the map's width. A centroid is the
+    exact integer sum of its pixels' coordinates over the area, as OpenCV computes it.
+    """
+    n = area.size
+    y, x = np.divmod(pixels, width)
+    x0 = np.full(n, width, np.int64)
+    y0 = np.full(n, _NO_ROW, np.int64)
+    x1 = np.full(n, -1, np.int64)
+    y1 = np.full(n, -1, np.int64)
+    np.minimum.at(x0, lab, x)
+    np.minimum.at(y0, lab, y)
+    np.maximum.at(x1, lab, x)
+    np.maximum.at(y1, lab, y)
+    sx = np.bincount(lab, weights=x, minlength=n)
+    sy = np.bincount(lab, weights=y, minlength=n)
+    a = area[keep]
+    st = np.stack([x0[keep], y0[keep], x1[keep] - x0[keep] + 1, y1[keep] - y0[keep] + 1, a], 1)
+    return st, np.stack([sx[keep] / a, sy[keep] / a], axis=1)
