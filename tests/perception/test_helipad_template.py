@@ -236,3 +236,17 @@ def test_a_measured_template_works_at_the_frame_scale_and_the_built_in_does_not(
     disk_px = 0.85 * t.ring_mid * 1000
     assert t.fill_at(0.85, disk_px) == pytest.approx(t.fill, rel=0.03)
     assert t.fill_at(0.85, 0.85 * t.ring_mid * 40) > 1.1 * t.fill
+
+
+def test_a_thin_ring_is_expected_to_stand_out_less_when_seen_a_pixel_wide():
+    thin = dict(OTHER, ring_width=0.03)
+    t = HelipadTemplate.from_image(draw_pad(900, **thin), 1.0)
+    large = 0.85 * t.ring_mid * 1000  # the ring ~30 px wide: as sharp as the symbol
+    small = 0.85 * t.ring_mid * 40  # the ring ~1.2 px wide, smoothed like a frame
+    fill, ring = t.appearance_at(0.85, large)
+    assert fill == t.fill_at(0.85, large)
+    assert ring == pytest.approx(1.0, abs=0.03)
+    assert t.appearance_at(0.85, small)[1] < 0.85
+    # A thick ring still stands out fully at the same scale.
+    thick = HelipadTemplate.from_image(draw_pad(900, **dict(OTHER, ring_width=0.08)), 1.0)
+    assert thick.appearance_at(0.85, 0.85 * thick.ring_mid * 40)[1] > 0.9

@@ -114,7 +114,7 @@ class HelipadDetector:
         self.reference_log_moments = logm
         #: Fraction of the interior disk that the symbol covers.
         self.reference_fill = fill
-        self._fills: dict[int, float] = {}  # template.fill_at by a quarter px of disk radius
+        self._fills: dict[int, tuple[float, float]] = {}  # appearance_at by 1/4 px of radius
 
     @property
     def threshold(self) -> float:
@@ -178,7 +178,7 @@ class HelipadDetector:
         gamma = self.expected_radius_px(alt)
         off = 0.5 * tpl.ring_width / tpl.ring_outer * gamma if tpl.at_scale else None
         for x, y, r in self.circles(grey, alt):
-            found = self._inspect(grey, x, y, r)
+            found = self._inspect(grey, x, y, r, reseed=tpl.at_scale)
             if found is not None and found.dissimilarity >= xi:
                 found = None
             if found is None and best is None and off is not None and abs(r - gamma) > off:
@@ -197,18 +197,24 @@ class HelipadDetector:
             ring_outer=tpl.ring_outer,
         )
 
-    def _reference_fill(self, disk_px: float) -> float:
-        """The template's fill to compare with an interior disk of ``disk_px`` px radius."""
+    def _reference_at(self, disk_px: float) -> tuple[float, float]:
+        """The template's fill and ring-over-gap factor for an interior disk of ``disk_px`` px
+        radius (:meth:`HelipadTemplate.appearance_at`; the full-resolution fill and 1.0
+        without ``template.at_scale``)."""
         if not self.template.at_scale:
-            return self.reference_fill
+            return self.reference_fill, 1.0
         key = round(4 * disk_px)
-        fill = self._fills.get(key)
-        if fill is None:
-            fill = self._fills[key] = self.template.fill_at(self.interior_fraction, key / 4)
-        return fill
+        found = self._fills.get(key)
+        if found is None:
+            found = self.template.appearance_at(self.interior_fraction, key / 4)
+            self._fills[key] = found
+        return found
 
-    def _inspect(self, grey: np.ndarray, x: float, y: float, r: float) -> _Inspection | None:
-        """Steps 2-4 for one Hough circle; None when a check fails."""
+    def _inspect(
+        self, grey: np.ndarray, x: float, y: float, r: float, reseed: bool = False
+    ) -> _Inspection | None:
+        """Steps 2-4 for one Hough circle; None when a check fails (``reseed``: a centroid
+        off the circle is inspected once more as the circle's centre)."""
         p = self.params
         H, W = grey.shape
         half = math.ceil(1.15 * r) + 2
@@ -226,30 +232,17 @@ class HelipadDetector:
         def distances(px: float, py: float) -> np.ndarray:
             return np.sqrt((ys[:, None] - py) ** 2 + (xs[None, :] - px) ** 2)
 
-        def ring_radius(rr: np.ndarray) -> tuple[float, float]:
-            """Radius and mean grey of the brightest annulus in [0.7 r, 1.1 r]."""
-            step = max(0.5, r / 40)
-            lo = 0.7 * r
-            band = (rr >= lo) & (rr < 1.1 * r)
-            idx = ((rr[band] - lo) / step).astype(np.int32)
-            counts = np.bincount(idx)
-            sums = np.bincount(idx, patch[band].astype(np.float64))
-            prof = np.where(counts > 0, sums / np.maximum(counts, 1), -1.0)
-            k = int(np.argmax(prof))
-            return lo + (k + 0.5) * step, float(prof[k])
-
         rr = distances(cx, cy)
-        ring_r, _ = ring_radius(rr)
+        ring_r, _ = _brightest_annulus(patch, rr, r)
+        # At the frame's scale the centroid is taken over a disk that the ring cannot enter
+        # while the centre is within max_center_shift of Hough's.
+        margin = p.max_center_shift * r if self.template.at_scale else 0.0
         for _ in range(4):
-            rho = self.interior_fraction * ring_r
-            if cx - rho < 0 or cy - rho < 0 or cx + rho > W - 1 or cy + rho > H - 1:
-                return None  # the H is not fully in view
-            inside = rr <= rho
-            values = patch[inside]
-            if values.size < 16:
-                return None
-            t = otsu_threshold(values)
-            white = inside & (patch > t)
+            rho = self.interior_fraction * ring_r - margin
+            disk = _binarised_disk(patch, rr, (cx, cy), rho, (W, H))
+            if disk is None:
+                return None  # the H is not fully in view, or too small
+            inside, values, t, white = disk
             m = cv2.moments(white.view(np.uint8), binaryImage=True)
             if m["m00"] <= 0:
                 return None
@@ -258,10 +251,18 @@ class HelipadDetector:
             cx, cy = nx, ny
             rr = distances(cx, cy)
             if math.hypot(cx - x, cy - y) > p.max_center_shift * r:
+                if reseed:  # Hough's centre off the symbol's: once more from the centroid
+                    return self._inspect(grey, cx, cy, r, reseed=False)
                 return None  # not centred in the circle
             if moved < 0.25:
                 break
-        ring_r, ring_grey = ring_radius(rr)
+        ring_r, ring_grey = _brightest_annulus(patch, rr, r)
+        if margin > 0:  # the interior disk about the converged centre
+            rho = self.interior_fraction * ring_r
+            disk = _binarised_disk(patch, rr, (cx, cy), rho, (W, H))
+            if disk is None:
+                return None
+            inside, values, t, white = disk
         bright = values[values > t]
         dark = values[values <= t]
         if bright.size == 0 or dark.size == 0:
@@ -271,14 +272,44 @@ class HelipadDetector:
             return None  # a flat interior: a ring without an H, or texture
         lo, hi = self.template.gap_band
         gap = patch[(rr >= lo * ring_r) & (rr <= hi * ring_r)]
-        if gap.size == 0 or ring_grey - float(gap.mean()) < p.min_ring_contrast * contrast:
+        ref_fill, ring_factor = self._reference_at(rho)
+        need = p.min_ring_contrast * contrast * ring_factor
+        if gap.size == 0 or ring_grey - float(gap.mean()) < need:
             return None  # no bright ring around it
         fill = float(np.count_nonzero(white)) / float(np.count_nonzero(inside))
-        if abs(fill / self._reference_fill(rho) - 1.0) > p.fill_tolerance:
+        if abs(fill / ref_fill - 1.0) > p.fill_tolerance:
             return None  # not the symbol's share of the interior
         logm = hu_log_moments(white, p.hu_floor)
         d = float(np.sqrt(np.sum((logm - self.reference_log_moments) ** 2)))
         return _Inspection(center_px=(float(cx), float(cy)), ring_radius_px=ring_r, dissimilarity=d)
+
+
+def _brightest_annulus(patch: np.ndarray, rr: np.ndarray, r: float) -> tuple[float, float]:
+    """Radius (px) and mean grey of the brightest annulus in [0.7 r, 1.1 r]; ``rr``: each
+    pixel's distance (px) from the centre."""
+    step = max(0.5, r / 40)
+    lo = 0.7 * r
+    band = (rr >= lo) & (rr < 1.1 * r)
+    idx = ((rr[band] - lo) / step).astype(np.int32)
+    counts = np.bincount(idx)
+    sums = np.bincount(idx, patch[band].astype(np.float64))
+    prof = np.where(counts > 0, sums / np.maximum(counts, 1), -1.0)
+    k = int(np.argmax(prof))
+    return lo + (k + 0.5) * step, float(prof[k])
+
+
+def _binarised_disk(patch, rr, centre, rho, size):
+    """The disk ``rr <= rho`` (bool mask), its grey values, their Otsu threshold and the
+    bright mask; None when the disk leaves the ``size = (W, H)`` frame or has < 16 px."""
+    (cx, cy), (W, H) = centre, size
+    if cx - rho < 0 or cy - rho < 0 or cx + rho > W - 1 or cy + rho > H - 1:
+        return None
+    inside = rr <= rho
+    values = patch[inside]
+    if values.size < 16:
+        return None
+    t = otsu_threshold(values)
+    return inside, values, t, inside & (patch > t)
 
 
 # --------------------------------------------------------------------------- decision

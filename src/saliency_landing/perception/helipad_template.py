@@ -203,15 +203,41 @@ class HelipadTemplate:
         """The symbol's fill of the interior disk (``interior_fraction`` of the ring's centre
         line) seen ``disk_px`` px in radius: the reference resampled to that scale, smoothed
         as the detector smooths a frame (3x3 Gaussian) and binarised by Otsu in the disk."""
+        return self.appearance_at(interior_fraction, disk_px)[0]
+
+    def appearance_at(self, interior_fraction: float, disk_px: float) -> tuple[float, float]:
+        """What the detector should measure with the interior disk seen ``disk_px`` px in
+        radius (the reference resampled to that scale, 3x3 Gaussian, Otsu in the disk): the
+        symbol's fill (:meth:`fill_at`) and the ring's contrast over the gap band (its
+        brightest annulus minus the band's mean, / the symbol's contrast in the disk; at
+        most 1); the sharp pad's values when the disk is too small to measure."""
+        sharp = self.fill, 1.0
         n = self.binary.shape[0]
-        m = max(8, round(n * disk_px / (interior_fraction * self.ring_mid * n)))
+        mid_px = disk_px / interior_fraction  # the ring's centre line at that scale, px
+        m = max(8, round(n * mid_px / (self.ring_mid * n)))
         img = cv2.resize(self.binary.view(np.uint8) * 255, (m, m), interpolation=cv2.INTER_AREA)
         img = cv2.GaussianBlur(img, (3, 3), 0)
         grid = np.arange(m) - (m - 1) / 2
-        values = img[grid[None, :] ** 2 + grid[:, None] ** 2 <= disk_px * disk_px]
+        rr = np.sqrt(grid[None, :] ** 2 + grid[:, None] ** 2)
+        values = img[rr <= disk_px]
         if values.size < 16:
-            return self.fill
-        return float(np.count_nonzero(values > otsu_threshold(values)) / values.size)
+            return sharp
+        t = otsu_threshold(values)
+        bright, dark = values[values > t], values[values <= t]
+        lo, hi = self.gap_band
+        gap = img[(rr >= lo * mid_px) & (rr <= hi * mid_px)]
+        if bright.size == 0 or dark.size == 0 or gap.size == 0:
+            return sharp
+        fill = float(bright.size / values.size)
+        contrast = float(bright.mean()) - float(dark.mean())
+        outer = self.ring_outer / self.ring_mid * mid_px
+        step = max(0.5, outer / 40)
+        band = (rr >= 0.7 * outer) & (rr < 1.1 * outer)
+        idx = ((rr[band] - 0.7 * outer) / step).astype(np.int32)
+        counts = np.bincount(idx)
+        prof = np.bincount(idx, img[band].astype(np.float64)) / np.maximum(counts, 1)
+        ring = (float(prof[counts > 0].max()) - float(gap.mean())) / contrast
+        return fill, float(min(1.0, max(ring, 0.0)))
 
     @functools.cached_property
     def reference_log_moments(self) -> np.ndarray:
