@@ -1,13 +1,13 @@
 """What ``simulate --record`` costs: a mission's wall time with and without the MCAP recording.
 
-    python benchmarks/bench_record.py [--scenario quick] [--seed 0] [--pairs 3]
+    python benchmarks/bench_record.py [--scenario quick] [--seed 0] [--pairs 3] [--background]
 
 One thread for OpenCV (``cv2.setNumThreads(1)``). Each pair flies the same mission twice,
 without and with a :class:`~saliency_landing.interfaces.recording.McapRecorder` (in
 alternating order, so a slow spell of the machine hits both), and takes the ratio of the
-two wall times (and of the CPU times of all threads: the JPEGs are encoded on the
-recorder's writer thread). Prints each pair, the median wall times and ratios, the file's
-size and its messages per topic. Budget: wall ratio <= 1.15.
+two wall times (and of the CPU times of all threads; with ``--background`` the JPEGs are
+encoded on the recorder's writer thread). Prints each pair, the median wall times and
+ratios, the file's size and its messages per topic. Budget: wall ratio <= 1.15.
 """
 
 from __future__ import annotations
@@ -25,14 +25,17 @@ from saliency_landing.runner import run_mission
 from saliency_landing.sim.scenario import load_scenario
 
 
-def _fly(scenario, seed: int, path: Path | None) -> tuple[float, float, dict[str, int]]:
+def _fly(
+    scenario, seed: int, path: Path | None, background: bool = False
+) -> tuple[float, float, dict[str, int]]:
     """Wall and CPU seconds (all threads) of one mission, recording to ``path`` unless None,
     and the messages per topic."""
     t0, c0 = time.perf_counter(), time.process_time()
     if path is None:
         run_mission(scenario, seed=seed)
         return time.perf_counter() - t0, time.process_time() - c0, {}
-    with McapRecorder(path, origin_latlon=(scenario.home.lat, scenario.home.lon)) as rec:
+    origin = (scenario.home.lat, scenario.home.lon)
+    with McapRecorder(path, origin_latlon=origin, background=background) as rec:
         run_mission(scenario, seed=seed, recorder=rec)
     return time.perf_counter() - t0, time.process_time() - c0, dict(rec.message_counts)
 
@@ -44,6 +47,7 @@ def main() -> None:
     ap.add_argument("--scenario", default="quick")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--pairs", type=int, default=3)
+    ap.add_argument("--background", action="store_true", help="the recorder's writer thread")
     args = ap.parse_args()
     cv2.setNumThreads(1)
     scenario = load_scenario(args.scenario)
@@ -54,9 +58,9 @@ def main() -> None:
         for k in range(args.pairs):
             if k % 2 == 0:
                 a, ca, _ = _fly(scenario, args.seed, None)
-                b, cb, counts = _fly(scenario, args.seed, path)
+                b, cb, counts = _fly(scenario, args.seed, path, args.background)
             else:
-                b, cb, counts = _fly(scenario, args.seed, path)
+                b, cb, counts = _fly(scenario, args.seed, path, args.background)
                 a, ca, _ = _fly(scenario, args.seed, None)
             plain.append(a)
             recorded.append(b)

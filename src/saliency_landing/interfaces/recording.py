@@ -131,9 +131,11 @@ class McapRecorder:
     :class:`~saliency_landing.errors.ConfigError` naming it; an existing file is replaced.
     Leaving the ``with`` block, normally or by an exception, finishes the file.
 
-    With ``background`` (the default) one writer thread encodes the JPEGs (OpenCV releases
-    the GIL) and writes every message in the order of the calls, so the file is the same as
-    without it; each method checks its arguments and copies its image before it returns.
+    With ``background`` one writer thread encodes the JPEGs (OpenCV releases the GIL) and
+    writes every message in the order of the calls, so the file is the same as without it;
+    each method checks its arguments and copies its image before it returns. It is off by
+    default: in a mission, the thread's hand-offs cost more than the encoding it moves off
+    the main thread (``benchmarks/bench_record.py``).
     """
 
     def __init__(
@@ -143,7 +145,7 @@ class McapRecorder:
         origin_latlon: tuple[float, float],
         jpeg_quality: int = 80,
         compression: str | None = None,
-        background: bool = True,
+        background: bool = False,
     ):
         self.path = Path(path)
         if self.path.suffix.lower() != ".mcap":
