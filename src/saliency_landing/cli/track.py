@@ -4,22 +4,10 @@ from __future__ import annotations
 
 import argparse
 import contextlib
-import math
 import sys
 from typing import Any
 
-from .common import make_out, nonnegative_float
-
-
-def _number(text: str) -> float:
-    """A finite number option (its sign is checked where it is used)."""
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"must be a number, got {text!r}") from None
-    if not math.isfinite(value):
-        raise argparse.ArgumentTypeError(f"must be a finite number, got {text}")
-    return value
+from .common import finite_float, make_out, nonnegative_float
 
 
 def register(subparsers: Any) -> None:
@@ -62,12 +50,15 @@ def register(subparsers: Any) -> None:
     )
     p.add_argument(
         "--log-offset",
-        type=_number,
+        type=finite_float,
         default=0.0,
         help="log time = video time + S, seconds (default: %(default)s)",
     )
     p.add_argument(
-        "--fps", type=_number, default=None, help="frame rate of a folder of images (default 30)"
+        "--fps",
+        type=finite_float,
+        default=None,
+        help="frame rate of a folder of images (default 30)",
     )
     p.add_argument("--calibration", default=None, help="the camera's OpenCV calibration file")
     p.add_argument("--params", default=None, help="TOML file overriding the default parameters")

@@ -10,30 +10,12 @@ from __future__ import annotations
 import argparse
 import contextlib
 import json
-import math
 import os
 import sys
 from pathlib import Path
 from typing import Any
 
-from .common import UsageError, integer, make_out
-
-
-def _positive(text: str) -> float:
-    value = _finite(text)
-    if value <= 0:
-        raise argparse.ArgumentTypeError(f"must be > 0, got {text}")
-    return value
-
-
-def _finite(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"must be a number, got {text!r}") from None
-    if not math.isfinite(value):
-        raise argparse.ArgumentTypeError(f"must be a finite number, got {text}")
-    return value
+from .common import UsageError, finite_float, integer, make_out, positive_float
 
 
 def add_link_options(p: argparse.ArgumentParser, *, sysid_default: int, sysid_help: str) -> None:
@@ -142,34 +124,36 @@ def register(subparsers: Any) -> None:
     )
     p.add_argument(
         "--remote-site",
-        type=_finite,
+        type=finite_float,
         nargs=2,
         default=(0.0, 0.0),
         metavar=("E", "N"),
         help="where the task is, metres east and north of the helipad (default 0 0)",
     )
-    p.add_argument("--task-s", type=_finite, default=0.0, help="time spent there, s (default 0)")
+    p.add_argument(
+        "--task-s", type=finite_float, default=0.0, help="time spent there, s (default 0)"
+    )
     p.add_argument(
         "--cruise-speed",
-        type=_positive,
+        type=positive_float,
         default=5.0,
         help="horizontal cruise speed, m/s (default 5; [mission] cruise_speed_mps overrides it)",
     )
     p.add_argument(
         "--budget-s",
-        type=_finite,
+        type=finite_float,
         default=1200.0,
         help="the mission's time budget, s (default 1200)",
     )
     p.add_argument(
         "--takeoff-altitude",
-        type=_finite,
+        type=finite_float,
         default=1.5,
         help="the autopilot's takeoff height, m; the controller flies above (1.5)",
     )
     p.add_argument(
         "--setpoint-rate",
-        type=_finite,
+        type=finite_float,
         default=20.0,
         help="setpoint stream rate, Hz (10-100, default 20)",
     )

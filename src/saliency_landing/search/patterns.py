@@ -158,10 +158,14 @@ class _PatternSearch:
         self.visits += 1
         if cell == self._current():
             self._index += 1
-            if self._index == len(self._pattern):
+            if self._index == self._length():
                 self._index = 0
                 self.laps += 1
         return True
+
+    def _length(self) -> int:
+        """How many steps a lap of the pattern has."""
+        return len(self._pattern)
 
     def set_reliable_views(self, reliable: bool) -> None:
         """Whether the views can be trusted: a fixed pattern flies the same either way."""
@@ -291,20 +295,10 @@ class ExpandingSquareSearch(_PatternSearch):
             self._index = (self._index + 1) % len(self._offsets)  # off the grid: skip it
         return min(max(ci, 0), n - 1), min(max(cj, 0), m - 1)
 
-    def visit(self, enu_m) -> bool:
-        """A visit of the current cell advances the square (see :class:`_PatternSearch`)."""
+    def _length(self) -> int:
         if not self.predicting or self._datum_xy is None:
-            return super().visit(enu_m)
-        cell = self.grid.enu_to_cell(*enu_xy("enu_m", enu_m))
-        if cell is None:
-            return False
-        self.visits += 1
-        if cell == self._current():
-            self._index += 1
-            if self._index == len(self._offsets):
-                self._index = 0
-                self.laps += 1
-        return True
+            return super()._length()
+        return len(self._offsets)
 
     @property
     def last_known_cell(self) -> tuple[int, int]:
