@@ -34,6 +34,7 @@ from .geo import LocalFrame
 from .interfaces.flightlog import AlignedLog, LogSample
 from .interfaces.ports import Frame
 from .interfaces.video import FrameSource, Mp4Writer
+from .mission.looking import plausible_objects
 from .perception.appearance import AppearanceMemory
 from .perception.helipad import HelipadDetection, HelipadDetector
 from .perception.marker import MarkerPose, MarkerPoseEstimator
@@ -210,16 +211,8 @@ class DownPipeline:
 
     def plausible(self, objects: list[SalientObject], entry) -> list[SalientObject]:
         """Objects clear of the border whose box is like the recalled one (eq. 10 >= floor)."""
-        mp = self.params.mission
-        m, w, h = mp.border_margin_px, self.camera.width, self.camera.height
-        out = []
-        for o in objects:
-            x, y, bw, bh = o.box_px
-            if x < m or y < m or x + bw > w - m or y + bh > h - m:
-                continue
-            if entry is not None and o.box_similarity < mp.min_box_similarity:
-                continue
-            out.append(o)
+        mp, cam = self.params.mission, self.camera
+        out = plausible_objects(objects, mp, cam.width, cam.height, recalled=entry is not None)
         return out[: mp.max_objects_per_site]
 
     def process(self, frame: Frame, altitude_m: float, sample: LogSample | None) -> FrameResult:

@@ -12,6 +12,7 @@ import math
 
 import numpy as np
 
+from ..config import MissionParams
 from ..interfaces.ports import EventKind, VehicleState
 from ..perception.objects import SalientObject, find_objects
 from ..perception.saliency import SaliencyMaps
@@ -33,21 +34,30 @@ def saliency(
     return maps
 
 
-def plausible(ctx: MissionContext, objects: list[SalientObject], entry) -> list[SalientObject]:
-    """Objects whose box is like the helipad's recalled box (Phi of eq. 10 above a floor)
-    and clear of the image border (partial views and the pyramids' border response)."""
-    mp = ctx.params.mission
+def plausible_objects(
+    objects: list[SalientObject], mp: MissionParams, width: int, height: int, *, recalled: bool
+) -> list[SalientObject]:
+    """Objects clear of the border of a ``width`` x ``height`` px image (partial views and the
+    pyramids' border response) whose box, when a box was ``recalled``, is like it (Phi of
+    eq. 10 >= ``mp.min_box_similarity``)."""
     m = mp.border_margin_px
-    w, h = ctx.camera.width, ctx.camera.height
     out = []
     for o in objects:
         x, y, bw, bh = o.box_px
-        if x < m or y < m or x + bw > w - m or y + bh > h - m:
+        if x < m or y < m or x + bw > width - m or y + bh > height - m:
             continue
-        if entry is not None and o.box_similarity < mp.min_box_similarity:
+        if recalled and o.box_similarity < mp.min_box_similarity:
             continue
         out.append(o)
     return out
+
+
+def plausible(ctx: MissionContext, objects: list[SalientObject], entry) -> list[SalientObject]:
+    """:func:`plausible_objects` for the mission's camera, ``entry`` the recalled appearance."""
+    cam = ctx.camera
+    return plausible_objects(
+        objects, ctx.params.mission, cam.width, cam.height, recalled=entry is not None
+    )
 
 
 def objects_in_view(
