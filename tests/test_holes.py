@@ -20,10 +20,9 @@ import pytest
 
 from saliency_landing import campaign as cp
 from saliency_landing.camera import downward_camera
-from saliency_landing.campaign.store import OutputError
 from saliency_landing.cli import main
 from saliency_landing.config import Params, params_from_dict
-from saliency_landing.errors import ConfigError, ScenarioError
+from saliency_landing.errors import ConfigError, OutputError, ScenarioError
 from saliency_landing.interfaces.ports import AbortReason, MissionPlan, VehicleState
 from saliency_landing.mission.controller import MissionController, check_budget
 from saliency_landing.mission.phases import Phase
@@ -184,7 +183,7 @@ def _fake_result(events=({"kind": "event", "event": "x"},)):
 
 def test_disk_full_while_writing_a_mission_leaves_no_summary(tmp_path, monkeypatch):
     _full_after(monkeypatch, "events.jsonl", 0)
-    with pytest.raises(ConfigError) as info:
+    with pytest.raises(OutputError) as info:
         write_mission_outputs(_fake_result(), tmp_path, figures=False)
     assert str(info.value) == (
         f"out = {str(tmp_path)!r}: cannot write {tmp_path / 'events.jsonl'} "

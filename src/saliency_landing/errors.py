@@ -15,6 +15,10 @@ class ScenarioError(SaliencyLandingError, ValueError):
     """A scenario file or scenario value is malformed; the message names the key path."""
 
 
+class OutputError(SaliencyLandingError, OSError):
+    """A result file cannot be written (disk full, no permission); what was written is kept."""
+
+
 class MissingExtraError(SaliencyLandingError, ImportError):
     """An optional dependency is missing; the message names the extra that installs it."""
 

@@ -22,7 +22,7 @@ from typing import Any
 
 import numpy as np
 
-from .errors import ConfigError
+from .errors import OutputError
 from .metrics import is_success, paired_times
 
 Line = Mapping[str, Any]
@@ -360,7 +360,7 @@ def write_mission_outputs(result, out_dir, *, figures: bool = True) -> list[Path
 
     A previous mission's summary and figures in ``out_dir`` are removed first, so the folder
     holds this mission's files only, and a ``summary.json`` means they are all there. A write
-    the disk refuses raises :class:`~.errors.ConfigError` naming ``out`` and the file.
+    the disk refuses raises :class:`~.errors.OutputError` naming ``out`` and the file.
     """
     out = Path(out_dir)
     fig_dir = out / "figures"
@@ -385,7 +385,7 @@ def write_mission_outputs(result, out_dir, *, figures: bool = True) -> list[Path
         written.insert(0, p)
     except OSError as exc:
         (out / "summary.json.partial").unlink(missing_ok=True)
-        raise ConfigError(
+        raise OutputError(
             f"out = {str(out)!r}: cannot write {exc.filename or 'a file'} "
             f"({exc.strerror or exc}); the mission's outputs there are incomplete"
         ) from None

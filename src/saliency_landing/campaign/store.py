@@ -8,13 +8,9 @@ from collections.abc import Iterable, Mapping
 from pathlib import Path
 from typing import Any
 
-from ..errors import ConfigError, SaliencyLandingError
+from ..errors import ConfigError, OutputError
 from .seeds import MAX_MISSIONS, mission_seeds
 from .task import jsonable
-
-
-class OutputError(SaliencyLandingError, OSError):
-    """A campaign's file cannot be written (disk full, no permission): what was written is kept."""
 
 
 def output_error(path: Path, exc: OSError) -> OutputError:

@@ -49,7 +49,7 @@ from .states.local_search import LocalSearch
 from .states.takeoff import TakeoffLearn
 from .states.transit import Abort, Return, Task, Transit
 
-__all__ = ["GOVERNED_PHASES", "STATES", "MissionController", "State", "check_budget"]
+__all__ = ["STATES", "MissionController", "State", "check_budget"]
 
 
 class State(Protocol):
@@ -81,10 +81,6 @@ STATES: dict[Phase, State] = {
 }
 
 
-#: phases the time and battery budget governs: every flight phase away from the pad
-GOVERNED_PHASES = BUDGET_PHASES | {Phase.TRANSIT, Phase.TASK}
-
-
 def check_budget(ctx: MissionContext, time_s: float, state: VehicleState) -> None:
     """Abort in the transit, the task, the return, the searches and the close-in when the
     way home is at risk.
@@ -94,7 +90,7 @@ def check_budget(ctx: MissionContext, time_s: float, state: VehicleState) -> Non
     (docs/decisions/0035-max-sites.md). The takeoff (over home) and the landing (over the
     deck, the nearest place to come down) are not cut short.
     """
-    if ctx.phase not in GOVERNED_PHASES:
+    if ctx.phase not in BUDGET_PHASES:
         return
     mp, log = ctx.params.mission, ctx.log
     home_dist = float(np.hypot(*state.position_enu_m[:2]))

@@ -44,8 +44,18 @@ TERMINAL_PHASES = frozenset({Phase.LANDED, Phase.ABORT})
 GLINT_LEARN_PHASES = frozenset(
     {Phase.TRANSIT, Phase.TASK, Phase.RETURN, Phase.GLOBAL_SEARCH, Phase.LOCAL_SEARCH}
 )
-#: phases in which the time and battery budgets are checked
-BUDGET_PHASES = frozenset({Phase.RETURN, Phase.GLOBAL_SEARCH, Phase.LOCAL_SEARCH, Phase.CLOSE_IN})
+#: phases the time and battery budget governs: every flight phase away from the pad (the
+#: takeoff, over home, and the landing, over the deck, are not cut short)
+BUDGET_PHASES = frozenset(
+    {
+        Phase.TRANSIT,
+        Phase.TASK,
+        Phase.RETURN,
+        Phase.GLOBAL_SEARCH,
+        Phase.LOCAL_SEARCH,
+        Phase.CLOSE_IN,
+    }
+)
 
 
 class LearnStep(enum.Enum):
