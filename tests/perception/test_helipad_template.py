@@ -250,3 +250,40 @@ def test_a_thin_ring_is_expected_to_stand_out_less_when_seen_a_pixel_wide():
     # A thick ring still stands out fully at the same scale.
     thick = HelipadTemplate.from_image(draw_pad(900, **dict(OTHER, ring_width=0.08)), 1.0)
     assert thick.appearance_at(0.85, 0.85 * thick.ring_mid * 40)[1] > 0.9
+
+
+def test_the_symbol_at_the_frame_scale_is_the_sharp_one_large_and_thickened_small():
+    t = HelipadTemplate.from_image(draw_pad(900, **OTHER), 1.0)
+    _, sharp, fill = t.reference(0.85, 1e-4)
+    logm, f = t.symbol_at(0.85, 0.85 * t.ring_mid * 1000, 1e-4)
+    assert np.linalg.norm(logm - sharp) < 0.02
+    assert f == pytest.approx(fill, rel=0.01)
+    # ~30 px a side the bars are ~2 px wide: smoothed and binarised, they cover more.
+    small = 0.85 * t.ring_mid * 30
+    logm, f = t.symbol_at(0.85, small, 1e-4)
+    assert np.linalg.norm(logm - sharp) > 0.05
+    assert f > 1.05 * fill
+    again = t.symbol_at(0.85, small, 1e-4)
+    np.testing.assert_array_equal(again[0], logm)
+    assert again[1] == f
+    # A disk too small to measure (< 16 px): the full-resolution values.
+    logm, f = t.symbol_at(0.85, 1.2, 1e-4)
+    np.testing.assert_array_equal(logm, sharp)
+    assert f == fill
+
+
+def test_a_tall_narrow_h_is_found_where_its_bars_are_under_three_pixels_wide():
+    geo = dict(ring_outer=0.45, ring_width=0.05, bar_w=0.07, bar_h=0.58, bar_off=0.14, cross_h=0.1)
+    pad = draw_pad(800, **geo)
+    det = HelipadDetector(CAM, template=HelipadTemplate.from_image(pad, 1.0))
+    rng = np.random.default_rng(3)
+    ds = []
+    for k in range(8):
+        altitude_m = 13.5 + 0.2 * k  # bars 0.07 F / altitude_m = 2.7-3.0 px wide
+        centre = (rng.uniform(250, 390), rng.uniform(190, 290))
+        found = det.detect(plant(rng, pad, centre, altitude_m, rng.uniform(0, 6.3)), altitude_m)
+        assert found is not None, altitude_m
+        assert math.dist(found.center_px, centre) < 1.5
+        ds.append(found.dissimilarity)
+    # Against the symbol as seen at this scale, not only the sharp one (about 0.2 here).
+    assert np.median(ds) < 0.1

@@ -76,7 +76,9 @@ class HelipadDetector:
        the interior disk (``interior_fraction`` of it, inside the template's ring)
        binarised by Otsu; its bright centroid becomes the centre (iterated, sub-pixel
        for a symmetric symbol).
-    3. Eq. (12): the symbol's log-scaled Hu moments against the template's.
+    3. Eq. (12): the symbol's log-scaled Hu moments against the template's (with
+       ``template.at_scale``, the nearer of the full-resolution and the at-scale ones,
+       :meth:`HelipadTemplate.symbol_at`).
     4. Structural checks: contrast (``min_contrast``), the ring brighter than the
        template's gap band (``min_ring_contrast``), the centroid near the circle's centre
        (``max_center_shift``), the fill near the template's (``fill_tolerance``; at the
@@ -115,6 +117,7 @@ class HelipadDetector:
         #: Fraction of the interior disk that the symbol covers.
         self.reference_fill = fill
         self._fills: dict[int, tuple[float, float]] = {}  # appearance_at by 1/4 px of radius
+        self._symbols: dict[int, tuple[np.ndarray, float]] = {}  # symbol_at by 1/4 px
 
     @property
     def threshold(self) -> float:
@@ -200,7 +203,7 @@ class HelipadDetector:
     def _reference_at(self, disk_px: float) -> tuple[float, float]:
         """The template's fill and ring-over-gap factor for an interior disk of ``disk_px`` px
         radius (:meth:`HelipadTemplate.appearance_at`; the full-resolution fill and 1.0
-        without ``template.at_scale``)."""
+        without ``template.at_scale``, whose fill :meth:`_symbol_at` then replaces)."""
         if not self.template.at_scale:
             return self.reference_fill, 1.0
         key = round(4 * disk_px)
@@ -208,6 +211,16 @@ class HelipadDetector:
         if found is None:
             found = self.template.appearance_at(self.interior_fraction, key / 4)
             self._fills[key] = found
+        return found
+
+    def _symbol_at(self, disk_px: float) -> tuple[np.ndarray, float]:
+        """The template's symbol at the frame's scale (:meth:`HelipadTemplate.symbol_at`),
+        cached by 1/4 px of the interior disk's radius."""
+        key = round(4 * disk_px)
+        found = self._symbols.get(key)
+        if found is None:
+            found = self.template.symbol_at(self.interior_fraction, key / 4, self.params.hu_floor)
+            self._symbols[key] = found
         return found
 
     def _inspect(
@@ -277,10 +290,14 @@ class HelipadDetector:
         if gap.size == 0 or ring_grey - float(gap.mean()) < need:
             return None  # no bright ring around it
         fill = float(np.count_nonzero(white)) / float(np.count_nonzero(inside))
+        refs = [self.reference_log_moments]
+        if self.template.at_scale:  # the symbol as seen at the frame's scale
+            scale_logm, ref_fill = self._symbol_at(rho)
+            refs.append(scale_logm)
         if abs(fill / ref_fill - 1.0) > p.fill_tolerance:
             return None  # not the symbol's share of the interior
         logm = hu_log_moments(white, p.hu_floor)
-        d = float(np.sqrt(np.sum((logm - self.reference_log_moments) ** 2)))
+        d = min(float(np.sqrt(np.sum((logm - ref) ** 2))) for ref in refs)  # nearest, eq. (12)
         return _Inspection(center_px=(float(cx), float(cy)), ring_radius_px=ring_r, dissimilarity=d)
 
 

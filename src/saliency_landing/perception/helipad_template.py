@@ -99,9 +99,10 @@ class HelipadTemplate:
     image: np.ndarray | None = None  #: the source image (uint8 grey or BGR); None: built-in
     #: The detector works at the frame's scale: it also inspects each Hough centre at the
     #: ring radius the altitude predicts (gamma of Sec. V-C) when Hough's radius is off it
-    #: by more than half the ring's width, and compares the symbol's fill with
-    #: :meth:`fill_at` that scale. False for the built-in pad, whose detections follow
-    #: Hough's radius and the full-resolution fill alone.
+    #: by more than half the ring's width, compares the symbol's fill with
+    #: :meth:`symbol_at` that scale and takes eq. (12)'s d against the nearer of the
+    #: full-resolution and the at-scale moments. False for the built-in pad, whose
+    #: detections follow Hough's radius and the full-resolution fill and moments alone.
     at_scale: bool = False
 
     @classmethod
@@ -238,6 +239,45 @@ class HelipadTemplate:
         prof = np.bincount(idx, img[band].astype(np.float64)) / np.maximum(counts, 1)
         ring = (float(prof[counts > 0].max()) - float(gap.mean())) / contrast
         return fill, float(min(1.0, max(ring, 0.0)))
+
+    def symbol_at(
+        self, interior_fraction: float, disk_px: float, hu_floor: float, views: int = 8
+    ) -> tuple[np.ndarray, float]:
+        """Eq. (12)'s log-scaled Hu moments (7,) and the fill of the symbol as the detector
+        binarises it with the interior disk seen ``disk_px`` px in radius: the means over
+        ``views`` renderings at that scale (rotations k pi / (2 views), sub-pixel offsets
+        from a fixed seed), each box-filtered to the pixel, 3x3 Gaussian, Otsu in the disk;
+        the full-resolution values when the disk is too small to measure."""
+        n = self.binary.shape[0]
+        k = disk_px / (interior_fraction * self.ring_mid * n)  # frame px per reference px
+        half = math.ceil(disk_px) + 3
+        box = max(1, round(1.0 / k))
+        src = cv2.blur(self.binary.view(np.uint8) * np.float32(255), (box, box))
+        offsets = np.random.default_rng(0).uniform(-0.5, 0.5, (views, 2))
+        grid = np.arange(2 * half + 1, dtype=np.float32)
+        c = (n - 1) / 2
+        logs, fills = [], []
+        for v in range(views):
+            a = 0.5 * math.pi * v / views
+            R = k * np.array([[math.cos(a), -math.sin(a)], [math.sin(a), math.cos(a)]])
+            centre = half + offsets[v]
+            M = np.c_[R, centre - R @ np.array([c, c])]
+            img = cv2.warpAffine(src, M, (2 * half + 1, 2 * half + 1), flags=cv2.INTER_LINEAR)
+            img = cv2.GaussianBlur(np.clip(img + 0.5, 0, 255).astype(np.uint8), (3, 3), 0)
+            rr = np.hypot(grid[None, :] - centre[0], grid[:, None] - centre[1])
+            inside = rr <= disk_px
+            values = img[inside]
+            if values.size < 16:
+                break
+            white = inside & (img > otsu_threshold(values))
+            if not white.any() or white.sum() == values.size:
+                break
+            logs.append(hu_log_moments(white, hu_floor))
+            fills.append(float(white.sum() / values.size))
+        if len(logs) < views:
+            _, logm, fill = self.reference(interior_fraction, hu_floor)
+            return logm, fill
+        return np.mean(logs, axis=0), float(np.mean(fills))
 
     @functools.cached_property
     def reference_log_moments(self) -> np.ndarray:
