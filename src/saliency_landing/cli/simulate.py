@@ -101,6 +101,7 @@ def run(args: argparse.Namespace) -> int:
     check_inputs(scenario, params, camera=cameras[0] if cameras else None)
     out_dir = make_out(args.out)
     show_progress = sys.stderr.isatty() and not args.quiet
+    common = dict(seed=args.seed, params=params, search=args.search, cameras=cameras)
     if args.mavlink:
         import secrets
 
@@ -108,26 +109,15 @@ def run(args: argparse.Namespace) -> int:
 
         result = run_mission_mavlink(
             scenario,
-            seed=args.seed,
-            params=params,
-            search=args.search,
+            **common,
             progress=show_progress,
-            cameras=cameras,
             autopilot=args.autopilot,
             port_base=args.mavlink_port_base,
             key=secrets.token_bytes(32),  # a fresh key signs both links of this run
         )
         write_and_print(result, out_dir, args)
         return 0
-    fly = functools.partial(
-        run_mission,
-        scenario,
-        seed=args.seed,
-        params=params,
-        search=args.search,
-        progress=show_progress,
-        cameras=cameras,
-    )
+    fly = functools.partial(run_mission, scenario, **common, progress=show_progress)
     if args.record is None:
         result = fly()
     else:
