@@ -35,6 +35,7 @@ from .interfaces.flightlog import AlignedLog, LogSample
 from .interfaces.ports import Frame
 from .interfaces.video import FrameSource, Mp4Writer
 from .mission.looking import plausible_objects
+from .mission.motion import pad_box
 from .perception.appearance import AppearanceMemory
 from .perception.helipad import HelipadDetection, HelipadDetector
 from .perception.marker import MarkerPose, MarkerPoseEstimator
@@ -235,13 +236,6 @@ class DownPipeline:
         result.record = self._record(result, altitude_m, sample, high)
         return result
 
-    def pad_box(self, det: HelipadDetection) -> tuple[int, int, int, int]:
-        """The pad square's box (x, y, w, h) px around a detected ring."""
-        ring_outer = det.ring_outer or self.detector.template.ring_outer
-        half = det.radius_px / (2 * ring_outer)
-        side = max(2, round(2 * half))
-        return round(det.center_px[0] - half), round(det.center_px[1] - half), side, side
-
     def _learn(self, result: FrameResult, maps: SaliencyMaps, altitude_m: float) -> None:
         """The takeoff's learning step (eq. 7-8): the pad's box, then ``memory.observe``."""
         mp = self.params.mission
@@ -249,7 +243,7 @@ class DownPipeline:
             return
         box = None
         if altitude_m <= mp.a_m and result.detection is not None:
-            box = self.pad_box(result.detection)
+            box = pad_box(result.detection)
             self.tracker.init(box)
             self._tracking = True
         if box is None and self._tracking:

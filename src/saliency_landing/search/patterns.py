@@ -244,9 +244,11 @@ class ExpandingSquareSearch(_PatternSearch):
         self._datum_v = np.zeros(2)  #: its velocity over ground (x, y), m/s
         self._datum_s = 0.0  #: when it was true, on the search's clock
         super().__init__(grid, params, rng=rng, frame=frame)
-        # Spiral offsets from the datum's cell, long enough to cover the grid from any cell.
-        big = GridSpec(2 * grid.n + 1, 2 * grid.m + 1, grid.cell_m)
-        self._offsets = expanding_square_cells(big, big.home_cell) - np.array(big.home_cell)
+        self._offsets = np.zeros((1, 2), np.int64)
+        if self.predicting:
+            # Spiral offsets from the datum's cell, long enough to cover the grid from any cell.
+            big = GridSpec(2 * grid.n + 1, 2 * grid.m + 1, grid.cell_m)
+            self._offsets = expanding_square_cells(big, big.home_cell) - np.array(big.home_cell)
 
     def _cells(self, origin):
         return expanding_square_cells(self.grid, origin)
