@@ -130,3 +130,72 @@ def test_a_strong_track_confirms_without_clear_views_only_when_asked_and_persist
     flicker = CandidateBook(min_observations=3, min_baseline_m=4.0, strong_observations=30)
     seen(flicker, 120, every=2)  # 60 frames, but in only half of those with it in view
     assert flicker.queue(12.0) == []
+
+
+def _watch_boat(
+    book, *, velocity, frames=60, dt=0.1, noise=0.4, seed=0, uav_speed=1.0, t0=0.0, at=(20.0, 10.0)
+):
+    """A UAV drifting east at ``uav_speed`` watches a boat under way at ``velocity``."""
+    rng = np.random.default_rng(seed)
+    v = np.asarray(velocity, dtype=float)
+    for k in range(frames):
+        t = t0 + k * dt
+        uav = np.array([uav_speed * t, 0.0])
+        boat = np.asarray(at, dtype=float) + v * t
+        book.observe(t, boat + rng.normal(0, noise, 2), 0.7, uav, "site")
+
+
+def test_a_boat_under_way_is_one_moving_track_and_its_candidate_leads_it():
+    book = CandidateBook(max_speed_mps=3.0)
+    _watch_boat(book, velocity=(0.0, 0.8), frames=150)  # 15 s: 12 m, four merge radii
+    assert len(book.tracks) == 1
+    (c,) = book.queue(15.0)
+    np.testing.assert_allclose(c.velocity_mps, [0.0, 0.8], atol=0.1)
+    # where it is when last seen, and where it will be 20 s later
+    np.testing.assert_allclose(c.enu_m, [20.0, 10.0 + 0.8 * 14.9], atol=0.5)
+    np.testing.assert_allclose(c.at(34.9), [20.0, 10.0 + 0.8 * 34.9], atol=1.5)
+    assert np.allclose(c.at(14.9 + 1000.0), c.at(14.9 + 120.0))  # extrapolated 120 s at most
+
+
+def test_without_motion_tracking_the_same_boat_breaks_into_tracks_left_behind():
+    book = CandidateBook()  # max_speed_mps = 0: every object held still, as before
+    _watch_boat(book, velocity=(0.0, 0.8), frames=150)
+    assert len(book.tracks) >= 2
+    assert all(tr.velocity_mps is None for tr in book.tracks)
+
+
+def test_still_objects_and_camera_fixed_artefacts_do_not_move():
+    book = CandidateBook(max_speed_mps=3.0)
+    _watch_boat(book, velocity=(0.0, 0.0), frames=150, noise=0.5)
+    (tr,) = book.tracks
+    assert tr.velocity_mps is None  # the noise's fit explains little of its scatter
+    # glint moving with a UAV at 1 m/s: a speed a boat could have, but the UAV's own
+    book = CandidateBook(max_speed_mps=3.0)
+    for k in range(100):
+        uav = np.array([0.1 * k, 0.0])
+        book.observe(0.1 * k, uav + np.array([6.0, -4.0]), 0.7, uav, "site")
+    assert all(tr.velocity_mps is None for tr in book.tracks)
+    assert book.queue(10.0) == []
+
+
+def test_a_course_faster_than_a_boat_is_not_motion():
+    book = CandidateBook(max_speed_mps=3.0, merge_radius_m=50.0)
+    _watch_boat(book, velocity=(6.0, 0.0), frames=40, uav_speed=0.0)
+    assert all(tr.velocity_mps is None for tr in book.tracks)
+
+
+def test_take_removes_the_moving_track_behind_the_candidate():
+    book = CandidateBook(max_speed_mps=3.0)
+    _watch_boat(book, velocity=(0.5, 0.0), frames=100)
+    _watch_boat(book, velocity=(0.0, 0.0), frames=100, seed=1, t0=0.05, at=(-20.0, 30.0))
+    queue = book.queue(10.0)
+    assert len(queue) == 2
+    moving = next(c for c in queue if c.velocity_mps is not None)
+    book.take(moving)
+    assert [tr.velocity_mps for tr in book.tracks] == [None]
+
+
+@pytest.mark.parametrize("name", ["max_speed_mps", "min_speed_mps", "min_motion_span_s"])
+def test_bad_motion_settings_name_the_argument(name):
+    with pytest.raises(ValueError, match=name):
+        CandidateBook(**{name: float("nan")})

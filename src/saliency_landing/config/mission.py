@@ -94,6 +94,23 @@ class MissionParams:
         "views (0: off)",
         see="docs/decisions/0043-confirm-strong-observations.md",
     )
+    track_max_speed_mps: float = param(
+        3.0,
+        ge=0,
+        le=20,
+        unit="m/s",
+        doc="an object whose positions fit a course at up to this speed (and at least "
+        "track_min_speed_mps over the ground and relative to the UAV) is tracked as moving, and "
+        "the close-in flies to where it has gone (0: every object held still)",
+        see="docs/decisions/0051-track-max-speed-mps.md",
+    )
+    track_min_speed_mps: float = param(
+        0.25,
+        ge=0,
+        unit="m/s",
+        doc="the least speed of a moving object (below it, the fit is the localisation's noise; "
+        "docs/decisions/0051-track-max-speed-mps.md)",
+    )
     glint_tilt_deg: float = param(
         18.0,
         ge=0,

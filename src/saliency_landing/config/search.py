@@ -175,11 +175,12 @@ class SearchParams:
         doc='with "auto", a reported speed from which the drift model takes over (the 95th '
         "percentile of the speed of the reported velocity's 0.1 m/s error per axis)",
     )
-    prior_speed_mps: float = param(
-        5.0,
+    prior_speed_mps: float | None = param(
+        None,
         gt=0,
         unit="m/s",
-        doc="the UAV's speed between vantage points, for the drift prior's arrival times",
+        doc="the UAV's speed between vantage points, for the drift prior's arrival times; "
+        "unset: the mission's cruise speed",
     )
     prior_dwell_s: float = param(
         20.0,

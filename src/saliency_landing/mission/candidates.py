@@ -16,6 +16,13 @@ scatter of the UAV positions: a camera-fixed artefact moves with the UAV (ratio 
 world-fixed object does not (ratio ~ its localisation noise over the baseline). RMS
 rather than extremes, because one frame that sees a hull half out of view, or only the
 halo beside it, must not undo twenty that saw it well.
+
+A boat under way is world-fixed too, but not still: each track also fits its positions
+against time (least squares), and when the fit explains most of their scatter with a speed
+a boat can have, over the ground and relative to the UAV (a camera-fixed artefact moves
+with the UAV), the track is moving: new observations are matched to where it is now, its
+scatter is measured about the fitted course, and its candidate carries the velocity so that
+the close-in flies to where the object has gone (docs/decisions/0051-track-max-speed-mps.md).
 """
 
 from __future__ import annotations
@@ -49,6 +56,39 @@ class ObjectTrack:
     clear_observations: int = 0
     frames_in_view: int = 0  #: frames in which its position was well inside the view
     seen_frame: int = -1
+    #: running sums for the fit of position against time (time from first_s)
+    t_sum: float = 0.0
+    tt_sum: float = 0.0
+    tp_sum: np.ndarray = field(default_factory=lambda: np.zeros(2))
+    tu_sum: np.ndarray = field(default_factory=lambda: np.zeros(2))
+    #: the fitted velocity (2,) when the track is moving (see CandidateBook.motion), else None
+    velocity_mps: np.ndarray | None = None
+    track_id: int = -1
+
+    def position_at(self, time_s: float) -> np.ndarray:
+        """Where it is at ``time_s``: its mean position, moved along its velocity if moving
+        (for at most ``PREDICT_S`` after it was last seen)."""
+        if self.velocity_mps is None:
+            return self.enu_m
+        t_mean = self.first_s + self.t_sum / self.observations
+        until = min(time_s, self.last_s + PREDICT_S)
+        return self.enu_m + self.velocity_mps * (until - t_mean)
+
+    def fit(self) -> tuple[np.ndarray, np.ndarray, float, float]:
+        """The least-squares fit of its positions against time, and of the UAV's: velocity
+        (2,), the UAV's velocity (2,), the time span (s) and the share of the positions'
+        scatter the velocity explains (0-1)."""
+        n = self.observations
+        t_mean = self.t_sum / n
+        stt = self.tt_sum - n * t_mean * t_mean
+        span = self.last_s - self.first_s
+        if n < 3 or stt <= 1e-9:
+            return np.zeros(2), np.zeros(2), span, 0.0
+        v = (self.tp_sum - t_mean * self.seen_sum) / stt
+        vu = (self.tu_sum - t_mean * self.uav_sum) / stt
+        scatter = n * self.spread_m**2
+        explained = float(v @ v) * stt / scatter if scatter > 1e-12 else 0.0
+        return v, vu, span, min(1.0, explained)
 
     @property
     def persistence(self) -> float:
@@ -78,6 +118,19 @@ class ObjectTrack:
         return self._rms(self.seen_sum, self.seen_sq, self.observations)
 
     @property
+    def course_spread_m(self) -> float:
+        """RMS distance of its observed positions from its fitted course when moving (else
+        from their mean)."""
+        spread = self.spread_m
+        if self.velocity_mps is None:
+            return spread
+        n = self.observations
+        t_mean = self.t_sum / n
+        stt = self.tt_sum - n * t_mean * t_mean
+        v = self.velocity_mps
+        return math.sqrt(max(0.0, spread * spread - float(v @ v) * stt / n))
+
+    @property
     def uav_spread_m(self) -> float:
         """RMS distance of the UAV positions it was seen from, from their mean."""
         return self._rms(self.uav_sum, self.uav_sq, self.observations)
@@ -95,6 +148,22 @@ class Candidate:
     surround_ratio: float = 0.0  #: mean over its observations (ObjectTrack.surround_ratio)
     persistence: float = 1.0  #: ObjectTrack.persistence
     retries: int = 0  #: inspections of it already ended by a soft rejection and retried
+    #: its velocity over the ground (2,) when its track is moving; ``enu_m`` is then its
+    #: position at ``seen_time_s``
+    velocity_mps: np.ndarray | None = None
+    track_id: int = -1  #: the book's track behind it (-1: none)
+
+    def at(self, time_s: float) -> np.ndarray:
+        """Where it is at ``time_s`` (moved along its velocity for at most ``PREDICT_S``)."""
+        if self.velocity_mps is None:
+            return self.enu_m
+        dt = min(max(time_s - self.seen_time_s, 0.0), PREDICT_S)
+        return self.enu_m + self.velocity_mps * dt
+
+
+#: a moving candidate's position is extrapolated for at most this long (s): a boat on a
+#: route turns, and one seen long ago is looked for where it was last going
+PREDICT_S = 120.0
 
 
 class CandidateBook:
@@ -114,6 +183,10 @@ class CandidateBook:
         track_memory_s: float = 600.0,
         strong_observations: int = 0,
         strong_persistence: float = 0.9,
+        max_speed_mps: float = 0.0,
+        min_speed_mps: float = 0.25,
+        min_motion_span_s: float = 3.0,
+        min_explained: float = 0.5,
     ):
         for name, v in (
             ("merge_radius_m", merge_radius_m),
@@ -147,6 +220,23 @@ class CandidateBook:
         #: needs no clear view (0: off)
         self.strong_observations = int(strong_observations)
         self.strong_persistence = float(strong_persistence)
+        for name, v in (
+            ("max_speed_mps", max_speed_mps),
+            ("min_speed_mps", min_speed_mps),
+            ("min_motion_span_s", min_motion_span_s),
+        ):
+            if not (math.isfinite(v) and v >= 0):
+                raise ValueError(f"{name} must be a finite number >= 0, got {v!r}")
+        if not (0.0 <= min_explained <= 1.0):
+            raise ValueError(f"min_explained must be in [0, 1], got {min_explained!r}")
+        #: tracks move when their fit shows a speed in [min_speed_mps, max_speed_mps], over
+        #: the ground and relative to the UAV, over min_motion_span_s, explaining at least
+        #: min_explained of their scatter (max_speed_mps 0: every track holds still)
+        self.max_speed_mps = float(max_speed_mps)
+        self.min_speed_mps = float(min_speed_mps)
+        self.min_motion_span_s = float(min_motion_span_s)
+        self.min_explained = float(min_explained)
+        self._next_id = 0
         self.tracks: list[ObjectTrack] = []
         #: (position, time, memory): a rejection holds for its own memory
         self.rejected: list[tuple[np.ndarray, float, float]] = []
@@ -173,19 +263,37 @@ class CandidateBook:
         p = np.asarray(enu_m, dtype=np.float64).copy()
         self.rejected.append((p, time_s, memory))
         self.tracks = [
-            tr for tr in self.tracks if math.hypot(*(tr.enu_m - p)) >= self.reject_radius_m
+            tr
+            for tr in self.tracks
+            if math.hypot(*(tr.position_at(time_s) - p)) >= self.reject_radius_m
         ]
 
     def new_frame(self) -> None:
         """Start a frame: the observations until the next call belong to one image."""
         self.frame += 1
 
-    def mark_in_view(self, in_view) -> None:
+    def motion(self, track: ObjectTrack) -> np.ndarray | None:
+        """``track``'s velocity (2,) if it is moving by the book's test, else None."""
+        if self.max_speed_mps <= 0.0:
+            return None
+        v, vu, span, explained = track.fit()
+        speed = math.hypot(*v)
+        if (
+            span >= self.min_motion_span_s
+            and explained >= self.min_explained
+            and self.min_speed_mps <= speed <= self.max_speed_mps
+            and math.hypot(*(v - vu)) >= self.min_speed_mps
+        ):
+            return v
+        return None
+
+    def mark_in_view(self, in_view, time_s: float | None = None) -> None:
         """Count the frame for every track well inside it: ``in_view`` maps the tracks'
-        positions ``(N, 2)`` to N booleans."""
+        positions ``(N, 2)`` (at ``time_s`` for moving ones) to N booleans."""
         if not self.tracks:
             return
-        inside = np.asarray(in_view(np.array([tr.enu_m for tr in self.tracks])), dtype=bool)
+        where = [tr.enu_m if time_s is None else tr.position_at(time_s) for tr in self.tracks]
+        inside = np.asarray(in_view(np.array(where)), dtype=bool)
         for tr, yes in zip(self.tracks, inside, strict=True):
             tr.frames_in_view += int(yes)
 
@@ -212,13 +320,19 @@ class CandidateBook:
         uav = np.asarray(uav_enu_m, dtype=np.float64)[:2]
         best, best_d = None, self.merge_radius_m
         for tr in self.tracks:
-            d = math.hypot(*(tr.enu_m - p))
+            d = math.hypot(*(tr.position_at(time_s) - p))
             if d < best_d:
                 best, best_d = tr, d
         if best is None:
             best = ObjectTrack(
-                enu_m=p.copy(), value=float(value), first_s=time_s, last_s=time_s, source=source
+                enu_m=p.copy(),
+                value=float(value),
+                first_s=time_s,
+                last_s=time_s,
+                source=source,
+                track_id=self._next_id,
             )
+            self._next_id += 1
             self.tracks.append(best)
         else:
             best.observations += 1
@@ -236,6 +350,13 @@ class CandidateBook:
         best.seen_sq += float(p @ p)
         best.uav_sum = best.uav_sum + uav
         best.uav_sq += float(uav @ uav)
+        dt = time_s - best.first_s
+        best.t_sum += dt
+        best.tt_sum += dt * dt
+        best.tp_sum = best.tp_sum + dt * p
+        best.tu_sum = best.tu_sum + dt * uav
+        if self.max_speed_mps > 0.0:
+            best.velocity_mps = self.motion(best)
         return best
 
     def expire(self, time_s: float) -> None:
@@ -268,7 +389,7 @@ class CandidateBook:
         return (
             (track.clear_observations >= self.min_observations or strong)
             and track.baseline_m >= self.min_baseline_m
-            and track.spread_m <= self.max_spread_ratio * track.uav_spread_m
+            and track.course_spread_m <= self.max_spread_ratio * track.uav_spread_m
             and track.persistence >= self.min_persistence
         )
 
@@ -276,20 +397,25 @@ class CandidateBook:
         """Confirmed, not rejected objects, best value first."""
         out = [
             Candidate(
-                tr.enu_m.copy(),
+                tr.position_at(tr.last_s).copy(),
                 tr.value,
                 tr.last_s,
                 tr.source,
                 tr.observations,
                 tr.surround_ratio,
                 tr.persistence,
+                velocity_mps=None if tr.velocity_mps is None else tr.velocity_mps.copy(),
+                track_id=tr.track_id,
             )
             for tr in self.tracks
-            if self.confirmed(tr) and not self.is_rejected(time_s, tr.enu_m)
+            if self.confirmed(tr) and not self.is_rejected(time_s, tr.position_at(time_s))
         ]
         out.sort(key=lambda c: (-c.value, c.enu_m[0], c.enu_m[1]))
         return out
 
     def take(self, candidate: Candidate) -> None:
         """Remove the track behind ``candidate`` (it is being inspected)."""
+        if candidate.track_id >= 0:
+            self.tracks = [tr for tr in self.tracks if tr.track_id != candidate.track_id]
+            return
         self.tracks = [tr for tr in self.tracks if math.hypot(*(tr.enu_m - candidate.enu_m)) > 1e-9]

@@ -8,6 +8,7 @@ states of :mod:`.states` are stateless: they read and write this context.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
 from typing import Any
@@ -169,7 +170,10 @@ class MissionContext:
         local_frame = LocalFrame(plan.home_lat_deg, plan.home_lon_deg)
         grid = grid_from_params(p.search, camera=camera, altitude_m=p.mission.a_h)
         strategy = search or p.search.strategy
-        search_obj = make_search(strategy, grid, p.search, rng=rng, frame=local_frame)
+        sp = p.search
+        if sp.prior_speed_mps is None:  # the drift prior's arrival times at the cruise speed
+            sp = dataclasses.replace(sp, prior_speed_mps=float(plan.cruise_speed_mps))
+        search_obj = make_search(strategy, grid, sp, rng=rng, frame=local_frame)
         saliency = SaliencyModel(p.saliency)
         perception = Perception(
             saliency=saliency,
@@ -187,6 +191,8 @@ class MissionContext:
             strong_observations=mp.confirm_strong_observations,
             reject_radius_m=mp.reject_radius_m,
             reject_memory_s=mp.reject_memory_s,
+            max_speed_mps=mp.track_max_speed_mps,
+            min_speed_mps=mp.track_min_speed_mps,
         )
         glint = GlintZone(
             camera,

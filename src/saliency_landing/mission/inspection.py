@@ -69,10 +69,11 @@ def finish_inspection(
     """
     c = ctx.inspection.current
     assert c is not None
+    where = c.at(t)  # a moving candidate: where it has gone
     ctx.log.inspection_log.append(
         {
             "time_s": round(t, 3),
-            "enu_m": [round(float(v), 2) for v in c.enu_m],
+            "enu_m": [round(float(v), 2) for v in where],
             "accepted": accepted,
             "reason": reason,
             **data,
@@ -89,17 +90,17 @@ def finish_inspection(
         ctx.inspection.retry = dataclasses.replace(c, retries=c.retries + 1)
         ctx.sub = CloseInStep.CLIMB
         ctx.event(
-            t, EventKind.RETRY, reason=reason, enu_m=[round(float(v), 2) for v in c.enu_m], **data
+            t, EventKind.RETRY, reason=reason, enu_m=[round(float(v), 2) for v in where], **data
         )
         return
-    ctx.book.reject(t, c.enu_m, memory_s=mp.soft_reject_memory_s if soft else mp.reject_memory_s)
+    ctx.book.reject(t, where, memory_s=mp.soft_reject_memory_s if soft else mp.reject_memory_s)
     if not soft:
-        ctx.search.rule_out(c.enu_m)  # the detector's word: its sightings mislead
+        ctx.search.rule_out(where)  # the detector's word: its sightings mislead
     elif mp.soft_reject_sighting:
-        looking.sighting(ctx, t, c.enu_m)  # not ruled out: the search should come back
+        looking.sighting(ctx, t, where)  # not ruled out: the search should come back
     ctx.sub = CloseInStep.CLIMB
     ctx.event(
-        t, EventKind.REJECTED, reason=reason, enu_m=[round(float(v), 2) for v in c.enu_m], **data
+        t, EventKind.REJECTED, reason=reason, enu_m=[round(float(v), 2) for v in where], **data
     )
 
 

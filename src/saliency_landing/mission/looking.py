@@ -199,7 +199,7 @@ def look_for_objects(
             and not book.confirmed(track)
         ):
             sighting(ctx, t, track.enu_m)
-    book.mark_in_view(lambda enu_m: motion.well_in_view(ctx, state, enu_m))
+    book.mark_in_view(lambda enu_m: motion.well_in_view(ctx, state, enu_m), t)
     book.expire(t)
 
 
@@ -236,13 +236,16 @@ def overfly(ctx: MissionContext, state: VehicleState) -> None:
         ctx.site.overflown_cell = cell
 
 
-def seen_lately(ctx: MissionContext, enu_m, since_s: float) -> bool:
+def seen_lately(ctx: MissionContext, enu_m, since_s: float, at_s: float | None = None) -> bool:
     """Whether an object was observed within ``acquire_radius_m`` of ``enu_m`` after ``since_s``
-    (a track of the book, or a plausible object of the last frame)."""
+    (a track of the book, where it is at ``at_s`` if it moves, or a plausible object of the
+    last frame)."""
     radius = ctx.params.mission.acquire_radius_m
     p = np.asarray(enu_m, dtype=np.float64)
     return any(
-        tr.last_s >= since_s and float(np.hypot(*(tr.enu_m - p))) < radius for tr in ctx.book.tracks
+        tr.last_s >= since_s
+        and float(np.hypot(*((tr.enu_m if at_s is None else tr.position_at(at_s)) - p))) < radius
+        for tr in ctx.book.tracks
     ) or any(float(np.hypot(*(enu - p))) < radius for enu, _ in ctx.site.last_objects)
 
 
@@ -256,11 +259,12 @@ def still_there(ctx: MissionContext, t: float, state: VehicleState, c: Candidate
     docs/decisions/0026-gone-after-s.md.
     """
     mp = ctx.params.mission
-    if not motion.well_in_view(ctx, state, c.enu_m):
+    now = c.at(t)  # a moving candidate, where it has gone
+    if not motion.well_in_view(ctx, state, now):
         return True
     # the candidate's own track is in the book: its last sighting counts
-    if seen_lately(ctx, c.enu_m, t - mp.gone_after_s):
+    if seen_lately(ctx, now, t - mp.gone_after_s, t):
         return True
-    ctx.book.reject(t, c.enu_m, memory_s=mp.soft_reject_memory_s)
-    ctx.event(t, EventKind.GONE, enu_m=[round(float(v), 2) for v in c.enu_m])
+    ctx.book.reject(t, now, memory_s=mp.soft_reject_memory_s)
+    ctx.event(t, EventKind.GONE, enu_m=[round(float(v), 2) for v in now])
     return False

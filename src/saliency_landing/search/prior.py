@@ -28,6 +28,9 @@ from .drift import DriftModel, Fix, Forecast, Route, cell_index
 #: UAV at 5 m/s 200 m away (40 s, 40 m on) is placed within 40 m x (1 / 5)^2 = 1.6 m.
 INTERCEPT_ITERATIONS = 2
 
+#: the arrival times' UAV speed when none is set (the mission sets its cruise speed)
+CRUISE_MPS = 5.0
+
 
 @runtime_checkable
 class DriftAware(Protocol):
@@ -292,7 +295,10 @@ class DriftPriorTerm:
         ci, cj = self._uav_cell
         uav = ((ci - g.n // 2) * g.cell_m, (cj - g.m // 2) * g.cell_m)
         self._gp_reports[...] = self.prior.arrival_map(
-            self.elapsed_s, uav, speed_mps=p.prior_speed_mps, dwell_s=p.prior_dwell_s
+            self.elapsed_s,
+            uav,
+            speed_mps=CRUISE_MPS if p.prior_speed_mps is None else p.prior_speed_mps,
+            dwell_s=p.prior_dwell_s,
         )
         self._maps.gp[...] = self._rebuilt_gp()
         self._prior_s = self.elapsed_s

@@ -57,12 +57,13 @@ class CloseIn:
         ins = ctx.inspection
         c = ins.current
         pos = np.asarray(state.position_enu_m, dtype=np.float64)
+        now = c.at(t)  # where a moving candidate has gone by now
         # only the candidate is looked for: new objects seen between candidates would keep
         # the queue from ever running dry
         if image is not None and mp.en_route_detection:
             height = float(pos[2])
             seen = any(
-                float(np.hypot(*(motion.ground_point(ctx, state, o.centroid_px, height) - c.enu_m)))
+                float(np.hypot(*(motion.ground_point(ctx, state, o.centroid_px, height) - now)))
                 < mp.acquire_radius_m
                 for o in looking.objects_in_view(
                     ctx,
@@ -73,7 +74,7 @@ class CloseIn:
                     top=mp.max_objects_per_site,
                 )
             )
-            if seen or not motion.well_in_view(ctx, state, c.enu_m):
+            if seen or not motion.well_in_view(ctx, state, now):
                 ins.approach_unseen_s = None
             elif ins.approach_unseen_s is None:
                 ins.approach_unseen_s = t
@@ -81,11 +82,11 @@ class CloseIn:
                 ins.approach_unseen_s is not None
                 and t - ins.approach_unseen_s >= mp.gone_after_s - 1e-9
             ):
-                ctx.book.reject(t, c.enu_m, memory_s=mp.soft_reject_memory_s)
-                ctx.event(t, EventKind.GONE, enu_m=[round(float(v), 2) for v in c.enu_m])
+                ctx.book.reject(t, now, memory_s=mp.soft_reject_memory_s)
+                ctx.event(t, EventKind.GONE, enu_m=[round(float(v), 2) for v in now])
                 inspection.next_after_rejection(ctx, t, pos)
                 return motion.goto(ctx, pos[:2], mp.a_h, camera=True)
-        dest = c.enu_m + ctx.sunward_offset()  # see it out of the glint
+        dest = now + ctx.sunward_offset()  # see it out of the glint
         if np.hypot(*(dest - pos[:2])) < 2.0:
             ctx.sub = CloseInStep.ACQUIRE
         return motion.goto(ctx, dest, mp.a_h, camera=mp.en_route_detection)
@@ -124,7 +125,7 @@ class CloseIn:
         ins = ctx.inspection
         c = ins.current
         a = ctx.altitude(state)
-        anchor = c.enu_m if ins.target_xy is None else ins.target_xy
+        anchor = c.at(t) if ins.target_xy is None else ins.target_xy
         # only the leading objects, as in the search: sea clutter is dense enough that some
         # weak object lies within acquire_radius_m of any point
         best = looking.best_near(
@@ -152,9 +153,9 @@ class CloseIn:
         else:
             ins.acquire_frames += 1
             if ins.acquire_frames >= mp.acquire_frames:
-                ctx.event(t, EventKind.LOST_OBJECT, enu_m=[round(float(v), 2) for v in c.enu_m])
+                ctx.event(t, EventKind.LOST_OBJECT, enu_m=[round(float(v), 2) for v in anchor])
                 if ctx.nadir_in_glint():  # mostly a whitecap that got away
-                    ctx.book.reject(t, c.enu_m, memory_s=mp.soft_reject_memory_s)
+                    ctx.book.reject(t, anchor, memory_s=mp.soft_reject_memory_s)
                     ctx.sub = CloseInStep.CLIMB
                 else:  # no detector decision behind it: retried, then a sighting
                     inspection.finish_inspection(
@@ -189,7 +190,7 @@ class CloseIn:
             ground = motion.ground_point(ctx, state, tr.center_px, a)
             # an ASV moves at most a few m/s: a track that jumps or wanders further has left it
             step_m = float(np.hypot(*(ground - ins.target_xy)))
-            drift_m = float(np.hypot(*(ground - c.enu_m)))
+            drift_m = float(np.hypot(*(ground - c.at(t))))
             if drift_m > mp.acquire_radius_m + 1.0 * (t - ins.phase1_start_s):
                 # the window has left the candidate for good: re-acquiring would only chase it
                 inspection.finish_inspection(
