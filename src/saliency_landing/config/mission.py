@@ -95,21 +95,11 @@ class MissionParams:
         see="docs/decisions/0043-confirm-strong-observations.md",
     )
     track_max_speed_mps: float = param(
-        3.0,
-        ge=0,
-        le=20,
-        unit="m/s",
-        doc="an object whose positions fit a course at up to this speed (and at least "
-        "track_min_speed_mps over the ground and relative to the UAV) is tracked as moving, and "
-        "the close-in flies to where it has gone (0: every object held still)",
-        see="docs/decisions/0051-track-max-speed-mps.md",
-    )
+        3.0, ge=0, le=20, unit="m/s", see="docs/decisions/0051-track-max-speed-mps.md",
+        doc="an object whose positions fit a course up to this fast is followed (0: held still)",
+    )  # fmt: skip
     track_min_speed_mps: float = param(
-        0.25,
-        ge=0,
-        unit="m/s",
-        doc="the least speed of a moving object (below it, the fit is the localisation's noise; "
-        "docs/decisions/0051-track-max-speed-mps.md)",
+        0.25, ge=0, unit="m/s", doc="and at least this fast, over ground and relative to the UAV"
     )
     glint_tilt_deg: float = param(
         18.0,
