@@ -30,7 +30,7 @@ import numpy as np
 from .camera import PinholeCamera
 from .config import Params, param, validate
 from .interfaces.mavlink import MavlinkVehicle
-from .interfaces.mavlink.station_link import PAYLOAD_ASSIST, decode_station, encode_assist
+from .interfaces.mavlink.station_link import PAYLOAD_ASSIST, StationDecoder, encode_assist
 from .interfaces.ports import AssistRequest, CommandKind, Frame, MissionPlan, Outcome, VehicleState
 from .interfaces.recording import McapRecorder, quaternion_from_rpy
 from .interfaces.video import FrameFeed
@@ -138,6 +138,11 @@ class Companion:
         self._last_t = -math.inf
         self._inbox: list = []
         self._next_tick_s: float | None = None
+        self.station_decoder = StationDecoder(  #: the station's reports, plans reassembled
+            station_system_id=self.config.station_system_id,
+            station_component_id=self.config.station_component_id,
+            us=(vehicle.link.config.system_id, vehicle.link.config.component_id),
+        )
 
     # ----------------------------------------------------------------- the loop
 
@@ -175,14 +180,10 @@ class Companion:
 
     def _collect(self) -> None:
         """Poll the vehicle: its states into the history, the station's reports into the inbox."""
-        v, cfg = self.vehicle, self.config
+        v = self.vehicle
         messages = v.poll()
-        self._inbox += decode_station(
-            messages,
-            station_system_id=cfg.station_system_id,
-            station_component_id=cfg.station_component_id,
-            us=(v.link.config.system_id, v.link.config.component_id),
-            time_origin_s=self.time_origin_s or 0.0,
+        self._inbox += self.station_decoder.decode(
+            messages, time_origin_s=self.time_origin_s or 0.0
         )
         state = v.state(time_origin_s=self.time_origin_s or 0.0)
         if state is not None:

@@ -34,9 +34,9 @@ from ..interfaces.mavlink import LinkConfig, MavlinkVehicle, VehicleConfig, open
 from ..interfaces.mavlink.link import MavlinkLink
 from ..interfaces.mavlink.station_link import (
     PAYLOAD_ASSIST,
+    StationDecoder,
     StationIds,
     StationLink,
-    decode_station,
     encode_assist,
 )
 from ..interfaces.ports import AssistRequest, AutopilotCommand, Frame, Outcome, RelativePoseReport
@@ -175,6 +175,9 @@ class _Mission:
         self.down, self.up = SimCamera(), SimCamera()
         self.launch_s = 0.0
         self.inbox: list = []
+        self.station_decoder = StationDecoder(
+            station_system_id=ids.station[0], station_component_id=ids.station[1], us=ids.companion
+        )
         self.frame_to_setpoint_s: list[float] = []
         self._last_down_s = self._last_up_s = -math.inf
 
@@ -256,13 +259,7 @@ class _Mission:
         _await(self.ends.companion, (ids.uav, ids.station), lambda: served.written["uav"])
         self._stall = 0
         messages = v.poll()
-        self.inbox += decode_station(
-            messages,
-            station_system_id=ids.station[0],
-            station_component_id=ids.station[1],
-            us=ids.companion,
-            time_origin_s=self.time_origin_s,
-        )
+        self.inbox += self.station_decoder.decode(messages, time_origin_s=self.time_origin_s)
         state = v.state(time_origin_s=self.time_origin_s)
         taken = time.perf_counter()
         frame = self._down_frame()

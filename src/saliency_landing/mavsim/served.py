@@ -53,8 +53,11 @@ from ..interfaces.mavlink.link import MavlinkLink
 from ..interfaces.mavlink.setpoints import command_from_target, target_from_message
 from ..interfaces.mavlink.station_link import (
     PAYLOAD_ASSIST,
+    PAYLOAD_ASV_PLAN,
+    PAYLOAD_CURRENT,
     PAYLOAD_RELATIVE_POSE,
     decode_assist,
+    decode_plan_chunk,
     decode_pose,
 )
 from ..interfaces.mavlink.vehicle import FORCE_DISARM_MAGIC, SPEED_DEFAULT, SPEED_NO_CHANGE
@@ -309,6 +312,17 @@ class ServedVehicle(_Autopilots):
             report = PositionReport(msg.time_boot_ms / 1000.0, msg.lat * 1e-7, msg.lon * 1e-7)
             self.radio.send("asv", report, [(msg, packet)])
             batch.append(("position", None))
+        elif kind == "TUNNEL" and msg.payload_type == PAYLOAD_ASV_PLAN:
+            chunk = decode_plan_chunk(msg.payload)
+            if chunk.index > 0 and batch and batch[-1][0] == ("plan", chunk.key):
+                batch[-1][1].append((msg, packet))  # one plan, all its chunks: one radio packet
+            else:
+                group = [(msg, packet)]
+                batch.append((("plan", chunk.key), group))
+                self.radio.send("asv", chunk, group)
+        elif kind == "TUNNEL" and msg.payload_type == PAYLOAD_CURRENT:
+            self.radio.send("asv", ("current", packet), [(msg, packet)])
+            batch.append(("current", None))
 
     def _timesync(self, msg: Any) -> Any:
         boot_ns = round((self.clock() + self.boot_s) * NS)
