@@ -317,3 +317,40 @@ def test_auto_with_euler_pulses_stays_the_paper_prior():
     assert not s.share(forecast=Forecast())
     s.report((0.0, 0.0), velocity_enu_mps=(1.0, 0.0))
     assert s.prior is None
+
+
+def _adrift_west(**params) -> GlobalSearch:
+    """Adrift at 0.25 m/s west for 200 s since the report: the ASV is 50 m west of it."""
+    s = drift_search(**params)
+    s.report((0.0, 0.0), velocity_enu_mps=None, age_s=0.0)
+    s.share(forecast=Forecast(current_mps=(-0.25, 0.0), current_sigma_mps=0.02, wind_sigma_mps=0))
+    for _ in range(400):
+        s.step(0.5, uav_enu_m=(0.0, 0.0))
+    return s
+
+
+def test_a_sighting_where_the_asv_cannot_have_drifted_does_not_count():
+    s = _adrift_west()
+    before = s.maps["G_p"].copy()
+    assert not s.sighting((150.0, 50.0))  # six cells upstream: no particle is near
+    assert s.sightings_unsupported == 1 and s.sightings_applied == 0
+    np.testing.assert_array_equal(s.maps["G_p"], before)
+    assert s.sighting((-50.0, 0.0))  # where the current has taken it
+    assert s.sightings_applied == 1 and s.maps["G_p"][13, 15] == pytest.approx(1.0)
+
+
+def test_with_support_zero_or_the_paper_prior_every_sighting_counts():
+    assert _adrift_west(prior_sighting_support=0.0).sighting((150.0, 50.0))
+    paper = GlobalSearch(GRID, SearchParams(cell_m=25.0), rng=np.random.default_rng(0))
+    paper.report((0.0, 0.0), age_s=0.0)
+    assert paper.sighting((150.0, 50.0)) and paper.sightings_unsupported == 0
+
+
+def test_support_counts_the_particles_whatever_the_looks_found():
+    s = _adrift_west()
+    near = s.prior.support(s.elapsed_s, (-50.0, 0.0), 50.0)
+    assert near > 0.9  # the cloud is some 10 m wide about 50 m west
+    for _ in range(5):  # looks there find nothing: the weights fall, the particles stay
+        s.prior.look(s.elapsed_s, (-50.0, 0.0), glint=False)
+    assert s.prior.support(s.elapsed_s, (-50.0, 0.0), 50.0) == near
+    assert s.prior.support(s.elapsed_s, (150.0, 50.0), 50.0) == 0.0

@@ -208,6 +208,14 @@ class SearchParams:
         doc='with the position alone known, how far from it the "drift" prior lets the ASV '
         "go before it holds station",
     )
+    prior_sighting_support: float = param(
+        1e-3,
+        ge=0,
+        le=1,
+        doc="with the drift prior, a sighting counts only where at least this share of its "
+        "particles can be (within two cells, whatever the looks found); 0: every sighting",
+        see="docs/decisions/0052-prior-sighting-support.md",
+    )
     detection_hit_rate: float = param(
         0.99,
         ge=0,

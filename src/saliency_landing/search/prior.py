@@ -171,6 +171,14 @@ class DriftPrior:
         top = float(rate.max())
         return rate / top if top > 0 else rate
 
+    def support(self, t_s: float, xy, radius_m: float) -> float:
+        """Share of the particles, unweighted, within ``radius_m`` of ``xy`` (2,) m at ``t_s``:
+        where the drift model lets the ASV be, whatever the looks found since."""
+        x = self.model.positions(max(float(t_s), self.fix.t_s))
+        d = x - (float(xy[0]), float(xy[1]))
+        near = np.einsum("ij,ij->i", d, d) <= radius_m * radius_m
+        return float(np.count_nonzero(near)) / max(1, len(x))
+
     def look(self, t_s: float, centre_enu_m, *, glint: bool) -> float:
         """A look from above ``centre_enu_m`` at ``t_s`` found nothing: Bayes' rule on the
         particles (:meth:`DriftModel.observe_clear`). Returns the probability mass removed."""
@@ -312,6 +320,15 @@ class DriftPriorTerm:
             return
         if self._prior_stale or self.elapsed_s - self._prior_s >= self.params.prior_refresh_s:
             self._refresh_prior()
+
+    def _sighting_supported(self, xy: np.ndarray) -> bool:
+        """Whether a sighting at ``xy`` (2,) m may count: always without the drift model;
+        with it, where at least ``prior_sighting_support`` of its particles can be within two
+        cells (a whitecap far from anywhere the ASV can have drifted is not the ASV)."""
+        least = self.params.prior_sighting_support
+        if self.prior is None or least <= 0:
+            return True
+        return self.prior.support(self.elapsed_s, xy, 2.0 * self.grid.cell_m) >= least
 
     def _look(self, xy: np.ndarray) -> None:
         """A look from above ``xy`` (2,) m found nothing (glint: the views are not reliable)."""

@@ -303,14 +303,14 @@ class GlobalSearch(DriftPriorTerm):
         self._pending_visits: set[tuple[int, int]] = set()  # euler mode: phi = 1 next step
         self._last_known_cell = grid.home_cell
         self._next_cell: tuple[int, int] | None = None  # rule_out, sighting
-        #: the sightings in G_p (rule_out): (cell, _decay_log when it was made); a
-        #: sighting's kernel has decayed since by exp(_decay_log - that)
+        #: the sightings in G_p (rule_out): (cell, _decay_log when made; decayed by the difference)
         self._sightings: list[tuple[tuple[int, int], float]] = []
         self._decay_log = 0.0  # sum of log(1 - dt/tau) over the steps
         self.elapsed_s = 0.0  #: sum of the dt_s of all steps, seconds
         self.reports_applied = 0  #: position reports inside the grid
         self.reports_ignored = 0  #: position reports outside the grid
         self.sightings_applied = 0  #: sightings inside the grid (sighting_sigma > 0)
+        self.sightings_unsupported = 0  #: sightings with no drift particle near
         self.visits = 0  #: visits inside the grid
         self.overflights = 0  #: cells flown over inside the grid (:meth:`overfly`)
         self._init_prior()  # prior = "drift" | "auto" (DriftPriorTerm)
@@ -350,11 +350,14 @@ class GlobalSearch(DriftPriorTerm):
         ``sighting_sigma`` cells wide (a sighting says "here", not "around here"). With
         ``search_sighted_cell`` its cell, unless searched lately (G_l < 0.5), is the next
         vantage point until it is visited or flown over (see
-        docs/decisions/0008-sighting-sigma.md and *-search-sighted-cell.md). Returns ``False``
-        when sightings are off (``sighting_sigma = 0``) or the position is outside the grid.
+        docs/decisions/0008-sighting-sigma.md and *-search-sighted-cell.md). ``False`` when
+        sightings are off, outside the grid, or where no drift particle can be (0052).
         """
         cell = self._sighting_cell(enu_m)
         if cell is None:
+            return False
+        if not self._sighting_supported(enu_xy("enu_m", enu_m)):
+            self.sightings_unsupported += 1
             return False
         self._kappa(self.kernel(cell, self.params.sighting_sigma))
         if self.params.pulse == "impulse":
