@@ -18,7 +18,7 @@ from saliency_landing.config import Params, load_params, params_from_dict
 from saliency_landing.errors import ConfigError
 from saliency_landing.metrics import aggregate, paired_comparison
 from saliency_landing.search.patterns import STRATEGIES
-from test_campaign import RUN, FakeScenario, fake_draw, sorted_lines
+from test_campaign import RUN, FakeScenario, fake_draw, fake_mission, sorted_lines
 
 
 @pytest.fixture(autouse=True)
@@ -71,6 +71,52 @@ def test_compare_flies_the_same_seeds_under_every_strategy(tmp_path):
     assert f"| {first['a']} | {first['b']} | 12 | {first['a_faster']} / " in md
     assert result.paired_figure == tmp_path / "figures" / "compare_paired_time_to_find.png"
     assert result.paired_figure.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_compare_flies_the_square_from_each_datum(tmp_path, monkeypatch):
+    seen = []
+
+    def mission(scenario, *, seed, params, search):
+        seen.append((search, params.search.datum))
+        return fake_mission(scenario, seed=seed, params=params, search=search)
+
+    labels = ("utility", "expanding-square:last-known", "expanding-square:predicted")
+    run = RUN | {"mission": mission}
+    result = cp.compare(FakeScenario(), 4, out=tmp_path, workers=1, strategies=labels, **run)
+    assert [r["strategy"] for r in result.rows] == list(labels)
+    errors = [c.aggregate["errors"] for c in result.campaigns.values()]
+    assert errors == [errors[0]] * 3 and errors[0] < 4  # only the seeds' synthetic failures
+    assert {(a, b) for a, b in seen} == {
+        ("utility", "last-known"),
+        ("expanding-square", "last-known"),
+        ("expanding-square", "predicted"),
+    }
+    for folder, datum in (
+        ("expanding-square-last-known", "last-known"),
+        ("expanding-square-predicted", "predicted"),
+    ):
+        run_json = json.loads((tmp_path / folder / "run.json").read_text())
+        assert run_json["search"] == "expanding-square"
+        assert json.dumps(run_json).count(f'"datum": "{datum}"') == 1
+    assert main(["summarize", str(tmp_path)]) == 0  # finds each label's folder
+    assert [(p["a"], p["b"]) for p in result.paired][:2] == [
+        ("utility", "expanding-square:last-known"),
+        ("utility", "expanding-square:predicted"),
+    ]
+
+
+@pytest.mark.parametrize(
+    ("labels", "message"),
+    [
+        (("utility:predicted",), "a datum is for expanding-square only"),
+        (("expanding-square:nowhere",), "a datum is for expanding-square only"),
+        (("expanding-square:predicted", "expanding-square:predicted"), "has duplicates"),
+    ],
+)
+def test_compare_refuses_a_bad_datum_label(tmp_path, labels, message):
+    with pytest.raises(ConfigError, match=message):
+        cp.compare(FakeScenario(), 2, out=tmp_path, workers=1, strategies=labels, **RUN)
+    assert not any(tmp_path.iterdir())
 
 
 # --------------------------------------------------------------------------- tune

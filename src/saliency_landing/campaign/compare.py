@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
@@ -115,13 +116,49 @@ PAIRED_NOTE = (
 )
 
 
+#: the datums a ``expanding-square:DATUM`` strategy may name (``[search] datum``)
+DATUMS = ("last-known", "predicted")
+
+
+def split_strategy(label: str) -> tuple[str, str | None]:
+    """``(strategy, datum)`` of a compare label: ``"utility"`` or ``"expanding-square:DATUM"``
+    (the square from the last known or the drift-corrected datum); :class:`ConfigError` else."""
+    name, colon, datum = label.partition(":")
+    check_options(search=name)
+    if not colon:
+        return name, None
+    check(
+        name == "expanding-square" and datum in DATUMS,
+        "strategies",
+        label,
+        f"a datum is for expanding-square only, one of {', '.join(DATUMS)}",
+    )
+    return name, datum
+
+
+def folder_of(label: str) -> str:
+    """The campaign folder's name of a compare label (``:`` becomes ``-``)."""
+    return label.replace(":", "-")
+
+
+def _params_for(label: str, params: Params) -> Params:
+    """``params`` with the label's datum, if it names one."""
+    _, datum = split_strategy(label)
+    if datum is None:
+        return params
+    return dataclasses.replace(params, search=dataclasses.replace(params.search, datum=datum))
+
+
 def _check_strategies(strategies: Sequence[str]) -> None:
     """At least one strategy, each known, none twice; else :class:`ConfigError`."""
     check(len(strategies) > 0, "strategies", tuple(strategies), "must not be empty")
     for s in strategies:
-        check_options(search=s)
+        split_strategy(s)
     check(
-        len(set(strategies)) == len(strategies), "strategies", tuple(strategies), "has duplicates"
+        len({folder_of(s) for s in strategies}) == len(strategies),
+        "strategies",
+        tuple(strategies),
+        "has duplicates",
     )
 
 
@@ -164,7 +201,9 @@ def compare(
 ) -> CompareResult:
     """Fly the same missions (same seeds, same variations) under every strategy.
 
-    Each strategy's campaign lives in ``out/STRATEGY/`` (resumable like any campaign);
+    A strategy is a search's name or ``expanding-square:DATUM`` (:func:`split_strategy`),
+    which flies the square with ``[search] datum = DATUM``. Each strategy's campaign lives in
+    ``out/STRATEGY/`` (``:`` as ``-``; resumable like any campaign);
     ``out/compare.json``, ``out/compare.md`` and ``out/figures/compare_time_to_find_cdf.png``
     hold the table and the figure; ``figures`` also writes each strategy's campaign figures.
     Other arguments as in :func:`run_campaign`.
@@ -177,11 +216,11 @@ def compare(
         prepare_job(
             s,
             scenario,
-            out / s,
+            out / folder_of(s),
             missions=missions,
             seed=seed,
-            search=s,
-            params=params,
+            search=split_strategy(s)[0],
+            params=_params_for(s, params),
             mission=mission,
             draw=draw,
             first_index=0,

@@ -10,6 +10,7 @@ from pathlib import Path
 from typing import Any
 
 from ..campaign import DEFAULT_MISSION, check_options, compare, resolve_mission, run_campaign, tune
+from ..campaign.compare import folder_of, split_strategy
 from ..config import check
 from ..search.patterns import STRATEGIES
 from .common import exit_code, how, integer, sigterm_as_interrupt
@@ -116,7 +117,7 @@ def run_compare_command(args: argparse.Namespace) -> int:
         missions=args.missions, workers=args.workers, scheduler=args.scheduler, seed=args.seed
     )
     for s in strategies:
-        check_options(search=s)
+        split_strategy(s)
     resolve_mission(args.mission)
     scenario, params = _load_inputs(args)
     out = _default_out("compare", args, scenario)
@@ -131,7 +132,7 @@ def run_compare_command(args: argparse.Namespace) -> int:
                 **_where(args),
             )
     except KeyboardInterrupt as exc:
-        return _interrupted(exc, *(out / s for s in strategies))
+        return _interrupted(exc, *(out / folder_of(s) for s in strategies))
     print(result.markdown, end="")
     print(f"wrote {out}/compare.md, compare.json and {result.figure}")
     return 0
@@ -278,7 +279,9 @@ def register(subparsers: Any) -> None:
         "--strategies",
         default=",".join(STRATEGIES),
         metavar="LIST",
-        help="comma-separated strategies (default: %(default)s)",
+        help="comma-separated strategies (default: %(default)s); expanding-square:last-known "
+        "and expanding-square:predicted fly the square from the last known or the "
+        "drift-corrected datum ([search] datum)",
     )
     p.set_defaults(func=run_compare_command)
 

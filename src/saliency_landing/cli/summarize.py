@@ -8,7 +8,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-from ..campaign.compare import number, percent
+from ..campaign.compare import folder_of, number, percent
 from ..errors import ConfigError
 
 #: Column headers of the table.
@@ -61,7 +61,7 @@ def campaign_folders(folder: Path) -> list[Path]:
         return [folder]
     stored = _read_json(folder, "compare.json")
     try:
-        return [folder / row["strategy"] for row in stored["strategies"]]
+        return [folder / folder_of(str(row["strategy"])) for row in stored["strategies"]]
     except (KeyError, TypeError):
         raise ConfigError(f"folder = {str(folder)!r}: compare.json lists no strategies") from None
 
