@@ -69,6 +69,9 @@ def test_compare_flies_the_same_seeds_under_every_strategy(tmp_path):
     ) | {"a": first["a"], "b": first["b"]}
     assert first["a_faster"] + first["b_faster"] + first["tied"] == first["pairs"] == 12
     assert f"| {first['a']} | {first['b']} | 12 | {first['a_faster']} / " in md
+    # ... and timed from the end of the task: the fake missions fly no phases, so the same
+    assert [dict(r) for r in result.paired_search] == [dict(r) for r in result.paired]
+    assert stored["paired_since_search"] == json.loads(json.dumps(list(result.paired_search)))
     assert result.paired_figure == tmp_path / "figures" / "compare_paired_time_to_find.png"
     assert result.paired_figure.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 

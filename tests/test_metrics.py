@@ -202,3 +202,21 @@ def test_paired_comparison_with_missions_neither_found_is_a_tie():
     r = paired_comparison(a, b)
     assert (r["a_faster"], r["b_faster"], r["tied"], r["both_found"]) == (1, 1, 1, 2)
     assert r["median_difference_s"] == pytest.approx(0.0)
+
+
+def test_paired_times_since_the_search_leave_out_the_phases_before_it():
+    phases = {"takeoff_learn": 30.0, "transit": 70.0, "task": 120.0, "return": 60.0}
+
+    def line(i, ttf):
+        return {"index": i, "seed": i, "outcome": "landed", "time_to_find_s": ttf,
+                "phase_time_s": phases}  # fmt: skip
+
+    a = [line(0, 400.0), line(1, 320.0), line(2, None)]
+    b = [line(0, 500.0), line(1, 300.0), line(2, 900.0)]
+    ta, tb = paired_times(a, b, since="search")
+    assert list(ta) == [180.0, 100.0, math.inf] and list(tb) == [280.0, 80.0, 680.0]
+    r = paired_comparison(a, b, since="search")
+    assert r["median_ratio"] == pytest.approx(180.0 / 280.0)
+    assert paired_comparison(a, b)["median_ratio"] == pytest.approx(400.0 / 500.0)
+    with pytest.raises(ValueError, match="since = 'landing'"):
+        paired_times(a, b, since="landing")

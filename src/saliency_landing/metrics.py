@@ -82,11 +82,20 @@ def aggregate(
     }
 
 
-def _time_to_find(line: Mapping[str, Any]) -> float:
-    """A mission's time to find; ``inf`` (slowest) when it never found the helipad or failed."""
+#: the phases before the search: a mission's time to find "since the search" leaves them out
+BEFORE_SEARCH = ("takeoff_learn", "transit", "task")
+
+
+def _time_to_find(line: Mapping[str, Any], since: str = "takeoff") -> float:
+    """A mission's time to find (s) from takeoff or, ``since = "search"``, from the end of
+    its task (:data:`BEFORE_SEARCH` phases' times left out); ``inf`` (slowest) when it never
+    found the helipad or failed."""
     v = line.get("time_to_find_s")
     if line.get("outcome") == Outcome.ERROR.value or v is None or not math.isfinite(float(v)):
         return math.inf
+    if since == "search":
+        phases = line.get("phase_time_s") or {}
+        return float(v) - sum(float(phases.get(k) or 0.0) for k in BEFORE_SEARCH)
     return float(v)
 
 
@@ -95,18 +104,24 @@ def _pair_key(line: Mapping[str, Any]) -> tuple[Any, Any]:
 
 
 def paired_times(
-    lines_a: Sequence[Mapping[str, Any]], lines_b: Sequence[Mapping[str, Any]]
+    lines_a: Sequence[Mapping[str, Any]],
+    lines_b: Sequence[Mapping[str, Any]],
+    *,
+    since: str = "takeoff",
 ) -> tuple[np.ndarray, np.ndarray]:
     """Times to find of the missions flown under both A and B, paired by (index, seed).
 
     Returns two float64 arrays of equal length, ordered by mission index; a mission that
-    never found the helipad (or ended in ``error``) counts as ``inf``: slowest.
+    never found the helipad (or ended in ``error``) counts as ``inf``: slowest. ``since``:
+    ``"takeoff"`` or ``"search"`` (from the end of the task, :func:`_time_to_find`).
     """
+    if since not in ("takeoff", "search"):
+        raise ValueError(f"since = {since!r}: must be 'takeoff' or 'search'")
     b_by_key = {_pair_key(ln): ln for ln in lines_b}
     pairs = [(ln, b_by_key[_pair_key(ln)]) for ln in lines_a if _pair_key(ln) in b_by_key]
     pairs.sort(key=lambda p: (not isinstance(p[0].get("index"), int), p[0].get("index") or 0))
-    a = np.array([_time_to_find(p[0]) for p in pairs], np.float64)
-    b = np.array([_time_to_find(p[1]) for p in pairs], np.float64)
+    a = np.array([_time_to_find(p[0], since) for p in pairs], np.float64)
+    b = np.array([_time_to_find(p[1], since) for p in pairs], np.float64)
     return a, b
 
 
@@ -125,10 +140,13 @@ def paired_comparison(
     resamples: int = 4000,
     level: float = 0.90,
     seed: int = 0,
+    since: str = "takeoff",
 ) -> dict[str, Any]:
     """A against B on the same missions: the paired difference of time to find.
 
-    Missions are paired by (index, seed) (:func:`paired_times`; never found = slowest).
+    Missions are paired by (index, seed) (:func:`paired_times`; never found = slowest); the
+    times run from takeoff or, ``since = "search"``, from the end of the task (the part of
+    a mission the search strategy decides).
 
     - ``a_faster`` / ``b_faster`` / ``tied``: counts of pairs.
     - ``median_difference_s``: median of ``t_a - t_b`` over the pairs both found, with its
@@ -145,7 +163,7 @@ def paired_comparison(
         raise ValueError(f"resamples = {resamples!r}: must be an integer >= 100")
     if not 0 < level < 1:
         raise ValueError(f"level = {level!r}: must be in (0, 1)")
-    a, b = paired_times(lines_a, lines_b)
+    a, b = paired_times(lines_a, lines_b, since=since)
     n = len(a)
     both = np.isfinite(a) & np.isfinite(b)
     out: dict[str, Any] = {

@@ -285,6 +285,7 @@ def test_the_predicted_datum_moves_with_the_reported_velocity():
     _advance(s, 20.0)  # the centre moved on 10 m: the same leg, one cell east
     assert s.next_vantage_point().cell == (8, 6)
     assert s.last_known_cell == (8, 5)
+    np.testing.assert_allclose(s.return_point(), (30.0, 0.0), atol=1e-9)  # IAMSAR: to the datum
 
 
 def test_a_report_s_age_is_drift_already_done_and_no_velocity_is_no_drift():
@@ -303,6 +304,7 @@ def test_the_last_known_datum_ignores_the_velocity():
     _advance(s, 40.0)
     assert s.next_vantage_point().cell == (5, 5)
     np.testing.assert_allclose(s.datum_enu(), (0.0, 0.0))
+    assert s.return_point() is None and _square("predicted").return_point() is None
 
 
 def test_a_predicted_square_skips_cells_off_the_grid():

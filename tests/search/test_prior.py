@@ -354,3 +354,12 @@ def test_support_counts_the_particles_whatever_the_looks_found():
         s.prior.look(s.elapsed_s, (-50.0, 0.0), glint=False)
     assert s.prior.support(s.elapsed_s, (-50.0, 0.0), 50.0) == near
     assert s.prior.support(s.elapsed_s, (150.0, 50.0), 50.0) == 0.0
+
+
+def test_the_return_flies_to_where_the_drift_model_expects_the_asv():
+    s = _adrift_west()
+    np.testing.assert_allclose(s.return_point(), [-50.0, 0.0])  # the cell it has drifted to
+    p = SearchParams(cell_m=25.0, prior="paper")
+    paper = GlobalSearch(GRID, p, rng=np.random.default_rng(0))
+    paper.report((0.0, 0.0), velocity_enu_mps=(0.25, 0.0), age_s=0.0)
+    assert paper.return_point() is None  # the paper's return: the last known position

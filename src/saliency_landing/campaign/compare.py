@@ -28,6 +28,8 @@ class CompareResult:
     figure: Path  #: the time-to-find CDF of every strategy
     paired: tuple[dict[str, Any], ...] = ()  #: one a strategy pair, as in compare.json
     paired_figure: Path | None = None  #: the paired differences of time to find
+    #: the same pairs, timed from the end of the task (compare.json's "paired_since_search")
+    paired_search: tuple[dict[str, Any], ...] = ()
 
 
 def compare_row(strategy: str, lines: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
@@ -73,12 +75,19 @@ def compare_markdown(rows: Sequence[Mapping[str, Any]]) -> str:
     return "\n".join(out) + "\n"
 
 
-def paired_rows(lines_by_strategy: Mapping[str, Sequence[Mapping[str, Any]]]) -> list[dict]:
+def paired_rows(
+    lines_by_strategy: Mapping[str, Sequence[Mapping[str, Any]]], *, since: str = "takeoff"
+) -> list[dict]:
     """:func:`~saliency_landing.metrics.paired_comparison` of every strategy pair (a, b), in
-    the order given (a before b), with the pair's names as ``a`` and ``b``."""
+    the order given (a before b), with the pair's names as ``a`` and ``b``; ``since`` as
+    there."""
     names = list(lines_by_strategy)
     return [
-        {"a": a, "b": b, **paired_comparison(lines_by_strategy[a], lines_by_strategy[b])}
+        {
+            "a": a,
+            "b": b,
+            **paired_comparison(lines_by_strategy[a], lines_by_strategy[b], since=since),
+        }
         for i, a in enumerate(names)
         for b in names[i + 1 :]
     ]
@@ -162,13 +171,27 @@ def _check_strategies(strategies: Sequence[str]) -> None:
     )
 
 
+SEARCH_NOTE = (
+    "The same pairs timed from the end of the task: the takeoff, the transit and the task "
+    "take the same time under every strategy, the return and the search do not."
+)
+
+
 def _write_table(
-    out: Path, scenario: Any, seed: int, missions: int, rows: Sequence, paired: Sequence
+    out: Path,
+    scenario: Any,
+    seed: int,
+    missions: int,
+    rows: Sequence,
+    paired: Sequence,
+    paired_search: Sequence = (),
 ) -> str:
     """Write ``out/compare.md`` and ``out/compare.json``; return the Markdown tables."""
     table = compare_markdown(rows)
     if paired:
         table += "\n" + paired_markdown(paired) + "\n" + PAIRED_NOTE + "\n"
+    if paired_search:
+        table += "\n" + paired_markdown(paired_search) + "\n" + SEARCH_NOTE + "\n"
     (out / "compare.md").write_text(table, encoding="utf-8")
     stored = {
         "scenario": getattr(scenario, "name", None),
@@ -176,6 +199,7 @@ def _write_table(
         "missions": missions,
         "strategies": list(rows),
         "paired": list(paired),
+        "paired_since_search": list(paired_search),
     }
     (out / "compare.json").write_text(
         json.dumps(stored, indent=2, allow_nan=False) + "\n", encoding="utf-8"
@@ -234,7 +258,8 @@ def compare(
     rows = tuple(compare_row(s, campaigns[s].lines) for s in strategies)
     lines = {s: campaigns[s].lines for s in strategies}
     paired = tuple(paired_rows(lines))
-    table = _write_table(out, scenario, seed, missions, rows, paired)
+    paired_search = tuple(paired_rows(lines, since="search"))
+    table = _write_table(out, scenario, seed, missions, rows, paired, paired_search)
     from ..report import compare_cdf_figure, paired_difference_figure
 
     figure = compare_cdf_figure(lines, out / "figures" / "compare_time_to_find_cdf.png")
@@ -243,4 +268,4 @@ def compare(
         paired_fig = paired_difference_figure(
             lines, paired, out / "figures" / "compare_paired_time_to_find.png"
         )
-    return CompareResult(out, rows, campaigns, table, figure, paired, paired_fig)
+    return CompareResult(out, rows, campaigns, table, figure, paired, paired_fig, paired_search)

@@ -197,6 +197,10 @@ class _PatternSearch:
         """The pattern's current cell (utility NaN: the baselines have none)."""
         return self._geo.vantage_point(self._current(), math.nan)
 
+    def return_point(self) -> np.ndarray | None:
+        """Where the return flies to start the search: None, the last known position."""
+        return None
+
     @property
     def maps(self) -> dict[str, np.ndarray]:
         """No criteria maps: an empty dict."""
@@ -282,6 +286,13 @@ class ExpandingSquareSearch(_PatternSearch):
         if not self.predicting:
             return self._datum_xy.copy()
         return self._datum_xy + self._datum_v * (self.elapsed_s - self._datum_s)
+
+    def return_point(self) -> np.ndarray | None:
+        """With ``datum = "predicted"`` and a report, the drift-corrected datum (IAMSAR flies
+        there, not to the last position); else None, the last known position."""
+        if not self.predicting or self._datum_xy is None:
+            return None
+        return self.datum_enu()
 
     def _current(self) -> tuple[int, int]:
         if not self.predicting or self._datum_xy is None:

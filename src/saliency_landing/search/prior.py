@@ -321,6 +321,19 @@ class DriftPriorTerm:
         if self._prior_stale or self.elapsed_s - self._prior_s >= self.params.prior_refresh_s:
             self._refresh_prior()
 
+    def return_point(self) -> np.ndarray | None:
+        """Where the return flies to start the search: once the drift model acts, the centre
+        of the cell with the best chance of a find per second from the UAV (the peak of G_p's
+        report term); else None, the last known position (the paper's return)."""
+        if self.prior is None:
+            return None
+        self._fresh_prior()
+        term = self._gp_reports
+        if not float(term.max()) > 0.0:
+            return None
+        i, j = np.unravel_index(int(np.argmax(term)), term.shape)
+        return np.asarray(self.grid.cell_to_enu(int(i), int(j)), dtype=np.float64)
+
     def _sighting_supported(self, xy: np.ndarray) -> bool:
         """Whether a sighting at ``xy`` (2,) m may count: always without the drift model;
         with it, where at least ``prior_sighting_support`` of its particles can be within two

@@ -61,6 +61,9 @@ class Task:
 class Return:
     """Fly back to the last known helipad position, its site the datum, looking near it.
 
+    A search that knows where the ASV has gone (a drift model, or the square's predicted
+    datum) gives the point to fly to instead (``return_point``).
+
     Objects are looked for within ``return_look_m`` of it (see
     docs/decisions/0030-return-look-m.md) with ``en_route_detection``
     (docs/decisions/0029-en-route-detection.md).
@@ -74,16 +77,19 @@ class Return:
         image: np.ndarray | None,
         debug: PerceptionDebug,
     ) -> AutopilotCommand:
-        """One tick: the local search starts within 2.5 m of the last known position."""
+        """One tick: the local search starts within 2.5 m of the last known position (or the
+        search's return point)."""
         mp = ctx.params.mission
-        dest = ctx.last_known_enu
+        point = ctx.search.return_point()
+        dest = ctx.last_known_enu if point is None else point
         dist = float(np.hypot(*(dest - state.position_enu_m[:2])))
         look = mp.en_route_detection and dist < mp.return_look_m
         if image is not None and look:
             looking.look_for_objects(ctx, t, state, image, debug, source="en-route")
             looking.overfly(ctx, state)
         if dist < 2.5:
-            sites.arrive_at_site(ctx, t, dest, "reached the last known helipad position")
+            what = "the last known helipad position" if point is None else "the search's datum"
+            sites.arrive_at_site(ctx, t, dest, f"reached {what}")
             ctx.site.datum_site = ctx.log.sites_visited
         return motion.goto(ctx, dest, mp.a_h, camera=look)
 
