@@ -336,6 +336,25 @@ def test_a_marker_of_another_id_is_ignored():
     assert st.frames_processed == 1 and st.poses_sent == 0
 
 
+def test_a_torn_frame_of_the_marker_is_not_used():
+    from saliency_landing.sim.faults import FrameFault, corrupt_frame
+
+    st = station(marker_id=0)
+    # the marker against a textured sky (a tear through a uniform one changes too little)
+    sky = cv2.GaussianBlur(
+        np.random.default_rng(0).normal(0, 40, _overhead_frame(0).shape), (0, 0), 2
+    )
+    frame = np.clip(_overhead_frame(0) + sky, 0, 255).astype(np.uint8)
+    h = frame.shape[0]
+    torn = corrupt_frame(
+        frame, FrameFault("torn", tear_row=h // 2, tear_shift_px=frame.shape[1] // 5)
+    )
+    out = st.step(0.0, _asv(0.0), _seen(0.0, torn), assist(0.0))
+    assert out.pose is None and poses(out) == [] and st.frames_torn == 1
+    out = st.step(0.1, _asv(0.0), _seen(0.1, frame), assist(0.1))  # the next, whole frame
+    assert len(poses(out)) == 1 and st.frames_processed == 1
+
+
 def test_uav_marker_found_beside_a_larger_marker_of_another_id():
     # an estimator restricted to the UAV's id (MarkerParams.marker_id; -1 = the largest of
     # any id) finds it though a nearer, larger marker of id 5 is in view

@@ -1,10 +1,10 @@
-"""A blank or over-exposed frame is refused; rendered frames and the simulator's other frame
-faults are not (a torn frame still shows the scene)."""
+"""A blank, over-exposed or torn frame is refused; rendered frames are not, nor a real edge
+across the view."""
 
 import numpy as np
 import pytest
 
-from saliency_landing.perception.frames import frame_defect
+from saliency_landing.perception.frames import frame_defect, torn_row
 from saliency_landing.sim.faults import FrameFault, corrupt_frame
 
 from . import scenes
@@ -28,9 +28,18 @@ def test_the_simulators_blank_and_overexposed_frames_are_refused(sea_frame, kind
     assert frame_defect(corrupt_frame(sea_frame, FrameFault(kind))) == defect
 
 
-def test_a_torn_frame_is_not_taken_for_a_blank_one(sea_frame):
-    torn = corrupt_frame(sea_frame, FrameFault("torn", tear_row=200, tear_shift_px=40))
-    assert frame_defect(torn) is None
+@pytest.mark.parametrize(("row", "shift"), [(200, 40), (37, 300), (450, 90)])
+def test_a_torn_frame_is_refused_and_its_tear_found(sea_frame, row, shift):
+    torn = corrupt_frame(sea_frame, FrameFault("torn", tear_row=row, tear_shift_px=shift))
+    assert torn_row(torn) == row
+    assert frame_defect(torn) == "torn"
+    assert frame_defect(torn[:, :, 1]) == "torn"
+
+
+def test_a_real_edge_across_the_view_is_not_a_tear(sea_frame):
+    img = sea_frame.copy()
+    img[260:] = np.clip(img[260:].astype(int) + 120, 0, 255).astype(np.uint8)  # a deck's rim
+    assert torn_row(img) is None and frame_defect(img) is None
 
 
 def test_a_frame_half_saturated_is_still_used(sea_frame):

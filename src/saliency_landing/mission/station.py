@@ -25,6 +25,7 @@ from ..interfaces.ports import (
     PositionReport,
     RelativePoseReport,
 )
+from ..perception.frames import torn_row
 from ..perception.marker import MarkerPose, MarkerPoseEstimator
 
 
@@ -110,6 +111,7 @@ class HelipadStation:
         self._last_report_s = -math.inf
         self._assist_until_s = -math.inf
         self.frames_processed = 0
+        self.frames_torn = 0  #: upward frames refused as torn (perception.frames.torn_row)
         self.poses_sent = 0
 
     def camera_active(self, time_s: float) -> bool:
@@ -143,6 +145,9 @@ class HelipadStation:
             out.messages.extend(dataclasses.replace(m, sent_time_s=time_s) for m in self.shared)
             self._last_plan_s = time_s
         if frame is not None and self.camera_active(time_s):
+            if torn_row(frame.image) is not None:  # a slipped read-out: its marker is bent
+                self.frames_torn += 1
+                return out
             self.frames_processed += 1
             pose = self.estimator.estimate(frame.image)
             if pose is not None and pose.marker_id == self.marker_id:
