@@ -30,16 +30,23 @@ FOAM_BGR = np.array([240.0, 240.0, 235.0])  #: RGB (235, 240, 240)
 def spectral_field(rng: np.random.Generator, n: int, texel_m: float, amplitude) -> np.ndarray:
     """A periodic ``(n, n)`` float32 random field of unit std; ``amplitude(kx, ky)`` shapes its
     spectrum (rad/m, ENU axes: columns run east, rows run south)."""
-    # White noise drawn directly in the half-plane spectrum (irfft2 keeps it real).
-    spec = rng.standard_normal((n, n // 2 + 1)) + 1j * rng.standard_normal((n, n // 2 + 1))
+    # White noise drawn directly in the half-plane spectrum (irfft2 keeps it real): the real
+    # parts, then the imaginary ones; the products and quotients in place (no temporaries).
+    m = n // 2 + 1
+    spec = np.empty((n, m), np.complex128)
+    spec.real = rng.standard_normal((n, m))
+    spec.imag = rng.standard_normal((n, m))
     kx = 2 * np.pi * np.fft.rfftfreq(n, texel_m)[None, :]
     ky = -2 * np.pi * np.fft.fftfreq(n, texel_m)[:, None]
     kx = np.where((kx == 0) & (ky == 0), 1e-6, kx)  # the mean: zeroed below
     amp = amplitude(kx, ky)
     amp[0, 0] = 0.0
-    field = np.fft.irfft2(spec * amp, s=(n, n))
+    spec *= amp
+    field = np.fft.irfft2(spec, s=(n, n))
     std = field.std()
-    return (field / std if std > 0 else field).astype(np.float32)
+    if std > 0:
+        field /= std
+    return field.astype(np.float32)
 
 
 def detail_wavelength(sea: SeaState) -> float:
@@ -55,12 +62,30 @@ def _facet_band(wave_dir, sun_h, wavelength_m: float, spread_exp: float, width: 
 
     def amplitude(kx, ky):
         kx, ky = kx.astype(np.float32), ky.astype(np.float32)
-        k = np.hypot(kx, ky) + np.float32(1e-9)
-        # cos^2s of half the angle to the wind, (1 + cos)/2 to the s; its square root.
-        half = np.clip(0.5 + 0.5 * (kx * wave_dir[0] + ky * wave_dir[1]) / k, 0, 1)
-        spread = half ** np.float32(spread_exp / 2)
-        shape = np.exp(-np.square(np.log(k / np.float32(kp)) / np.float32(width)))
-        return shape * spread * np.abs(kx * sun_h[0] + ky * sun_h[1]) / k
+        k = np.hypot(kx, ky)
+        k += np.float32(1e-9)
+        # cos^2s of half the angle to the wind, (1 + cos)/2 to the s; its square root
+        # (float64, as the float64 directions promote it; each step in place).
+        spread = np.multiply(kx, wave_dir[0])
+        spread += ky * wave_dir[1]
+        spread *= 0.5
+        spread /= k
+        spread += 0.5
+        np.clip(spread, 0, 1, out=spread)
+        np.power(spread, np.float32(spread_exp / 2), out=spread)
+        shape = np.divide(k, np.float32(kp))
+        np.log(shape, out=shape)
+        shape /= np.float32(width)
+        np.square(shape, out=shape)
+        np.negative(shape, out=shape)
+        np.exp(shape, out=shape)
+        out = np.multiply(shape, spread, out=spread)
+        towards = np.multiply(kx, sun_h[0])
+        towards += ky * sun_h[1]
+        np.abs(towards, out=towards)
+        out *= towards
+        out /= k
+        return out
 
     return amplitude
 
@@ -76,12 +101,25 @@ def _sea_detail(rng, sea: SeaState, wave_dir, sun_h) -> np.ndarray:
     ripples = spectral_field(
         rng, DETAIL_TILE, DETAIL_TEXEL_M, _facet_band(wave_dir, sun_h, lam / 5, 3.0, 0.6)
     )
-    z = waves + 0.6 * ripples
+    ripples *= 0.6
+    z = np.add(waves, ripples, out=waves)
     z /= z.std()
-    ribbons = 1.0 / (1.0 + np.exp(-(z - 0.8) / 0.35))
-    ribbons = (ribbons - ribbons.mean()) / ribbons.std()
+    # ribbons = 1 / (1 + exp(-(z - 0.8) / 0.35)), standardised; float32, in place
+    z -= 0.8
+    ribbons = np.negative(z, out=z)
+    ribbons /= 0.35
+    np.exp(ribbons, out=ribbons)
+    ribbons += 1.0
+    np.divide(1.0, ribbons, out=ribbons)
+    mean, std = ribbons.mean(), ribbons.std()
+    ribbons -= mean
+    ribbons /= std
     contrast = (0.025, 0.08, 0.12, 0.15, 0.18, 0.20)[sea.state]
-    return np.clip(128.0 * (1.0 + contrast * ribbons) + 0.5, 0, 255).astype(np.uint8)
+    ribbons *= contrast
+    ribbons += 1.0
+    ribbons *= 128.0
+    ribbons += 0.5
+    return np.clip(ribbons, 0, 255, out=ribbons).astype(np.uint8)
 
 
 def _sea_colour(rng, sea: SeaState, wave_dir, sun_h) -> np.ndarray:
@@ -133,7 +171,7 @@ def sea_textures(rng: np.random.Generator, world: World, sea: SeaState):
     detail = _sea_detail(rng, sea, wave_dir, sun_h)
     colour = _sea_colour(rng, sea, wave_dir, sun_h)
     n = TILE
-    foam = np.zeros((n, n), np.float32)  # lasting foam, in the colour layer
+    foam = None  # lasting foam, in the colour layer
     caps = None
     cover = sea.whitecap_fraction
     if cover > 0:
@@ -143,10 +181,14 @@ def sea_textures(rng: np.random.Generator, world: World, sea: SeaState):
         if sea.state >= 4:  # streaks of residual foam along the wind
             streaks = wind_aligned(wave_dir, 3.0, 0.25)
             s = spectral_field(rng, n, COLOUR_TEXEL_M, streaks)
-            foam = np.maximum(foam, 0.35 * np.clip((s - 1.6) / 0.8, 0, 1))
-    colour = colour * (1 - foam[..., None]) + FOAM_BGR[None, None, :] * foam[..., None]
+            foam = np.maximum(np.zeros((n, n), np.float32), 0.35 * np.clip((s - 1.6) / 0.8, 0, 1))
+    if foam is not None:
+        colour = colour * (1 - foam[..., None]) + FOAM_BGR[None, None, :] * foam[..., None]
+    else:  # no foam: colour * 1 + 0, the same values in the blend's float64
+        colour = colour.astype(np.result_type(colour, FOAM_BGR, np.float32))
+    colour += 0.5
     bgra = np.empty((n, n, 4), np.uint8)
-    bgra[..., :3] = np.clip(colour + 0.5, 0, 255).astype(np.uint8)
+    bgra[..., :3] = np.clip(colour, 0, 255, out=colour).astype(np.uint8)
     bgra[..., 3] = 255
     return detail, bgra, caps
 
@@ -291,11 +333,12 @@ class TileWarper:
 
     def _padded(self, mip: Mip, k: int, dsize) -> tuple[np.ndarray, int, int]:
         """Mip level ``k`` of a periodic tile, wrapped out by half the view's diagonal; the
-        tile's period and the padding, in texels."""
-        key = (id(mip), k, dsize)
+        tile's period and the padding, in texels. One tile per level, padded for the largest
+        view so far: a smaller view's tile is its centred sub-array (the same texels)."""
+        pad = math.ceil(MAX_TEXELS_PER_PX * math.hypot(*dsize) / 2) + 2
+        key = (id(mip), k)
         hit = self._pad_cache.get(key)
-        if hit is None:
-            pad = math.ceil(MAX_TEXELS_PER_PX * math.hypot(*dsize) / 2) + 2
+        if hit is None or hit[2] < pad:
             img = mip.levels[k]
             n = img.shape[0]
             reps = 1 + 2 * math.ceil(pad / n)
@@ -307,4 +350,8 @@ class TileWarper:
                 n,
                 pad,
             )
-        return hit
+        tile, n, big = hit
+        if big == pad:
+            return hit
+        d = big - pad
+        return tile[d : d + n + 2 * pad, d : d + n + 2 * pad], n, pad
