@@ -358,7 +358,11 @@ def test_support_counts_the_particles_whatever_the_looks_found():
 
 def test_the_return_flies_to_where_the_drift_model_expects_the_asv():
     s = _adrift_west()
-    np.testing.assert_allclose(s.return_point(), [-50.0, 0.0])  # the cell it has drifted to
+    # where the UAV, waiting at (0, 0), meets the ASV: 50 m west, in the cell centred there
+    np.testing.assert_allclose(s.return_point(), [-50.0, 0.0], atol=3.0)
+    s.share(forecast=Forecast(current_mps=(-0.3, 0.0), current_sigma_mps=0.02, wind_sigma_mps=0))
+    # 60 m west by now, met at 60 x 5 / (5 - 0.3) = 63.8 m: not a cell's centre
+    np.testing.assert_allclose(s.return_point(), [-63.8, 0.0], atol=2.0)
     p = SearchParams(cell_m=25.0, prior="paper")
     paper = GlobalSearch(GRID, p, rng=np.random.default_rng(0))
     paper.report((0.0, 0.0), velocity_enu_mps=(0.25, 0.0), age_s=0.0)

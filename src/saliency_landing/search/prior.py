@@ -105,6 +105,7 @@ class DriftPrior:
         self._looks: list[tuple] = []  # since the fix: (t_s, centre, extent_m, hit rate)
         self.model = self._build()
         self.looks = 0  #: looks that found nothing (:meth:`look`)
+        self.meeting_sums: np.ndarray | None = None  #: (3, n, m), from :meth:`arrival_map`
         cx, cy = grid.cell_centres()
         self._centres = (cx.ravel(), cy.ravel())
 
@@ -155,6 +156,8 @@ class DriftPrior:
         of finding the ASV on arrival divided by the seconds the look costs (the flight to the
         cell's centre plus ``dwell_s``): search theory's probability of success per unit
         effort. Scaled to 1 at its largest cell (all 0 when no particle is met in the grid).
+        :attr:`meeting_sums` holds, per cell, the met particles' weight and weighted sums of
+        their meeting points' x and y ((3, n, m); :meth:`meeting_point`).
         """
         g, model = self.grid, self.model
         t0 = max(float(t_s), self.fix.t_s)
@@ -165,11 +168,26 @@ class DriftPrior:
             x = model.positions_at(t0 + np.sqrt(np.einsum("ij,ij->i", d, d)) / speed_mps)
         k = cell_index(x, g)
         met = k >= 0
-        prob = np.bincount(k[met], model.weights[met], minlength=g.n * g.m)
+        w = model.weights[met]
+        prob = np.bincount(k[met], w, minlength=g.n * g.m)
+        sx = np.bincount(k[met], w * x[met, 0], minlength=g.n * g.m)
+        sy = np.bincount(k[met], w * x[met, 1], minlength=g.n * g.m)
+        self.meeting_sums = np.stack([prob, sx, sy]).reshape(3, *g.shape)
         travel = np.hypot(self._centres[0] - ux, self._centres[1] - uy) / speed_mps
         rate = (prob / (travel + dwell_s)).reshape(g.shape)
         top = float(rate.max())
         return rate / top if top > 0 else rate
+
+    def meeting_point(self, cell: tuple[int, int]) -> np.ndarray | None:
+        """The weighted mean meeting point (x, y) m of the particles met in ``cell`` and the
+        eight round it (the last :meth:`arrival_map`'s), or None where none is met."""
+        if self.meeting_sums is None:
+            return None
+        i, j = cell
+        near = self.meeting_sums[:, max(i - 1, 0) : i + 2, max(j - 1, 0) : j + 2].sum(axis=(1, 2))
+        if not near[0] > 0.0:
+            return None
+        return near[1:] / near[0]
 
     def support(self, t_s: float, xy, radius_m: float) -> float:
         """Share of the particles, unweighted, within ``radius_m`` of ``xy`` (2,) m at ``t_s``:
@@ -322,17 +340,21 @@ class DriftPriorTerm:
             self._refresh_prior()
 
     def return_point(self) -> np.ndarray | None:
-        """Where the return flies to start the search: once the drift model acts, the centre
-        of the cell with the best chance of a find per second from the UAV (the peak of G_p's
-        report term); else None, the last known position (the paper's return)."""
+        """Where the return flies to start the search: once the drift model acts, where the
+        UAV meets the particles round the cell with the best chance of a find per second (the
+        peak of G_p's report term; :meth:`DriftPrior.meeting_point`); else None, the last
+        known position (the paper's return)."""
         if self.prior is None:
             return None
         self._fresh_prior()
         term = self._gp_reports
         if not float(term.max()) > 0.0:
             return None
-        i, j = np.unravel_index(int(np.argmax(term)), term.shape)
-        return np.asarray(self.grid.cell_to_enu(int(i), int(j)), dtype=np.float64)
+        i, j = (int(v) for v in np.unravel_index(int(np.argmax(term)), term.shape))
+        meet = self.prior.meeting_point((i, j))  # where they are met, not the cell's centre
+        if meet is not None:
+            return meet
+        return np.asarray(self.grid.cell_to_enu(i, j), dtype=np.float64)
 
     def _sighting_supported(self, xy: np.ndarray) -> bool:
         """Whether a sighting at ``xy`` (2,) m may count: always without the drift model;
