@@ -311,3 +311,17 @@ def test_draw_variation_without_randomize_is_the_identity():
     plain = scenario_from_dict({**to_dict(base), "randomize": {}})
     s, rec = draw_variation(plain, np.random.default_rng(0))
     assert s is plain and rec == {}
+
+
+def test_the_documented_long_survey_is_survey_asv_with_a_ten_minute_task():
+    import dataclasses
+    from pathlib import Path
+
+    path = Path(__file__).parents[2] / "docs" / "scenarios" / "survey-asv-long.toml"
+    long, short = load_scenario(str(path)), load_scenario("survey-asv")
+    assert (long.uav.task_s, long.duration_s) == (600.0, 2400.0)
+    same = dataclasses.replace(
+        long, name=short.name, description=short.description, duration_s=short.duration_s,
+        uav=dataclasses.replace(long.uav, task_s=short.uav.task_s),
+    )  # fmt: skip
+    assert same == short
