@@ -12,11 +12,11 @@ from saliency_landing.camera import upward_camera
 from saliency_landing.deck import Deck
 from saliency_landing.interfaces.mavlink import LinkConfig, open_link
 from saliency_landing.interfaces.mavlink.station_link import (
+    StationDecoder,
     StationIds,
     StationLink,
     decode_assist,
     decode_pose,
-    decode_station,
     encode_assist,
     encode_pose,
 )
@@ -119,13 +119,8 @@ def test_station_sends_landing_target_in_the_autopilots_frame(flavour, frame, ex
         stamps = [t.time_usec for t in targets]
         assert stamps == sorted(stamps) and len(set(stamps)) == len(stamps)
         # the companion's copy: the same relative pose, in grid ENU, on the UAV's clock
-        poses = decode_station(
-            fake.seen["TUNNEL"],
-            station_system_id=2,
-            station_component_id=191,
-            us=(1, 191),
-            time_origin_s=0.0,
-        )
+        decoder = StationDecoder(station_system_id=2, station_component_id=191, us=(1, 191))
+        poses = decoder.decode(fake.seen["TUNNEL"], time_origin_s=0.0)
         assert poses and all(isinstance(p, RelativePoseReport) for p in poses)
         c = sl.convergence_rad
         west_grid = np.array([-0.5 * math.cos(c), -0.5 * math.sin(c), 4.0])
@@ -191,9 +186,8 @@ def test_a_forwarded_global_position_becomes_a_report_with_its_velocity():
     sender.robust_parsing = True
     wire = mav2.MAVLink(None)
     (decoded,) = [wire.decode(bytearray(msg.pack(sender)))]
-    (report,) = decode_station(
-        [decoded], station_system_id=2, station_component_id=191, us=(1, 191), time_origin_s=2.5
-    )
+    decoder = StationDecoder(station_system_id=2, station_component_id=191, us=(1, 191))
+    (report,) = decoder.decode([decoded], time_origin_s=2.5)
     assert report.sent_time_s == pytest.approx(10.0)
     assert (report.lat_deg, report.lon_deg) == pytest.approx((38.6606, -9.2034))
     # 0.4 m/s north (vx) and 0.3 m/s west (vy = -30 cm/s east): (east, north) = (-0.3, 0.4).

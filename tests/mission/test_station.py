@@ -341,10 +341,9 @@ def test_a_torn_frame_of_the_marker_is_not_used():
 
     st = station(marker_id=0)
     # the marker against a textured sky (a tear through a uniform one changes too little)
-    sky = cv2.GaussianBlur(
-        np.random.default_rng(0).normal(0, 40, _overhead_frame(0).shape), (0, 0), 2
-    )
-    frame = np.clip(_overhead_frame(0) + sky, 0, 255).astype(np.uint8)
+    marker = _overhead_frame(0)
+    sky = cv2.GaussianBlur(np.random.default_rng(0).normal(0, 40, marker.shape), (0, 0), 2)
+    frame = np.clip(marker + sky, 0, 255).astype(np.uint8)
     h = frame.shape[0]
     torn = corrupt_frame(
         frame, FrameFault("torn", tear_row=h // 2, tear_shift_px=frame.shape[1] // 5)

@@ -65,22 +65,27 @@ class ObjectTrack:
     velocity_mps: np.ndarray | None = None
     track_id: int = -1
 
+    def _times(self) -> tuple[float, float]:
+        """The observations' mean time after ``first_s`` (s) and their sum of squared
+        deviations from it (s^2)."""
+        n = self.observations
+        t_mean = self.t_sum / n
+        return t_mean, self.tt_sum - n * t_mean * t_mean
+
     def position_at(self, time_s: float) -> np.ndarray:
         """Where it is at ``time_s``: its mean position, moved along its velocity if moving
         (for at most ``PREDICT_S`` after it was last seen)."""
         if self.velocity_mps is None:
             return self.enu_m
-        t_mean = self.first_s + self.t_sum / self.observations
         until = min(time_s, self.last_s + PREDICT_S)
-        return self.enu_m + self.velocity_mps * (until - t_mean)
+        return self.enu_m + self.velocity_mps * (until - (self.first_s + self._times()[0]))
 
     def fit(self) -> tuple[np.ndarray, np.ndarray, float, float]:
         """The least-squares fit of its positions against time, and of the UAV's: velocity
         (2,), the UAV's velocity (2,), the time span (s) and the share of the positions'
         scatter the velocity explains (0-1)."""
         n = self.observations
-        t_mean = self.t_sum / n
-        stt = self.tt_sum - n * t_mean * t_mean
+        t_mean, stt = self._times()
         span = self.last_s - self.first_s
         if n < 3 or stt <= 1e-9:
             return np.zeros(2), np.zeros(2), span, 0.0
@@ -124,11 +129,9 @@ class ObjectTrack:
         spread = self.spread_m
         if self.velocity_mps is None:
             return spread
-        n = self.observations
-        t_mean = self.t_sum / n
-        stt = self.tt_sum - n * t_mean * t_mean
         v = self.velocity_mps
-        return math.sqrt(max(0.0, spread * spread - float(v @ v) * stt / n))
+        explained = float(v @ v) * self._times()[1] / self.observations
+        return math.sqrt(max(0.0, spread * spread - explained))
 
     @property
     def uav_spread_m(self) -> float:
@@ -355,8 +358,7 @@ class CandidateBook:
         best.tt_sum += dt * dt
         best.tp_sum = best.tp_sum + dt * p
         best.tu_sum = best.tu_sum + dt * uav
-        if self.max_speed_mps > 0.0:
-            best.velocity_mps = self.motion(best)
+        best.velocity_mps = self.motion(best)
         return best
 
     def expire(self, time_s: float) -> None:

@@ -236,15 +236,14 @@ def overfly(ctx: MissionContext, state: VehicleState) -> None:
         ctx.site.overflown_cell = cell
 
 
-def seen_lately(ctx: MissionContext, enu_m, since_s: float, at_s: float | None = None) -> bool:
+def seen_lately(ctx: MissionContext, enu_m, since_s: float, at_s: float) -> bool:
     """Whether an object was observed within ``acquire_radius_m`` of ``enu_m`` after ``since_s``
     (a track of the book, where it is at ``at_s`` if it moves, or a plausible object of the
     last frame)."""
     radius = ctx.params.mission.acquire_radius_m
     p = np.asarray(enu_m, dtype=np.float64)
     return any(
-        tr.last_s >= since_s
-        and float(np.hypot(*((tr.enu_m if at_s is None else tr.position_at(at_s)) - p))) < radius
+        tr.last_s >= since_s and float(np.hypot(*(tr.position_at(at_s) - p))) < radius
         for tr in ctx.book.tracks
     ) or any(float(np.hypot(*(enu - p))) < radius for enu, _ in ctx.site.last_objects)
 

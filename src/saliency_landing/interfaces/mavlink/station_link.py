@@ -406,25 +406,6 @@ class StationDecoder:
         return out
 
 
-def decode_station(
-    messages,
-    *,
-    station_system_id: int,
-    station_component_id: int,
-    us: tuple[int, int],
-    time_origin_s: float,
-) -> list[Message]:
-    """The ports' messages the station sent among ``messages`` (:meth:`StationDecoder.decode`
-    of a fresh decoder: a plan only when all its chunks are among ``messages``).
-
-    Times are the UAV boot clock minus ``time_origin_s`` (mission time).
-    """
-    decoder = StationDecoder(
-        station_system_id=station_system_id, station_component_id=station_component_id, us=us
-    )
-    return decoder.decode(messages, time_origin_s=time_origin_s)
-
-
 class StationLink:
     """The deck station on a MAVLink 2 link: the UAV's and the ASV's telemetry in, reports out.
 
