@@ -175,6 +175,33 @@ def wrap_angle(a: float) -> float:
     return (a + math.pi) % (2.0 * math.pi) - math.pi
 
 
+class NormalStream:
+    """A Generator's standard normal draws as floats, drawn ``block`` at a time, in order.
+
+    ``Generator.standard_normal(n)`` gives the same numbers as ``n`` single draws, so the
+    values handed out are those of drawing each when asked; the Generator runs up to one
+    block ahead, so it must have no other user once the stream exists.
+    """
+
+    __slots__ = ("_buf", "_i", "_rng", "block")
+
+    def __init__(self, rng: np.random.Generator, block: int = 2048):
+        self._rng = rng
+        self.block = int(block)
+        self._buf: list[float] = []
+        self._i = 0
+
+    def take(self, k: int) -> list[float]:
+        """The next ``k`` standard normal draws (Python floats)."""
+        i = self._i
+        j = i + k
+        if j > len(self._buf):
+            self._buf = self._buf[i:] + self._rng.standard_normal(max(self.block, k)).tolist()
+            i, j = 0, k
+        self._i = j
+        return self._buf[i:j]
+
+
 # --------------------------------------------------------------------------- wind
 
 
@@ -204,10 +231,10 @@ class WindModel:
         self._mean = (float(mean[0]), float(mean[1]))
         self._sigma = float(gust_std_mps)
         self._tau = float(gust_tau_s)
-        self._rng = rng
         self._spike = spike
         g = rng.standard_normal(2) * self._sigma
         self._gust = [float(g[0]), float(g[1])]
+        self._normals = NormalStream(rng)
 
     @classmethod
     def from_scenario(cls, wind, rng: np.random.Generator, *, spike=None) -> WindModel:
@@ -217,10 +244,10 @@ class WindModel:
     def advance(self, dt: float) -> None:
         """Advance the gust process by ``dt`` seconds."""
         phi = math.exp(-dt / self._tau)
-        n = self._rng.standard_normal(2)
+        n0, n1 = self._normals.take(2)
         q = self._sigma * math.sqrt(max(0.0, 1.0 - phi * phi))
-        self._gust[0] = self._gust[0] * phi + q * float(n[0])
-        self._gust[1] = self._gust[1] * phi + q * float(n[1])
+        self._gust[0] = self._gust[0] * phi + q * n0
+        self._gust[1] = self._gust[1] * phi + q * n1
 
     def velocity(self, t: float) -> tuple[float, float]:
         """Wind (east, north) m/s at time ``t`` for the current gust state."""
@@ -388,7 +415,11 @@ class MultirotorModel:
         if command.kind is CommandKind.DISARM:
             self.armed = False
         wind = (float(wind_enu[0]), float(wind_enu[1]))
-        ex, ey, ez = err = tuple(float(e) for e in nav_error_enu)
+        ex, ey, ez = err = (
+            float(nav_error_enu[0]),
+            float(nav_error_enu[1]),
+            float(nav_error_enu[2]),
+        )
         mode, sp, ff, yaw_sp, vmax = self._setpoint(command, ex, ey, ez)
         if self.landed:
             if not self.motors_on:
@@ -415,9 +446,11 @@ class MultirotorModel:
         h, tau, phi, pint, cd, cdz, kxy, kz, amax, aup, adn, obs, vclimb, vdesc, tan_tilt = c.loop
         wx, wy = wind
         ex, ey, ez = err
-        hypot = math.hypot
+        hypot, atan2, cos, sin = math.hypot, math.atan2, math.cos, math.sin
+        pi, two_pi = math.pi, 2.0 * math.pi
+        yaw_gain, max_rate = prm.yaw_gain, prm.max_yaw_rate_rps
         for _ in range(n):
-            if not self.motors_on:
+            if not (self.armed and self.endurance_s - self.flight_time_s > 1e-9):  # motors_on
                 self._fall(c, wind)
                 continue
             vx, vy, vz = v
@@ -464,11 +497,17 @@ class MultirotorModel:
                 # estimate (PX4's velocity integrator) converges to it.
                 dist[0] += (cd * wx - dist[0]) * obs
                 dist[1] += (cd * wy - dist[1]) * obs
-            self._tilt_from_thrust(tx, ty, thrust_z)
+            # tilt: body z along the thrust, in the yaw frame, then Ry(pitch) Rx(roll); yaw
+            yaw = self._yaw
+            cy, sy = cos(yaw), sin(yaw)
+            fx = cy * tx + sy * ty
+            fy = -sy * tx + cy * ty
+            self._pitch = atan2(fx, thrust_z)
+            self._roll = atan2(-fy, hypot(fx, thrust_z))
             if yaw_sp is not None:
-                rate = prm.yaw_gain * wrap_angle(yaw_sp - self._yaw)
-                rate = min(prm.max_yaw_rate_rps, max(-prm.max_yaw_rate_rps, rate))
-                self._yaw = wrap_angle(self._yaw + rate * h)
+                rate = yaw_gain * ((yaw_sp - yaw + pi) % two_pi - pi)
+                rate = min(max_rate, max(-max_rate, rate))
+                self._yaw = (yaw + rate * h + pi) % two_pi - pi
             self.flight_time_s += h
             v[0], v[1], v[2] = nvx, nvy, nvz
 
@@ -544,18 +583,11 @@ class MultirotorModel:
             return 1, (0.0, 0.0, 0.0), ff, yaw_sp, vmax
         raise ValueError(f"command.kind = {kind!r}: unknown command kind")  # pragma: no cover
 
-    def _tilt_from_thrust(self, tx: float, ty: float, tz: float) -> None:
-        # Body z along the thrust vector; express it in the yaw frame, then Ry(pitch) Rx(roll).
-        c, s = math.cos(self._yaw), math.sin(self._yaw)
-        fx = c * tx + s * ty
-        fy = -s * tx + c * ty
-        self._pitch = math.atan2(fx, tz)
-        self._roll = math.atan2(-fy, math.hypot(fx, tz))
-
 
 def _vec3(name: str, value) -> list[float]:
     try:
-        x, y, z = (float(a) for a in value)
+        x, y, z = value
+        x, y, z = float(x), float(y), float(z)
     except (TypeError, ValueError):
         raise ValueError(f"{name} must be 3 numbers, got {value!r}") from None
     if not (math.isfinite(x) and math.isfinite(y) and math.isfinite(z)):

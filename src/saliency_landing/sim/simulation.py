@@ -297,8 +297,8 @@ class Simulation:
         p, v, rpy = model.position_enu, model.velocity_enu, model.attitude_rpy
         state = self._uav_sensors.measure(
             t,
-            p,
-            v,
+            model.position_xyz,
+            model.velocity_xyz,
             model.yaw_rad,
             contact.height_above_surface_m,
             armed=model.armed,

@@ -138,6 +138,8 @@ class SurfaceHit:
 
 
 def _check_time(t: float) -> float:
+    if type(t) is float and math.isfinite(t):  # the common case, checked first
+        return t
     if not (isinstance(t, int | float | np.floating) and math.isfinite(t)):
         raise ValueError(f"t must be a finite number of seconds, got {t!r}")
     return float(t)
@@ -176,10 +178,10 @@ class _DeckMotion:
         if last is not None and last[0] == t:
             return last[1]
         sin = math.sin
-        v = tuple(
-            a0 * sin(w0 * t + p0) + a1 * sin(w1 * t + p1) + a2 * sin(w2 * t + p2)
-            for (a0, w0, p0), (a1, w1, p1), (a2, w2, p2) in self._terms
-        )
+        v = []
+        for (a0, w0, p0), (a1, w1, p1), (a2, w2, p2) in self._terms:
+            v.append(a0 * sin(w0 * t + p0) + a1 * sin(w1 * t + p1) + a2 * sin(w2 * t + p2))
+        v = (v[0], v[1], v[2])
         self._last = (t, v)
         return v
 
@@ -258,7 +260,8 @@ class World:
             _reach(o) if o is not None else float(d.radius_m) + 1e-9
             for o, d in zip(self._decoy_outline, scenario.decoys, strict=True)
         ]
-        self._pose_last: tuple[float, Pose2D] | None = None  # target_pose's last answer
+        self._pose_last = self._pad_last = None  # target_pose's and helipad_pose's last answers
+        self._decoy_poses = [_decoy_pose(d) for d in scenario.decoys]  # constant in time
         #: (t0 s, x0 m, y0 m, course rad, speed at t0 m/s) once under way (:meth:`observe_uav`)
         self._underway: tuple[float, float, float, float, float] | None = None
         self._uav_was_high = False  # the UAV has flown 2 x underway_below_m above the deck
@@ -396,10 +399,9 @@ class World:
             return np.zeros(2)
         if self._clock.stopped(t):
             return np.zeros(2)
-        s = self._arc_length(t)
-        k = int(np.searchsorted(self._leg_s0, s, side="right") - 1)
-        k = min(max(k, 0), len(self._leg_len) - 1)
-        return self.target_speed_mps * self._leg_dir[k].copy()
+        _, _, dx, dy = self._legs_line[self._leg_at(self._arc_length(t))]
+        speed = self.target_speed_mps
+        return np.array([speed * dx, speed * dy])
 
     @property
     def target_drift_velocity_mps(self) -> np.ndarray | None:
@@ -416,19 +418,19 @@ class World:
         """The helipad's centre ``(3,)`` ENU m (deck height + heave) and the deck -> ENU
         rotation ``(3, 3)`` (roll, pitch, heading) at ``t``. The deck camera sits there."""
         pose = self.target_pose(t)
-        roll, pitch, heave = self.deck_motion(t)
-        centre = np.array([pose.x, pose.y, self.scenario.target.deck_height_m + heave])
-        return centre, rotation_rpy(roll, pitch, pose.heading_rad)
+        last = self._pad_last  # the same t (and pose) is asked for several times a step
+        if last is None or last[0] != t or last[1] is not pose:
+            roll, pitch, heave = self.deck_motion(t)
+            centre = np.array([pose.x, pose.y, self.scenario.target.deck_height_m + heave])
+            last = self._pad_last = (t, pose, centre, rotation_rpy(roll, pitch, pose.heading_rad))
+        return last[2].copy(), last[3].copy()
 
     # ------------------------------------------------------------------ decoys
 
     def decoy_poses(self, t: float) -> list[Pose2D]:
         """Horizontal poses of the decoys (moored or drifting in place: constant in time)."""
         _check_time(t)
-        return [
-            Pose2D(float(d.position[0]), float(d.position[1]), math.radians(d.heading_deg))
-            for d in self.scenario.decoys
-        ]
+        return list(self._decoy_poses)
 
     def decoy_pose3d(self, index: int, t: float) -> tuple[np.ndarray, np.ndarray]:
         """Decoy ``index``'s top centre ``(3,)`` ENU m and its rotation ``(3, 3)`` at ``t``.
@@ -580,6 +582,11 @@ class _Drift:
             return np.zeros(2)
         _, side = self._side_time(t)
         return self.mean_velocity + side * self.cross_velocity
+
+
+def _decoy_pose(d: Decoy) -> Pose2D:
+    """A decoy's horizontal pose (it stays in place)."""
+    return Pose2D(float(d.position[0]), float(d.position[1]), math.radians(d.heading_deg))
 
 
 def _reach(outline: np.ndarray) -> float:
