@@ -11,6 +11,8 @@
   target <= 3 ms.
 * ``MarkerPoseEstimator.estimate`` against ``ArucoDetector.detectMarkers`` alone (the same
   detector, so the same corner refinement) on a deck-camera frame: target <= 1.5.
+* ``frame_defect`` (blank, over-exposed or torn: every down-camera frame) on the 30 m frame,
+  whole and torn (the rows below 200 shifted 60 px sideways); no target.
 
 The two timed calls of each pair alternate, so both see the same machine load.
 """
@@ -33,6 +35,7 @@ from saliency_landing.perception import (
     find_objects,
     helipad_pattern,
 )
+from saliency_landing.perception.frames import frame_defect
 
 
 def sea_frame(rng: np.random.Generator, shape=(480, 640)) -> np.ndarray:
@@ -148,6 +151,13 @@ def main() -> None:
         for label, box in (("one threshold", None), ("refined, recalled box", hull_box))
     }
 
+    torn30 = frame30.copy()
+    torn30[200:] = np.roll(frame30[200:], 60, axis=1)
+    defects = {
+        label: (median_time(lambda img=img: frame_defect(img), runs), frame_defect(img))
+        for label, img in (("whole frame", frame30), ("torn frame", torn30))
+    }
+
     detector = HelipadDetector(downward_camera())
     helipad = {}
     for label, img, alt in (
@@ -182,6 +192,8 @@ def main() -> None:
     for label, (t, box) in objects.items():
         n = len(find_objects(maps30, recalled_box_px=box))
         rows.append((f"find_objects, {label}", t, f"{n} objects", "<= 0.7 ms"))
+    for label, (t, defect) in defects.items():
+        rows.append((f"frame_defect, {label}", t, str(defect), ""))
     for label, (t, found) in helipad.items():
         note = "found" if found is not None else "none"
         rows.append((f"HelipadDetector.detect, {label}", t, note, "<= 3 ms"))

@@ -48,3 +48,27 @@ def test_a_frame_half_saturated_is_still_used(sea_frame):
     assert frame_defect(img) is None
     img[:, : int(img.shape[1] * 0.7)] = 255
     assert frame_defect(img) == "saturated"
+
+
+@pytest.mark.parametrize("size", [(479, 641), (480, 636), (7, 640)])
+def test_frames_of_any_size_are_judged(sea_frame, size):
+    h, w = size
+    img = np.ascontiguousarray(sea_frame[:h, :w])
+    assert frame_defect(img) is None
+    assert frame_defect(corrupt_frame(img, FrameFault("black"))) == "blank"
+    if h > 100:
+        assert frame_defect(corrupt_frame(img, FrameFault("saturated"))) == "saturated"
+        torn = corrupt_frame(img, FrameFault("torn", tear_row=200, tear_shift_px=60))
+        assert torn_row(torn) == 200 and frame_defect(torn) == "torn"
+
+
+@pytest.mark.parametrize("size", [(480, 640), (479, 641)])
+def test_the_checks_read_every_8th_pixel_from_the_corner(size):
+    rng = np.random.default_rng(8)
+    textured = rng.integers(0, 256, (*size, 3), dtype=np.uint8)
+    flat_grid = textured.copy()
+    flat_grid[::8, ::8] = 90  # the subsample is uniform: blank, whatever lies between
+    assert frame_defect(flat_grid) == "blank"
+    only_grid = np.full_like(textured, 90)
+    only_grid[::8, ::8] = textured[::8, ::8]  # texture on the subsample alone
+    assert frame_defect(only_grid) is None

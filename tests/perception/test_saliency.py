@@ -168,6 +168,8 @@ def test_maps_have_the_common_scale_and_the_documented_layout():
     m2 = SaliencyModel(SaliencyParams(weight_maps="intensity-colour", common_scale=3))
     assert m2.map_names == ("I", "C")
     assert m2.compute(img).saliency.shape == (60, 80)
+    odd = SaliencyModel().compute(scenes.flat((479, 641)))  # pyrDown rounds sizes up
+    assert odd.saliency.shape == (120, 161) and odd.image_shape == (479, 641)
 
 
 def test_the_default_pairs_are_centre_4_against_surrounds_5_to_7():
@@ -253,6 +255,22 @@ def test_polarities_share_one_range_and_itti_uses_the_peak_height():
     assert mm[0].max() == pytest.approx(1.0) and mm[3].max() == pytest.approx(0.25)
     with pytest.raises(ValueError, match="polarities=True needs 6 maps"):
         scale_maps(x[:3], "itti", polarities=True)
+
+
+@pytest.mark.parametrize("method", ["itti", "uniqueness", "minmax"])
+def test_a_stack_of_polarity_groups_scales_each_group_as_its_own_call(method):
+    rng = np.random.default_rng(4)
+    x = np.maximum(rng.normal(0.0, 1.0, (18, 30, 40)), 0.0).astype(np.float32)
+    x[7] = 0.0  # a flat map inside the second group
+    x[14] *= 0.1  # a polarity with little contrast in the third
+    stacked = scale_maps(x, method, polarities=True)
+    one_by_one = np.concatenate(
+        [scale_maps(x[i : i + 6], method, polarities=True) for i in (0, 6, 12)]
+    )
+    assert stacked.tobytes() == one_by_one.tobytes()
+    assert not np.any(stacked[7])
+    with pytest.raises(ValueError, match="polarities=True needs 6 maps"):
+        scale_maps(x[:9], method, polarities=True)
 
 
 def test_excitation_inhibition_subtracts_maps_weighted_below_one():

@@ -39,7 +39,7 @@ TEAR_CANDIDATES = 1  #: row boundaries, largest first, tested for a sideways shi
 def frame_defect(image: np.ndarray) -> str | None:
     """``"blank"``, ``"saturated"`` or ``"torn"`` for an HxW or HxWx3 uint8 frame not to be
     used, else None."""
-    sub = np.ascontiguousarray(image[::8, ::8])
+    sub = _every_8th(image)
     flat = sub.reshape(sub.shape[0], -1)  # one channel: the statistics of every value
     mean, std = (float(v[0, 0]) for v in cv2.meanStdDev(flat))
     if std < BLANK_STD:
@@ -59,6 +59,15 @@ def frame_defect(image: np.ndarray) -> str | None:
     return None
 
 
+def _every_8th(image: np.ndarray) -> np.ndarray:
+    """``image[::8, ::8]``, contiguous. For a size divisible by 8, OpenCV's nearest-neighbour
+    resize by 1/8, which reads source pixel ``floor(8 u) = 8 u`` for target pixel ``u``."""
+    h, w = image.shape[:2]
+    if h % 8 or w % 8 or min(h, w) < 8 or (image.ndim == 3 and image.shape[2] != 3):
+        return np.ascontiguousarray(image[::8, ::8])
+    return cv2.resize(image, (w // 8, h // 8), interpolation=cv2.INTER_NEAREST)
+
+
 def _channel(image: np.ndarray) -> np.ndarray:
     """The grey image, or the green channel of a colour one (most of a grey level's weight)."""
     return image if image.ndim == 2 else image[:, :, 1]
@@ -73,13 +82,33 @@ def torn_row(image: np.ndarray) -> int | None:
     sub = np.ascontiguousarray(grey[:, ::4])
     steps = cv2.reduce(cv2.absdiff(sub[1:], sub[:-1]), 1, cv2.REDUCE_AVG, dtype=cv2.CV_32F)
     steps = steps.ravel()  # (H - 1,): mean absolute difference across each row boundary
-    least = max(TEAR_MIN_STEP, TEAR_RATIO * max(float(np.median(steps)), 1.0))
-    for r in np.argsort(steps)[::-1][:TEAR_CANDIDATES]:
+    # The largest boundary is the first candidate: below TEAR_MIN_STEP (the floor of the
+    # threshold) or the threshold, none is a tear.
+    largest = float(steps.max())
+    if largest < TEAR_MIN_STEP:
+        return None
+    least = max(TEAR_MIN_STEP, TEAR_RATIO * max(float(_median(steps)), 1.0))
+    if largest < least:
+        return None
+    if TEAR_CANDIDATES == 1 and np.count_nonzero(steps == largest) == 1:
+        candidates = [int(np.argmax(steps))]  # what the sort below puts first
+    else:
+        candidates = np.argsort(steps)[::-1][:TEAR_CANDIDATES]
+    for r in candidates:
         if float(steps[r]) < least:
             return None
         if _shifted_match(grey[r].astype(np.float64), grey[r + 1].astype(np.float64)):
             return int(r) + 1
     return None
+
+
+def _median(x: np.ndarray):
+    """``np.median`` of a 1-D array without NaNs: the mean of its middle one or two values
+    after ``np.partition``, as ``np.median`` computes it."""
+    half = x.size // 2
+    if x.size % 2:
+        return np.partition(x, half)[half]
+    return np.mean(np.partition(x, (half - 1, half))[half - 1 : half + 1])
 
 
 def _shifted_match(above: np.ndarray, below: np.ndarray) -> bool:
@@ -90,8 +119,8 @@ def _shifted_match(above: np.ndarray, below: np.ndarray) -> bool:
     shift = int(np.argmax(np.fft.irfft(spectrum, n=above.size)))
     if shift == 0:
         return False
-    unshifted = float(np.median(np.abs(below - above)))
+    unshifted = float(_median(np.abs(below - above)))
     if unshifted < TEAR_MIN_STEP:  # most of the row unchanged: an object's edge, not a tear
         return False
-    matched = min(float(np.median(np.abs(np.roll(below, s) - above))) for s in (shift, -shift))
+    matched = min(float(_median(np.abs(np.roll(below, s) - above))) for s in (shift, -shift))
     return matched <= 0.5 * unshifted

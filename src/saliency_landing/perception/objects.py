@@ -172,10 +172,12 @@ def _labelled_levels(s: np.ndarray, thresholds: list[float]):
     """
     pixels, lab, parent_px, child_px = [], [], [], []
     offset, previous, previous_offset = 0, None, 0
+    flat = None
     for t in thresholds:
         mask = s > t
         n, labels = cv2.connectedComponents(mask.view(np.uint8), connectivity=8)
-        flat = np.flatnonzero(mask)
+        # S > t lies inside the previous level's S > t' (t >= t'): its pixels, in order
+        flat = np.flatnonzero(mask) if flat is None else flat[mask.ravel()[flat]]
         level = labels.ravel()[flat] + offset
         if previous is not None:
             # every pixel of a component at a higher threshold lies in one component below it
@@ -210,7 +212,7 @@ def _component_rows(s, thresholds, maps: SaliencyMaps, recalled, p: ObjectParams
     for k, q in zip(keys, parent[keep].tolist(), strict=True):
         paths[k] = paths[q] + (k,)
     st, centroids = _label_stats(pixels, lab, area, s.shape[1], keep)
-    sums = np.bincount(lab, weights=s.ravel().astype(np.float64)[pixels], minlength=n)
+    sums = np.bincount(lab, weights=s.ravel()[pixels].astype(np.float64), minlength=n)
     H, W = maps.image_shape
     half = scale // 2
     # box_from_map, clipped to the image

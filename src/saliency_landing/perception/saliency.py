@@ -57,6 +57,8 @@ _KERNEL_3x3 = np.ones((3, 3), np.uint8)
 _ITTI_PEAK_FLOOR = 0.1
 _UNIQUENESS_PEAK_FLOOR = 0.5
 _FLAT = 1e-9
+#: Values of one stack of centre-surround maps scaled at once (float32: 256 KiB).
+_BATCH_VALUES = 1 << 16
 
 
 # --------------------------------------------------------------------------- validation
@@ -136,7 +138,9 @@ def minmax(x: np.ndarray) -> np.ndarray:
     lo, hi = float(x.min()), float(x.max())
     if hi - lo <= _FLAT:
         return np.zeros(x.shape, np.float32)
-    out = ((x - lo) * (1.0 / (hi - lo))).astype(np.float32, copy=False)
+    out = x - lo
+    out *= 1.0 / (hi - lo)
+    out = out.astype(np.float32, copy=False)
     return np.clip(out, 0.0, 1.0, out=out)
 
 
@@ -150,18 +154,20 @@ def scale_maps(stack: np.ndarray, method: str, *, polarities: bool = False) -> n
     * ``"uniqueness"``: VOCUS's ``1 / sqrt(m)``, m = number of local maxima above half the max;
     * ``"minmax"``: 1.
 
-    ``polarities=True`` takes a ``(6, h, w)`` stack of on-off maps (0-2) and the off-on maps
-    (3-5) of the same channels: maps ``k`` and ``k + 3`` share one range, the one of Itti's
-    ``|c - s|``, so a polarity with little contrast keeps ``M < 1`` and is not stretched to
-    the other's height. Plain min-max makes every map's ``M`` 1. A flat map becomes zeros.
+    ``polarities=True`` takes a ``(6 n, h, w)`` stack of n groups, each of on-off maps (0-2)
+    and the off-on maps (3-5) of the same channels: maps ``k`` and ``k + 3`` of a group share
+    one range, the one of Itti's ``|c - s|``, so a polarity with little contrast keeps
+    ``M < 1`` and is not stretched to the other's height. Every map is scaled on its own
+    (the groups of one stack are the calls on each group, in one pass).
+    Plain min-max makes every map's ``M`` 1. A flat map becomes zeros.
     A 2-D ``(h, w)`` map is accepted too. Returns a new float32 array (or a view of one) of
     the input's shape.
     """
     if stack.ndim == 2:
         return scale_maps(stack[None], method)[0]
     k, h, w = stack.shape
-    if polarities and k != 6:
-        raise ValueError(f"polarities=True needs 6 maps (on, off per channel), got {k}")
+    if polarities and (k == 0 or k % 6):
+        raise ValueError(f"polarities=True needs 6 maps (on, off per channel) per group, got {k}")
     flat = stack.reshape(k, -1)
     lo = flat.min(axis=1)
     hi = flat.max(axis=1)
@@ -172,8 +178,9 @@ def scale_maps(stack: np.ndarray, method: str, *, polarities: bool = False) -> n
     if polarities:
         # The range of |c - s| over both polarities (both rectified, so both minima are 0);
         # it is >= each map's own span, and the gain of a flat map is zeroed below.
-        shared = np.maximum(hi[:3], hi[3:]) - np.minimum(lo[:3], lo[3:])
-        height = span / np.maximum(np.concatenate((shared, shared)), _FLAT)
+        hg, lg = hi.reshape(-1, 2, 3), lo.reshape(-1, 2, 3)
+        shared = np.maximum(hg[:, 0], hg[:, 1]) - np.minimum(lg[:, 0], lg[:, 1])
+        height = span / np.maximum(np.repeat(shared, 2, axis=0).ravel(), _FLAT)
     if method == "minmax":
         if height is not None:
             inv = (inv * height).astype(np.float32)
@@ -259,10 +266,15 @@ def opponent_channels(
     RG and BY of r, g, b in [0, 1]; ``"itti"``: of r/I, g/I, b/I, 0 where I <= max(I) / 10.
     Both are signed and unclamped.
     """
-    b = bgr[:, :, 0].astype(np.float32)
-    g = bgr[:, :, 1].astype(np.float32)
-    r = bgr[:, :, 2].astype(np.float32)
-    total = b + g + r  # 3 I, in grey levels
+    planes = (bgr[:, :, 0], bgr[:, :, 1], bgr[:, :, 2])
+    return _opponents(planes, intensity=intensity, floor=floor, chroma=chroma)
+
+
+def _opponents(planes, *, intensity: str, floor: float, chroma: str) -> np.ndarray:
+    """:func:`opponent_channels` of the uint8 (h, w) planes ``(b, g, r)``."""
+    b, g, r = (x.astype(np.float32) for x in planes)
+    total = b + g
+    total += r  # 3 I, in grey levels: (b + g) + r
     if chroma == "itti":
         valid = total > float(total.max()) / 10.0
         inv = np.zeros_like(total)
@@ -272,14 +284,20 @@ def opponent_channels(
     # With r' = r / I (or r / 255) etc.: R - G = 1.5 (r' - g') and, since Y = min(r', g') - b',
     # B - Y = 2 b' - (r' + g') + |r' - g'| / 2. Same values, fewer passes.
     d = r - g
-    out = np.empty((*total.shape, 3), np.float32)
+    level = total * np.float32(1.0 / (3.0 * 255.0))
     if intensity == "log":
-        out[:, :, 0] = cv2.log(total * np.float32(1.0 / (3.0 * 255.0)) + np.float32(floor))
-    else:
-        out[:, :, 0] = total * np.float32(1.0 / (3.0 * 255.0))
-    out[:, :, 1] = (1.5 * d) * inv
-    out[:, :, 2] = (2.0 * b - r - g + 0.5 * np.abs(d)) * inv
-    return out
+        level += np.float32(floor)
+        level = cv2.log(level)  # not in place: OpenCV's in-place log treats a tail apart
+    by = np.multiply(b, 2.0, out=b)  # ((2 b - r) - g + |d| / 2) / I, in this order
+    by -= r
+    by -= g
+    half = np.abs(d, out=g)
+    half *= 0.5
+    by += half
+    by *= inv
+    rg = np.multiply(d, 1.5, out=r)
+    rg *= inv
+    return cv2.merge((level, rg, by))
 
 
 class SaliencyModel:
@@ -288,6 +306,7 @@ class SaliencyModel:
     ``map_names`` are the maps the weight vector indexes: ``("I", "RG", "BY")`` by
     default (``weight_maps="channels"``), ``("I", "C")`` for ``"intensity-colour"``, or the
     six aggregates ``("I_on", "I_off", "RG_on", "RG_off", "BY_on", "BY_off")`` for ``"on-off"``.
+    A model reuses its image buffers from frame to frame: one model per thread.
     """
 
     def __init__(self, params: SaliencyParams | None = None):
@@ -296,6 +315,7 @@ class SaliencyModel:
         if not isinstance(params, SaliencyParams):
             raise ValueError(f"params must be a SaliencyParams, got {params!r}")
         self.params = params
+        self._buffers: dict[int, np.ndarray] = {}  # uint8 planes by pyramid level
         self.pairs: tuple[tuple[int, int], ...] = tuple(
             (c, c + d)
             for c in sorted(set(params.center_scales))
@@ -385,16 +405,9 @@ class SaliencyModel:
         """``(6, h, w)`` float32 mean over pairs of the scaled on-off (I, RG, BY) and off-on
         maps (steps 1-5 of the module docstring) at pyramid level ``agg_scale``."""
         p = self.params
-        small = img
-        if self._start > 0:
-            # OpenCV's 4-channel uint8 pyrDown is vectorised, its 3-channel one is not:
-            # going through BGRA gives identical pixels in ~2/3 of the time.
-            small = cv2.cvtColor(img, cv2.COLOR_BGR2BGRA)
-            for _ in range(self._start):
-                small = cv2.pyrDown(small)
         pyramid = {
-            self._start: opponent_channels(
-                small, intensity=p.intensity, floor=p.intensity_floor, chroma=p.chroma
+            self._start: _opponents(
+                self._planes(img), intensity=p.intensity, floor=p.intensity_floor, chroma=p.chroma
             )
         }
         top = max(s for _, s in self.pairs)
@@ -417,17 +430,22 @@ class SaliencyModel:
         for c in sorted({c for c, _ in self.pairs}):
             centre = pyramid[c]
             summed = np.zeros((6, *centre.shape[:2]), np.float32)
-            onoff = np.empty_like(summed)
-            diff = np.empty_like(summed[:3])
             centre_cf = centre.transpose(2, 0, 1)
-            # One pair at a time: a 6-map stack stays in cache, a 12-map one does not.
-            for cc, s in self.pairs:
-                if cc != c:
-                    continue
-                np.subtract(centre_cf, surround_at(s, c).transpose(2, 0, 1), out=diff)
-                np.maximum(diff, 0.0, out=onoff[:3])  # on-off
-                np.subtract(onoff[:3], diff, out=onoff[3:])  # off-on = max(0, surround - centre)
-                summed += scale_maps(onoff, p.scaling, polarities=True)
+            surrounds = [s for cc, s in self.pairs if cc == c]
+            # Pairs in batches of one stack (each map is scaled on its own): a stack that
+            # stays in cache, one OpenCV call per step for the batch.
+            batch = max(1, _BATCH_VALUES // summed.size)
+            for i in range(0, len(surrounds), batch):
+                group = surrounds[i : i + batch]
+                onoff = np.empty((6 * len(group), *centre.shape[:2]), np.float32)
+                for j, s in enumerate(group):
+                    on, off = onoff[6 * j : 6 * j + 3], onoff[6 * j + 3 : 6 * j + 6]
+                    diff = np.subtract(centre_cf, surround_at(s, c).transpose(2, 0, 1), out=off)
+                    np.maximum(diff, 0.0, out=on)  # on-off
+                    np.subtract(on, diff, out=off)  # off-on = max(0, surround - centre)
+                scaled = scale_maps(onoff, p.scaling, polarities=True)
+                for j in range(len(group)):
+                    summed += scaled[6 * j : 6 * j + 6]  # in the pairs' order
             if c == a:
                 aggregate += summed
             else:
@@ -435,6 +453,28 @@ class SaliencyModel:
                     aggregate[k] += _move(summed[k], c, a, sizes)
         aggregate *= np.float32(1.0 / len(self.pairs))
         return aggregate
+
+    def _planes(self, img: np.ndarray) -> tuple[np.ndarray, ...]:
+        """The B, G, R planes (h, w) uint8 of ``img`` at pyramid level ``_start``.
+
+        ``cv2.pyrDown`` of uint8 is integer arithmetic, channel by channel: the planes are
+        the channels of the colour image's pyramid. They are written into the model's
+        buffers (OpenCV returns the arrays it wrote).
+        """
+        h, w = img.shape[:2]
+        planes = cv2.split(img, list(self._buffer(0, (3, h, w))))
+        for lev in range(1, self._start + 1):
+            h, w = (h + 1) // 2, (w + 1) // 2
+            small = self._buffer(lev, (3, h, w))
+            planes = tuple(cv2.pyrDown(x, dst=small[k]) for k, x in enumerate(planes))
+        return planes
+
+    def _buffer(self, key: int, shape: tuple[int, int, int]) -> np.ndarray:
+        """The model's uint8 buffer ``key`` of ``shape``, allocated when the shape changes."""
+        buf = self._buffers.get(key)
+        if buf is None or buf.shape != shape:
+            buf = self._buffers[key] = np.empty(shape, np.uint8)
+        return buf
 
     def fuse(self, maps: SaliencyMaps, weights) -> SaliencyMaps:
         """Re-weight the conspicuity maps of ``maps`` without recomputing the pyramids.
@@ -471,8 +511,9 @@ class SaliencyModel:
             np.maximum(out, 0.0, out=out)
             return minmax(out)
         out = np.zeros(arrays[0].shape, np.float32)
+        term = np.empty_like(out)
         total = float(w.sum())
         for wk, m in zip(w, arrays, strict=True):
             if wk > 0:
-                out += np.float32(wk / total) * m
+                out += np.multiply(m, np.float32(wk / total), out=term)
         return minmax(out)
