@@ -14,12 +14,37 @@ import numpy as np
 
 from ..config import MissionParams
 from ..interfaces.ports import EventKind, VehicleState
+from ..perception.appearance import AppearanceEntry
 from ..perception.objects import SalientObject, find_objects
 from ..perception.saliency import SaliencyMaps
 from . import motion
 from .candidates import Candidate
 from .context import MissionContext
 from .phases import PerceptionDebug
+
+#: A recalled box is resized to the altitude it is used at when its entry was learned more
+#: than this share of that altitude away (the learning ended short of it); nearer, the size
+#: differs by under 3 px at a_h and the entry's box is used as learned.
+RESIZE_GAP = 0.05
+
+
+def recalled_box(
+    entry: AppearanceEntry | None, altitude_m: float
+) -> tuple[int, int, int, int] | None:
+    """The box b-hat of eq. (10) for ``altitude_m`` m from the recalled ``entry``, or None.
+
+    The pad's size in pixels is f L / a, so an entry learned at a_e more than
+    :data:`RESIZE_GAP` x ``altitude_m`` away has its width and height (px) scaled by
+    a_e / ``altitude_m`` about the box's centre (each at least 1 px); else its box as learned.
+    """
+    if entry is None:
+        return None
+    ratio = float(entry.altitude_m) / max(float(altitude_m), 1e-6)
+    if abs(1.0 - ratio) <= RESIZE_GAP:
+        return entry.box_px
+    x, y, w, h = entry.box_px
+    sw, sh = max(1, round(w * ratio)), max(1, round(h * ratio))
+    return (round(x + 0.5 * (w - sw)), round(y + 0.5 * (h - sh)), sw, sh)
 
 
 def saliency(
@@ -77,7 +102,7 @@ def objects_in_view(
     """
     maps = saliency(ctx, image, altitude_m, debug)
     entry = ctx.perception.memory.recall(altitude_m)
-    recalled = None if entry is None else entry.box_px
+    recalled = recalled_box(entry, altitude_m)
     objects = find_objects(maps, recalled_box_px=recalled, params=ctx.params.objects)
     debug.objects = objects
     out = plausible(ctx, objects, entry)[:top]
@@ -142,7 +167,7 @@ def object_near(
     entry = ctx.perception.memory.recall(altitude_m)
     objects = find_objects(
         dataclasses.replace(maps, saliency=local),
-        recalled_box_px=None if entry is None else entry.box_px,
+        recalled_box_px=recalled_box(entry, altitude_m),
         params=ctx.params.objects,
     )
     leading = plausible(ctx, objects, entry)[: mp.max_objects_per_site]
