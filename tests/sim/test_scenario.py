@@ -325,3 +325,20 @@ def test_the_documented_long_survey_is_survey_asv_with_a_ten_minute_task():
         uav=dataclasses.replace(long.uav, task_s=short.uav.task_s),
     )  # fmt: skip
     assert same == short
+
+
+def test_the_documented_underway_scenario_is_paper_moving_asv_with_a_deck_under_way():
+    import dataclasses
+    from pathlib import Path
+
+    path = Path(__file__).parents[2] / "docs" / "scenarios" / "paper-moving-asv-underway.toml"
+    underway, paper = load_scenario(str(path)), load_scenario("paper-moving-asv")
+    assert underway.randomize.target_speed_mps == (0.0, 1.5)
+    same = dataclasses.replace(
+        underway, name=paper.name, description=paper.description,
+        randomize=dataclasses.replace(underway.randomize, target_speed_mps=None),
+    )  # fmt: skip
+    assert same == paper
+    drawn, rec = draw_variation(underway, np.random.default_rng(3))
+    assert 0.0 <= rec["target_speed_mps"] <= 1.5
+    assert drawn.target.underway_speed_mps == rec["target_speed_mps"]
