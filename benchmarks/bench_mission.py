@@ -3,15 +3,17 @@
     python benchmarks/bench_mission.py [--scenario paper-moving-asv] [--seeds 1 2 3]
 
 One thread for OpenCV (``cv2.setNumThreads(1)``), one mission at a time, perception and
-rendering included. Prints each mission's ``mission_time_s / wall_time_s``, the median
-over the seeds, and the per-state split of wall time summed over the missions.
-Budget: paper-moving-asv >= 20x real time on one core.
+rendering included. Prints each mission's ``mission_time_s / wall_time_s`` and the same over
+the CPU time of this process (``time.process_time``: on a shared machine it moves less with
+the load than wall time does), the medians over the seeds, and the per-state split of wall
+time summed over the missions. Budget: paper-moving-asv >= 20x real time on one core.
 """
 
 from __future__ import annotations
 
 import argparse
 import statistics
+import time
 
 import cv2
 
@@ -28,14 +30,18 @@ def main() -> None:
     args = ap.parse_args()
     cv2.setNumThreads(1)
     scenario = load_scenario(args.scenario)
-    ratios, wall_split, mission_split = [], {}, {}
+    ratios, cpu_ratios, wall_split, mission_split = [], [], {}, {}
     for seed in args.seeds:
+        cpu0 = time.process_time()
         s = run_mission_summary(scenario, seed=seed)
+        cpu_s = time.process_time() - cpu0
         ratio = s["mission_time_s"] / s["wall_time_s"]
         ratios.append(ratio)
+        cpu_ratios.append(s["mission_time_s"] / cpu_s)
         print(
             f"seed {seed}: {s['outcome']:8s} {s['mission_time_s']:7.1f} s simulated in "
-            f"{s['wall_time_s']:6.1f} s wall = {ratio:5.1f}x real time"
+            f"{s['wall_time_s']:6.1f} s wall = {ratio:5.1f}x real time "
+            f"({cpu_s:6.1f} s CPU = {cpu_ratios[-1]:5.1f}x)"
         )
         for k, v in s["phase_wall_s"].items():
             wall_split[k] = wall_split.get(k, 0.0) + v
@@ -43,7 +49,7 @@ def main() -> None:
             mission_split[k] = mission_split.get(k, 0.0) + v
     print(
         f"\nmedian {statistics.median(ratios):.1f}x real time over {len(ratios)} missions "
-        f"(budget >= 20x)\n"
+        f"({statistics.median(cpu_ratios):.1f}x per CPU second; budget >= 20x)\n"
     )
     total = sum(wall_split.values())
     print(f"{'state':18s} {'wall s':>8s} {'share':>6s} {'sim s':>8s} {'speed-up':>9s}")

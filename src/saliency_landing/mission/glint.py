@@ -81,8 +81,7 @@ class GlintZone:
         self._sums = np.zeros(n_bins)  # per tilt bin: brightness of its cells, summed over frames
         self._counts = np.zeros(n_bins)  # ... and how many cells
         self._background = 0.0  # sum over frames of each frame's background
-        self._yaw_key: int | None = None
-        self._bins: np.ndarray | None = None  # tilt bin of each coarse cell at that yaw
+        self._bins: dict[int, np.ndarray] = {}  # per yaw key: the tilt bin of each coarse cell
         self._radius: float | None = None  # cached estimate, None when stale
 
     def _cell_bins(self, yaw_rad: float) -> np.ndarray:
@@ -102,16 +101,16 @@ class GlintZone:
         if float(frame[::8, ::8].std()) < 3.0:
             return  # a blank (black or saturated) frame says nothing about the glint
         key = round(math.remainder(float(yaw_rad), 2 * math.pi) / _YAW_STEP_RAD)
-        if key != self._yaw_key:
-            self._yaw_key = key
-            self._bins = self._cell_bins(key * _YAW_STEP_RAD)
+        bins = self._bins.get(key)
+        if bins is None:  # at most 2 pi / _YAW_STEP_RAD + 1 keys
+            bins = self._bins[key] = self._cell_bins(key * _YAW_STEP_RAD)
         small = cv2.resize(frame, GRID, interpolation=cv2.INTER_AREA)
         if small.ndim == 3:
             small = small.mean(axis=2)
         small = small.ravel().astype(np.float64)
         n = len(self._sums)
-        self._sums += np.bincount(self._bins, weights=small, minlength=n)
-        self._counts += np.bincount(self._bins, minlength=n)
+        self._sums += np.bincount(bins, weights=small, minlength=n)
+        self._counts += np.bincount(bins, minlength=n)
         self._background += float(np.percentile(small, 30))
         self.frames += 1
         self._radius = None
