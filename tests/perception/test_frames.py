@@ -72,3 +72,45 @@ def test_the_checks_read_every_8th_pixel_from_the_corner(size):
     only_grid = np.full_like(textured, 90)
     only_grid[::8, ::8] = textured[::8, ::8]  # texture on the subsample alone
     assert frame_defect(only_grid) is None
+
+
+@pytest.fixture(scope="module")
+def smooth_frame():
+    """An evenly lit, smooth view (a gentle ramp) with a hull: most of each row is flat."""
+    img = np.repeat(np.linspace(60, 120, 640, dtype=np.uint8)[None, :, None], 480, 0)
+    img = np.ascontiguousarray(img.repeat(3, 2))
+    scenes.draw_hull(img, (320, 240), 120.0, 60.0, 0.3)
+    return img
+
+
+@pytest.mark.parametrize(("row", "shift"), [(100, 80), (150, 33), (420, 200)])
+def test_a_tear_whose_step_is_not_the_frames_largest_is_found(sea_frame, row, shift):
+    img = sea_frame.copy()
+    img[300:] = np.clip(img[300:].astype(int) + 60, 0, 255).astype(np.uint8)  # a deck's rim
+    torn = corrupt_frame(img, FrameFault("torn", tear_row=row, tear_shift_px=shift))
+    sub = torn[:, ::4, 1].astype(int)
+    steps = np.abs(np.diff(sub, axis=0)).mean(axis=1)
+    assert steps[row - 1] < steps[299]  # the rim's step is the largest
+    assert torn_row(img) is None
+    assert torn_row(torn) == row and frame_defect(torn) == "torn"
+
+
+@pytest.mark.parametrize(("row", "shift"), [(240, 12), (230, 30), (255, 20)])
+def test_a_tear_through_a_smooth_view_is_found(smooth_frame, row, shift):
+    torn = corrupt_frame(smooth_frame, FrameFault("torn", tear_row=row, tear_shift_px=shift))
+    assert np.median(np.abs(torn[row].astype(int) - torn[row - 1])) < 4  # few columns change
+    assert torn_row(torn) == row and frame_defect(torn) == "torn"
+
+
+@pytest.mark.parametrize("view", ["smooth", "sea"])
+def test_edges_across_part_of_the_view_are_not_tears(smooth_frame, sea_frame, view):
+    base = smooth_frame if view == "smooth" else sea_frame
+    assert frame_defect(base) is None
+    deck = base.copy()
+    deck[200:300, 250:400] = 230  # a bright deck seen from above: its near edge is one spike
+    bars = base.copy()
+    bars[200:, 100:300], bars[200:, 400:600] = 20, 230  # two bars starting on one row
+    shade = base.copy()
+    shade[240:] //= 2  # a shadow over the lower half
+    for img in (deck, bars, shade):
+        assert torn_row(img) is None and frame_defect(img) is None

@@ -109,6 +109,7 @@ class LandingMemory:
     asv_velocity: np.ndarray = field(default_factory=lambda: np.zeros(3))  #: (3,) m/s
     last_assist_s: float = -math.inf
     lost_since_s: float | None = None  #: since when no report has come in
+    attempts_failed: int = 0  #: assisted landings given up (marker lost for MARKER_GIVE_UP_S)
 
 
 @dataclass

@@ -9,17 +9,24 @@ Rendered frames of sea and grass at 1-30 m have a standard deviation of 25 or mo
 most 9 % blown-out pixels; the simulator's over-exposed frames (gain 4 and an offset) 78 %
 or more.
 
-A *torn* frame (a read-out that slipped: the rows below some line shifted sideways) has one
-row boundary across which the grey levels change far more than across the others, and the
-rows either side match again once one is shifted sideways, which a real edge across the view
-(a deck's rim at close range) does not. :func:`frame_defect` takes the row boundary with the
-largest mean absolute difference over every 4th column; it is a tear when that mean is at
-least :data:`TEAR_MIN_STEP` grey levels and :data:`TEAR_RATIO` times the frame's typical one,
-the median difference along the full row is at least :data:`TEAR_MIN_STEP` too (the change
-spans most of the row, unlike an object's edge), and the best circular shift of the row below
-(by cross-correlation) halves it. Over 164 rendered
-frames of sea, grass and deck at 0.5-30 m the largest boundary was 2 grey levels and twice the
-typical one; a tear through textured sea is 5 to 200.
+A *torn* frame (a read-out that slipped: the rows below some line shifted sideways) has a
+row boundary across which the grey levels change far more than across the boundaries just
+above and below it, and the rows either side match again once one is shifted sideways, which
+a real edge across the view (a deck's rim at close range) does not. :func:`torn_row` takes
+the mean absolute difference across each row boundary over every 4th column (its *step*);
+a candidate's step is at least :data:`TEAR_MIN_STEP` grey levels and :data:`TEAR_PROMINENCE`
+times the largest of the two steps either side (a tear is one spike, an edge region many).
+The :data:`TEAR_CANDIDATES` most prominent are tested, so a tear whose step is not the
+frame's largest is still found: the best circular shift of the row below (by
+cross-correlation) must halve the median absolute difference along the full row, itself at
+least :data:`TEAR_MIN_STEP` (the change spans most of the row, unlike an object's edge); or,
+for a spike :data:`TEAR_SPIKE` times its neighbours, cut the mean absolute difference to
+:data:`TEAR_SPIKE_MATCH` of it (a tear through a smooth view changes few columns). Over 328
+rendered frames (benchmarks/eval_torn_frames.py, seeds 1 and 2: sea, grass and deck at 1-30 m,
+upward frames at 0.5-4 m) no whole boundary of step 4 or more has a prominence above 3.2, and
+none of prominence 1.5 or more is matched by a shift better than 0.77 of its mean difference
+or its full median; 95 % of tears have a prominence above 2.1 and keep at most 0.42 of their
+mean difference once shifted back.
 """
 
 from __future__ import annotations
@@ -31,9 +38,11 @@ BLANK_STD = 3.0  #: grey-level standard deviation below which a frame is blank
 SATURATED_LEVEL = 250  #: a pixel is blown out when a channel is at least this
 BRIGHT_LEVEL = 200  #: ... and its grey level (the channels' mean) at least this
 SATURATED_SHARE = 0.6  #: a frame is over-exposed when this share of its pixels is blown out
-TEAR_MIN_STEP = 4.0  #: a tear's median absolute grey-level difference across its row boundary
-TEAR_RATIO = 3.0  #: ... and its ratio to the median over all row boundaries
-TEAR_CANDIDATES = 1  #: row boundaries, largest first, tested for a sideways shift
+TEAR_MIN_STEP = 4.0  #: least mean absolute grey-level difference across a tear's row boundary
+TEAR_PROMINENCE = 1.5  #: ... and its least ratio to the largest of the two either side
+TEAR_CANDIDATES = 4  #: row boundaries, most prominent first, tested for a sideways shift
+TEAR_SPIKE = 2.0  #: prominence from which a tear may change only part of the row
+TEAR_SPIKE_MATCH = 0.4  #: ... when the shift cuts the mean difference to this share
 
 
 def frame_defect(image: np.ndarray) -> str | None:
@@ -82,24 +91,28 @@ def torn_row(image: np.ndarray) -> int | None:
     sub = np.ascontiguousarray(grey[:, ::4])
     steps = cv2.reduce(cv2.absdiff(sub[1:], sub[:-1]), 1, cv2.REDUCE_AVG, dtype=cv2.CV_32F)
     steps = steps.ravel()  # (H - 1,): mean absolute difference across each row boundary
-    # The largest boundary is the first candidate: below TEAR_MIN_STEP (the floor of the
-    # threshold) or the threshold, none is a tear.
-    largest = float(steps.max())
-    if largest < TEAR_MIN_STEP:
+    candidates = np.flatnonzero(steps >= TEAR_MIN_STEP)
+    if candidates.size == 0:
         return None
-    least = max(TEAR_MIN_STEP, TEAR_RATIO * max(float(_median(steps)), 1.0))
-    if largest < least:
+    prominence = steps[candidates] / np.maximum(_neighbours(steps)[candidates], 1.0)
+    keep = prominence >= TEAR_PROMINENCE
+    if not keep.any():
         return None
-    if TEAR_CANDIDATES == 1 and np.count_nonzero(steps == largest) == 1:
-        candidates = [int(np.argmax(steps))]  # what the sort below puts first
-    else:
-        candidates = np.argsort(steps)[::-1][:TEAR_CANDIDATES]
-    for r in candidates:
-        if float(steps[r]) < least:
-            return None
-        if _shifted_match(grey[r].astype(np.float64), grey[r + 1].astype(np.float64)):
+    candidates, prominence = candidates[keep], prominence[keep]
+    order = np.argsort(-prominence, kind="stable")[:TEAR_CANDIDATES]
+    for r, p in zip(candidates[order], prominence[order], strict=True):
+        above, below = grey[r].astype(np.float64), grey[r + 1].astype(np.float64)
+        if _shifted_match(above, below, spike=bool(p >= TEAR_SPIKE)):
             return int(r) + 1
     return None
+
+
+def _neighbours(steps: np.ndarray) -> np.ndarray:
+    """The largest of the two steps either side of each of ``steps`` (N,), 0 past the ends."""
+    pad = np.zeros(steps.size + 4, dtype=steps.dtype)
+    pad[2:-2] = steps
+    n = steps.size
+    return np.maximum(np.maximum(pad[0:n], pad[1 : n + 1]), np.maximum(pad[3 : n + 3], pad[4:]))
 
 
 def _median(x: np.ndarray):
@@ -111,16 +124,21 @@ def _median(x: np.ndarray):
     return np.mean(np.partition(x, (half - 1, half))[half - 1 : half + 1])
 
 
-def _shifted_match(above: np.ndarray, below: np.ndarray) -> bool:
-    """Whether ``below`` (W,) differs from ``above`` across most of the row (median absolute
-    difference at least :data:`TEAR_MIN_STEP`) and its best circular shift sideways (by
-    cross-correlation) halves that difference."""
+def _shifted_match(above: np.ndarray, below: np.ndarray, spike: bool) -> bool:
+    """Whether the best circular shift sideways of ``below`` (W,) (by cross-correlation)
+    matches ``above`` (W,): it halves their median absolute difference, which is at least
+    :data:`TEAR_MIN_STEP` (the change spans most of the row); or, for a ``spike`` (a boundary
+    :data:`TEAR_SPIKE` times its neighbours), it cuts their mean absolute difference to
+    :data:`TEAR_SPIKE_MATCH` of it (a tear through a smooth view changes few columns)."""
     spectrum = np.fft.rfft(above - above.mean()) * np.conj(np.fft.rfft(below - below.mean()))
     shift = int(np.argmax(np.fft.irfft(spectrum, n=above.size)))
     if shift == 0:
         return False
-    unshifted = float(_median(np.abs(below - above)))
-    if unshifted < TEAR_MIN_STEP:  # most of the row unchanged: an object's edge, not a tear
+    unshifted = np.abs(below - above)
+    moved = [np.abs(np.roll(below, s) - above) for s in (shift, -shift)]
+    median = float(_median(unshifted))
+    if median >= TEAR_MIN_STEP and min(float(_median(d)) for d in moved) <= 0.5 * median:
+        return True
+    if not spike:  # most of the row unchanged and no spike: an object's edge, not a tear
         return False
-    matched = min(float(_median(np.abs(np.roll(below, s) - above))) for s in (shift, -shift))
-    return matched <= 0.5 * unshifted
+    return min(float(d.mean()) for d in moved) <= TEAR_SPIKE_MATCH * float(unshifted.mean())
