@@ -131,3 +131,66 @@ def test_the_search_is_exhausted_after_max_sites_vantage_points_in_the_global_se
     assert ctrl.phase is Phase.ABORT and ctrl.abort_cause is AbortReason.SEARCH_EXHAUSTED
     assert ctrl.abort_reason == "search exhausted after 3 vantage points"
     assert ctrl.summary()["abort_reason"] == ctrl.abort_reason
+
+
+def _lose_marker(ctrl: MissionController, t0: float, until: float, xy=(0.0, 0.0)) -> list:
+    """Ticks of 0.1 s from ``t0`` without a report while the UAV holds ``xy`` 1.5 m up."""
+    outs, t = [], t0
+    while ctrl.phase is Phase.ASSISTED_LANDING and t < until:
+        t = round(t + 0.1, 1)
+        outs.append((t, ctrl.step(t, state(*xy, 1.5), None)))
+    return outs
+
+
+def test_the_third_landing_given_up_aborts_with_its_reason():
+    for failed_before, phase in (
+        (0, Phase.PREP_DESCENT),
+        (1, Phase.PREP_DESCENT),
+        (2, Phase.ABORT),
+    ):
+        ctrl = landing()
+        ctrl.context.landing.attempts_failed = failed_before
+        ctrl.step(100.0, state(0.0, 0.0, 1.5), None, [pose(100.0, (0.0, 0.0, 1.5))])
+        outs = _lose_marker(ctrl, 100.0, 130.0)
+        assert ctrl.phase is phase and outs[-1][0] == pytest.approx(120.2), failed_before
+        if phase is Phase.ABORT:
+            assert ctrl.abort_cause is AbortReason.LANDING
+            assert ctrl.abort_reason == (
+                "landing: the deck camera lost the marker for 20 s on 3 attempts"
+            )
+            assert ctrl.step(120.3, state(0.0, 0.0, 1.5), None).command.position_enu_m == (
+                pytest.approx([0.0, 0.0, 30.0])
+            )  # home, at a_h, and hold
+        else:
+            assert ctrl.abort_cause is None
+
+
+def test_the_landing_is_cut_short_only_below_the_reserve():
+    # 150 m from home: a search would need 60 + 30 s; over the deck only the 60 s reserve counts
+    for t, aborts in ((1739.0, False), (1741.0, True)):
+        ctrl = landing()
+        ctrl.step(t, state(150.0, 0.0, 1.5), None, [pose(t, (0.0, 0.0, 1.5))])
+        assert (ctrl.phase is Phase.ABORT) is aborts, t
+        if aborts:
+            assert ctrl.abort_cause is AbortReason.TIME_BUDGET
+            assert (
+                ctrl.abort_reason == "time budget: 59 s left in the landing, under the 60 s reserve"
+            )
+    ctrl = landing()
+    low = dataclasses.replace(state(150.0, 0.0, 1.5), battery_fraction=0.03)  # < 60 / 1800
+    ctrl.step(100.0, low, None, [pose(100.0, (0.0, 0.0, 1.5))])
+    assert ctrl.abort_cause is AbortReason.BATTERY and ctrl.abort_reason == (
+        "battery at 3% in the landing"
+    )
+
+
+def test_with_the_marker_lost_the_uav_follows_where_a_moving_deck_has_gone():
+    # the station last saw the deck under the UAV, sailing east at 1 m/s
+    ctrl = landing()
+    ctrl.step(100.0, state(0.0, 0.0, 1.5), None, [pose(100.0, (0.0, 0.0, 1.5), (1.0, 0.0, 0.0))])
+    outs = _lose_marker(ctrl, 100.0, 105.0)
+    target = ctrl.context.inspection.target_xy
+    # 5 s on, the deck is 5 m east: the UAV (held at the origin here) heads there, not to
+    # where the station last saw it
+    assert target[0] == pytest.approx(5.0, abs=0.15) and abs(target[1]) < 0.05
+    assert outs[-1][1].command.velocity_enu_mps[0] > 0.8

@@ -262,3 +262,4 @@ class AbortReason(enum.Enum):
     TIME_BUDGET = "time budget"  #: not enough time left to get home with the reserve
     BATTERY = "battery"  #: the battery below the share the way home needs
     SEARCH_EXHAUSTED = "search exhausted"  #: ``max_sites`` vantage points searched
+    LANDING = "landing"  #: the deck camera lost the marker on every landing attempt

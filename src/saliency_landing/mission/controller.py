@@ -50,6 +50,9 @@ from .states.local_search import LocalSearch
 from .states.takeoff import TakeoffLearn
 from .states.transit import Abort, Return, Task, Transit
 
+#: the landing's phases: the budget cuts them short only below the reserve (check_budget)
+LANDING_PHASES = frozenset({Phase.PREP_DESCENT, Phase.ASSISTED_LANDING})
+
 __all__ = ["STATES", "MissionController", "State", "check_budget"]
 
 
@@ -88,12 +91,27 @@ def check_budget(ctx: MissionContext, time_s: float, state: VehicleState) -> Non
 
     That is when the time left or the battery does not cover ``battery_reserve_s`` +
     distance / cruise speed, or the global search has used ``max_sites`` vantage points
-    (docs/decisions/0035-max-sites.md). The takeoff (over home) and the landing (over the
-    deck, the nearest place to come down) are not cut short.
+    (docs/decisions/0035-max-sites.md). The takeoff (over home) is not cut short; the
+    landing (over the deck, the nearest place to come down) only when the time or battery
+    left no longer covers ``battery_reserve_s``.
     """
+    mp, log = ctx.params.mission, ctx.log
+    if ctx.phase in LANDING_PHASES:
+        remaining = ctx.plan.budget_s - time_s
+        if remaining < mp.battery_reserve_s:
+            log.abort_cause = AbortReason.TIME_BUDGET
+            log.abort_reason = (
+                f"time budget: {remaining:.0f} s left in the landing, under the "
+                f"{mp.battery_reserve_s:g} s reserve"
+            )
+        elif state.battery_fraction < mp.battery_reserve_s / max(ctx.plan.budget_s, 1.0):
+            log.abort_cause = AbortReason.BATTERY
+            log.abort_reason = f"battery at {100 * state.battery_fraction:.0f}% in the landing"
+        if log.abort_reason:
+            ctx.go(time_s, Phase.ABORT, log.abort_reason)
+        return
     if ctx.phase not in BUDGET_PHASES:
         return
-    mp, log = ctx.params.mission, ctx.log
     home_dist = float(np.hypot(*state.position_enu_m[:2]))
     needed = mp.battery_reserve_s + home_dist / ctx.plan.cruise_speed_mps
     remaining = ctx.plan.budget_s - time_s

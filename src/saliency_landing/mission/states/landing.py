@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ...interfaces.ports import AutopilotCommand, CommandKind, VehicleState
+from ...interfaces.ports import AbortReason, AutopilotCommand, CommandKind, VehicleState
 from .. import link, motion
 from ..context import MissionContext
 from ..phases import PerceptionDebug, Phase
@@ -19,6 +19,8 @@ CONTROL_DT_S = 0.1
 MARKER_LOST_S = 1.0
 #: ... and after this long (s) it goes back to the preparatory descent
 MARKER_GIVE_UP_S = 20.0
+#: assisted landings given up this many times end the mission in an abort (home, and hold)
+LANDING_ATTEMPTS = 3
 #: below ``touchdown_altitude_m`` the descent goes on only this close (m) to the camera's axis
 TOUCHDOWN_OFFSET_M = 0.06
 #: ... and without a report (the camera too close to see the marker) for the time the final
@@ -49,6 +51,9 @@ class PrepDescent:
             debug.detection = det
             if det is not None:
                 ins.target_xy = motion.ground_point(ctx, state, det.center_px, a)
+        if (image is None or debug.detection is None) and ins.target_xy is not None:
+            # unseen this tick: the helipad moves on with the deck's last reported velocity
+            ins.target_xy = ins.target_xy + landing.asv_velocity[:2] * CONTROL_DT_S
         pose = link.fresh_pose(ctx)
         if pose is not None:
             landing.filter.update(np.asarray(pose.relative_enu_m, dtype=np.float64))
@@ -114,13 +119,19 @@ class AssistedLanding:
             else MARKER_LOST_S
         )
         if not f.initialised or lost_for > lost_limit:
-            # marker lost: climb to bring the UAV back into the deck camera's view (Sec. VI)
-            vz = 0.5 if ctx.altitude(state) < mp.prep_altitude_m + 3.0 else 0.0
+            # marker lost: climb to bring the UAV back into the deck camera's view (Sec. VI),
+            # over where the deck has gone: the filter's prediction, or the last ground point
+            # moved on with the deck's velocity
+            a = ctx.altitude(state)
+            vz = 0.5 if a < mp.prep_altitude_m + 3.0 else 0.0
+            if not _follow_visually(ctx, state, image, a, debug):
+                if f.initialised:
+                    ins.target_xy = pos[:2] - rel[:2]
+                elif ins.target_xy is not None:
+                    ins.target_xy = ins.target_xy + deck_velocity[:2] * CONTROL_DT_S
             target = ins.target_xy if ins.target_xy is not None else pos[:2]
             if lost_for > MARKER_GIVE_UP_S:
-                ctx.go(
-                    t, Phase.PREP_DESCENT, "marker lost for 20 s; re-acquiring the helipad visually"
-                )
+                _give_up(ctx, t)
             return motion.velocity(
                 ctx, state, target, vz=vz, vmax=0.8, feed_forward=deck_velocity, camera=True
             )
@@ -140,6 +151,43 @@ class AssistedLanding:
             feed_forward=deck_velocity,
             camera=False,
         )
+
+
+def _follow_visually(
+    ctx: MissionContext,
+    state: VehicleState,
+    image: np.ndarray | None,
+    altitude_m: float,
+    debug: PerceptionDebug,
+) -> bool:
+    """Without the station's reports, the detector on the down frame (above
+    ``prep_altitude_m`` + 0.5 m, as in the preparatory descent) keeps the UAV over the deck:
+    True when it found the helipad and moved ``ctx.inspection.target_xy`` to it."""
+    if image is None or altitude_m <= ctx.params.mission.prep_altitude_m + 0.5:
+        return False
+    debug.detector_ran = True
+    det = ctx.perception.detector.detect(image, altitude_m)
+    debug.detection = det
+    if det is None:
+        return False
+    ctx.inspection.target_xy = motion.ground_point(ctx, state, det.center_px, altitude_m)
+    return True
+
+
+def _give_up(ctx: MissionContext, t: float) -> None:
+    """The marker lost for MARKER_GIVE_UP_S: back to the preparatory descent, or, after
+    LANDING_ATTEMPTS such attempts, an abort with :attr:`AbortReason.LANDING`."""
+    landing, log = ctx.landing, ctx.log
+    landing.attempts_failed += 1
+    if landing.attempts_failed >= LANDING_ATTEMPTS:
+        log.abort_cause = AbortReason.LANDING
+        log.abort_reason = (
+            f"landing: the deck camera lost the marker for {MARKER_GIVE_UP_S:g} s on "
+            f"{landing.attempts_failed} attempts"
+        )
+        ctx.go(t, Phase.ABORT, log.abort_reason)
+        return
+    ctx.go(t, Phase.PREP_DESCENT, "marker lost for 20 s; re-acquiring the helipad visually")
 
 
 def _deck_velocity(ctx: MissionContext) -> np.ndarray:
