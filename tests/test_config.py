@@ -180,6 +180,7 @@ PAPER_BEHAVIOUR = {
         "sweep_proximity_at_cell": False,
         "search_yaw": "grid",
         "datum_glint_look": False,
+        "border_look": False,
     },
 }
 

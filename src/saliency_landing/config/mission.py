@@ -12,11 +12,9 @@ _DEG = "deg"
 
 @dataclass(frozen=True)
 class MissionParams:
-    """The UAV's behaviour (Sec. V-C and VI).
+    """The UAV's behaviour (Sec. V-C and VI): the altitudes and e are the paper's.
 
-    The altitudes and e are the paper's; the rest is how this implementation flies the
-    paper's behaviours. Options beyond the paper declare ``as_paper``, the value that
-    gives the paper's behaviour, which :meth:`Params.paper` sets.
+    Options beyond the paper declare ``as_paper``, the paper's value (:meth:`Params.paper`).
     """
 
     a_h: float = param(30.0, gt=0, unit="m", paper=30.0, eq="Sec. IV", doc="search altitude")
@@ -78,10 +76,7 @@ class MissionParams:
         see="docs/decisions/0014-confirm-baseline-m.md",
     )
     confirm_spread_ratio: float = param(
-        0.5,
-        ge=0,
-        le=1,
-        doc="and the RMS scatter of its surface positions below this times the UAV's",
+        0.5, ge=0, le=1, doc="and its surface positions' RMS scatter below this times the UAV's"
     )
     confirm_min_persistence: float = param(
         0.5, ge=0, le=1, doc="and seen in this fraction of the frames with it well in view"
@@ -266,6 +261,12 @@ class MissionParams:
         doc="fly this far towards an object seen clear from too short a baseline, once per "
         "vantage point (0: off)",
         see="docs/decisions/0023-confirm-hop-m.md",
+    )
+    border_look: bool = param(
+        True,
+        as_paper=False,
+        doc="fly over a vantage point's best object when the image border cut every view of it",
+        see="docs/decisions/0053-border-look.md",
     )
     datum_glint_look: bool = param(
         True,

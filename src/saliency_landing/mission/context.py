@@ -60,6 +60,7 @@ class MissionLog:
     inspections: int = 0  #: close-in inspections that found their candidate
     sightings: int = 0  #: objects seen clear but unconfirmed (:func:`.looking.sighting`)
     hops: int = 0  #: confirmation hops flown
+    border_looks: int = 0  #: looks at a hover's best object cut by the image border
     frames_processed: int = 0
     time_found_s: float | None = None
     abort_reason: str | None = None  #: the abort's message
@@ -84,6 +85,13 @@ class SiteMemory:
     datum_site: int | None = None  #: the site of the last known position, until looked
     #: the plausible objects of the last frame looked at, with their ground points (2,)
     last_objects: list[tuple[np.ndarray, SalientObject]] = field(default_factory=list)
+    #: the objects the last frame added to the book: (track id, value, box whole in view,
+    #: box cut by the border and like a part of the recalled box)
+    last_views: list[tuple[int, float, bool, bool]] = field(default_factory=list)
+    #: the hold point's frames: per track id, its best value and whether a view of it was
+    #: whole, and one cut like a part of the recalled box (:func:`.looking.part_similarity`)
+    hover_views: dict[int, tuple[float, bool, bool]] = field(default_factory=dict)
+    border_looked: bool = False  #: the vantage point's border look was decided
 
 
 @dataclass

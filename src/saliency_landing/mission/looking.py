@@ -22,6 +22,11 @@ from .candidates import Candidate
 from .context import MissionContext
 from .phases import PerceptionDebug
 
+#: A box cut by the image border is like a part of the recalled box at this Phi (eq. 10) of
+#: its uncut sides or more: a 3 m x 2 m hull's box sides span 2-3.6 m with its heading, within
+#: 0.7 of each other, while the sun's glint along a border is a box up to twice as long.
+PART_MIN_SIMILARITY = 0.7
+
 #: A recalled box is resized to the altitude it is used at when its entry was learned more
 #: than this share of that altitude away (the learning ended short of it); nearer, the size
 #: differs by under 3 px at a_h and the entry's box is used as learned.
@@ -175,6 +180,30 @@ def object_near(
     return best_near(ctx, state, worth, anchor, altitude_m)
 
 
+def whole_in_view(ctx: MissionContext, box_px: tuple[int, int, int, int]) -> bool:
+    """Whether the box ``(x, y, w, h)`` px lies inside the image, off its border: the
+    object is whole in view (a box touching the border may be cut by it)."""
+    x, y, bw, bh = box_px
+    cam = ctx.camera
+    return x > 0 and y > 0 and x + bw < cam.width and y + bh < cam.height
+
+
+def part_similarity(
+    ctx: MissionContext, box_px: tuple[int, int, int, int], recalled_px: tuple[int, int, int, int]
+) -> float:
+    """Phi of eq. (10) between ``box_px`` and the recalled box, both ``(x, y, w, h)`` px,
+    for a box the image border may cut: along a side the border cuts, the box may be shorter
+    than the recalled one (a part of it) and counts against it only when longer."""
+    x, y, bw, bh = box_px
+    _, _, rw, rh = recalled_px
+    cam = ctx.camera
+    cut_x = x <= 0 or x + bw >= cam.width
+    cut_y = y <= 0 or y + bh >= cam.height
+    fx = min(1.0, rw / bw) if cut_x else min(bw, rw) / max(bw, rw)
+    fy = min(1.0, rh / bh) if cut_y else min(bh, rh) / max(bh, rh)
+    return float(fx * fy)
+
+
 def look_for_objects(
     ctx: MissionContext,
     t: float,
@@ -184,7 +213,10 @@ def look_for_objects(
     *,
     source: str,
 ) -> None:
-    """Rank the objects in view (eq. 9-11) and add them, geo-located, to the candidate book."""
+    """Rank the objects in view (eq. 9-11) and add them, geo-located, to the candidate book.
+
+    What each object added to the book is in ``ctx.site.last_views``.
+    """
     mp = ctx.params.mission
     book = ctx.book
     found = objects_in_view(ctx, image, ctx.altitude(state), debug)
@@ -193,15 +225,16 @@ def look_for_objects(
     ctx.site.last_objects = [
         (motion.ground_point(ctx, state, o.centroid_px, height), o) for o in found
     ]
+    ctx.site.last_views = []
+    altitude = ctx.altitude(state)
+    recalled = recalled_box(ctx.perception.memory.recall(altitude), altitude)
     book.new_frame()
     for enu, obj in ctx.site.last_objects[: mp.max_objects_per_site]:
         if obj.value < mp.min_object_value:
             continue
-        x, y, bw, bh = obj.box_px
         # a view cut by the border is clear only when what is left of it is helipad-sized
         # (a hull between two vantage points is cut by the border of both)
-        cam = ctx.camera
-        whole = x > 0 and y > 0 and x + bw < cam.width and y + bh < cam.height
+        whole = whole_in_view(ctx, obj.box_px)
         clear = (
             whole or obj.box_similarity >= mp.border_min_box_similarity
         ) and ctx.glint_tilt_deg(state, enu) >= ctx.glint.radius_deg
@@ -210,6 +243,12 @@ def look_for_objects(
         )
         if track is None:
             continue
+        part = (
+            not whole
+            and recalled is not None
+            and part_similarity(ctx, obj.box_px, recalled) >= PART_MIN_SIMILARITY
+        )
+        ctx.site.last_views.append((track.track_id, float(obj.value), whole, part))
         if track.observations == book.min_observations:
             ctx.event(
                 t,

@@ -19,6 +19,7 @@ def start_hop(ctx: MissionContext, t: float, to_enu, hop: HopState, length_m: fl
     site.hop = hop
     site.hop_deadline_s = t + 5.0 + 3.0 * float(length_m) / ctx.plan.cruise_speed_mps
     site.site_frames = 0
+    site.hover_views = {}
     site.vantage_enu = np.asarray(to_enu, dtype=np.float64).copy()
 
 
@@ -35,6 +36,8 @@ def arrive_at_site(ctx: MissionContext, t: float, enu, reason: str, *, cell_enu=
     ctx.search.visit(searched)
     site.vantage_enu = np.asarray(enu, dtype=np.float64).copy()
     site.site_frames = 0
+    site.hover_views = {}
+    site.border_looked = False
     site.hop = None
     if site.sweep_end is not None:
         if ctx.params.mission.sweep_proximity_at_cell:

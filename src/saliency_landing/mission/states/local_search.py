@@ -13,8 +13,9 @@ from ..phases import HopState, PerceptionDebug, Phase
 
 class LocalSearch:
     """Hold at the vantage point for three frames (after a sweep or a hop, if one), then
-    inspect the best confirmed candidate, or hop towards one short of its baseline, or
-    look at the datum's glint-hidden side, or go back to the global search."""
+    look at the hover's best object if the image border cut it, or inspect the best
+    confirmed candidate, or hop towards one short of its baseline, or look at the datum's
+    glint-hidden side, or go back to the global search."""
 
     def step(
         self,
@@ -39,9 +40,19 @@ class LocalSearch:
                 site.hop = HopState.DONE
             return motion.goto(ctx, hold, mp.a_h, camera=True)
         if image is not None and settled:
+            site.last_views = []
             looking.look_for_objects(ctx, t, state, image, debug, source="site")
             site.site_frames += 1
+            for track_id, value, whole, part in site.last_views:
+                best, was_whole, was_part = site.hover_views.get(track_id, (value, False, False))
+                site.hover_views[track_id] = (
+                    max(best, value),
+                    was_whole or whole,
+                    was_part or part,
+                )
         if site.site_frames >= 3:
+            if self.border_look(ctx, t, state):
+                return motion.goto(ctx, site.vantage_enu, mp.a_h, camera=True)
             queued = [c for c in ctx.book.queue(t) if looking.still_there(ctx, t, state, c)]
             if queued:
                 site.vantage_enu = None
@@ -105,6 +116,54 @@ class LocalSearch:
             enu_m=[round(float(v), 2) for v in best.enu_m],
             to_enu_m=[round(float(v), 2) for v in site.vantage_enu],
             baseline_m=round(best.baseline_m, 2),
+        )
+        return True
+
+    @staticmethod
+    def border_look(ctx: MissionContext, t: float, state: VehicleState) -> bool:
+        """Fly over the hover's best object when every view of it was cut by the image border.
+
+        Of the hold point's objects whole in view or cut like a part of the recalled box
+        (:func:`.looking.part_similarity` at least :data:`.looking.PART_MIN_SIMILARITY`), the best
+        (eq. 9), when the border cut each view of it and its track is neither confirmed nor
+        seen clear ``min_observations`` times: a hull about half its length inside a
+        footprint's edge is cut by both neighbouring hovers. The hop ends over it, at least
+        ``min_baseline_m`` from the hover, so its frames see it whole and confirm it. Once per
+        vantage point; not when the glint covers the nadir, nor beyond the sightings'
+        allowance (:meth:`.MissionContext.allowance`). Returns whether a hop started. See
+        docs/decisions/0053-border-look.md.
+        """
+        site, book = ctx.site, ctx.book
+        if not ctx.params.mission.border_look or site.border_looked or not site.hover_views:
+            return False
+        site.border_looked = True
+        if ctx.nadir_in_glint() or ctx.log.border_looks >= ctx.allowance():
+            return False
+        # the objects that can be the helipad: seen whole, or cut like a part of it
+        like = {k: v for k, v in site.hover_views.items() if v[1] or v[2]}
+        if not like:
+            return False
+        best_id = max(like, key=lambda k: (like[k][0], -k))  # ties: the older track
+        track = next((tr for tr in book.tracks if tr.track_id == best_id), None)
+        if like[best_id][1] or track is None or book.confirmed(track):
+            return False
+        where = track.position_at(t)
+        if track.clear_observations >= book.min_observations or book.is_rejected(t, where):
+            return False
+        uav = np.asarray(state.position_enu_m[:2], dtype=np.float64)
+        dist = float(np.hypot(*(where - uav)))
+        if dist < 1.0:
+            return False  # right below: the border cannot cut it
+        length = max(dist, book.min_baseline_m)
+        ctx.log.border_looks += 1
+        sites.start_hop(ctx, t, uav + (where - uav) * (length / dist), HopState.FLYING, length)
+        ctx.event(
+            t,
+            EventKind.CONFIRM_HOP,
+            enu_m=[round(float(v), 2) for v in where],
+            to_enu_m=[round(float(v), 2) for v in site.vantage_enu],
+            baseline_m=round(track.baseline_m, 2),
+            cut_by_border=True,
         )
         return True
 
