@@ -194,3 +194,22 @@ def test_with_the_marker_lost_the_uav_follows_where_a_moving_deck_has_gone():
     # where the station last saw it
     assert target[0] == pytest.approx(5.0, abs=0.15) and abs(target[1]) < 0.05
     assert outs[-1][1].command.velocity_enu_mps[0] > 0.8
+
+
+def test_before_any_report_the_deck_velocity_comes_from_the_detector_sightings():
+    # no report has come (the link down as the landing began); the landing's detector saw the
+    # helipad move east at 0.6 m/s for 2 s
+    ctrl = landing()
+    seen = ctrl.context.landing.sightings
+    seen.extend((100.0 + 0.1 * k, np.array([0.06 * k, 0.0])) for k in range(21))
+    ctrl.context.inspection.target_xy = np.array([1.2, 0.0])
+    outs = _lose_marker(ctrl, 102.0, 107.0, xy=(1.2, 0.0))
+    target = ctrl.context.inspection.target_xy
+    assert target[0] == pytest.approx(1.2 + 0.6 * 5.0, abs=0.1) and abs(target[1]) < 1e-9
+    assert all(out.command.velocity_enu_mps[0] >= 0.6 - 1e-9 for _, out in outs)
+    # a report's ASV velocity, once one has come, is the one the landing uses
+    ctrl = landing()
+    ctrl.context.landing.sightings.extend(seen)
+    ctrl.step(102.0, state(1.2, 0.0, 1.5), None, [pose(102.0, (0.0, 0.0, 1.5), (0.0, 0.3, 0.0))])
+    _lose_marker(ctrl, 102.0, 107.0, xy=(1.2, 0.0))
+    assert abs(ctrl.context.inspection.target_xy[0] - 1.2) < 0.1

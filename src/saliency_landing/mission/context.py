@@ -118,6 +118,8 @@ class LandingMemory:
     last_assist_s: float = -math.inf
     lost_since_s: float | None = None  #: since when no report has come in
     attempts_failed: int = 0  #: assisted landings given up (marker lost for MARKER_GIVE_UP_S)
+    #: the landing's detector sightings of the helipad: (time s, (2,) ENU m), the last few s
+    sightings: list[tuple[float, np.ndarray]] = field(default_factory=list)
 
 
 @dataclass

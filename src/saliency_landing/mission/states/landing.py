@@ -21,6 +21,10 @@ MARKER_LOST_S = 1.0
 MARKER_GIVE_UP_S = 20.0
 #: assisted landings given up this many times end the mission in an abort (home, and hold)
 LANDING_ATTEMPTS = 3
+#: until the station reports the ASV's velocity, the deck's is fitted to the detector's
+#: sightings of the helipad over this many seconds (at least VISUAL_MIN_SIGHTINGS over 1 s)
+VISUAL_WINDOW_S = 3.0
+VISUAL_MIN_SIGHTINGS = 5
 #: below ``touchdown_altitude_m`` the descent goes on only this close (m) to the camera's axis
 TOUCHDOWN_OFFSET_M = 0.06
 #: ... and without a report (the camera too close to see the marker) for the time the final
@@ -50,10 +54,11 @@ class PrepDescent:
             det = ctx.perception.detector.detect(image, a)
             debug.detection = det
             if det is not None:
-                ins.target_xy = motion.ground_point(ctx, state, det.center_px, a)
+                _saw_helipad(ctx, t, motion.ground_point(ctx, state, det.center_px, a))
+        deck_velocity = _reported_or_seen_velocity(ctx)
         if (image is None or debug.detection is None) and ins.target_xy is not None:
-            # unseen this tick: the helipad moves on with the deck's last reported velocity
-            ins.target_xy = ins.target_xy + landing.asv_velocity[:2] * CONTROL_DT_S
+            # unseen this tick: the helipad moves on with the deck's velocity
+            ins.target_xy = ins.target_xy + deck_velocity[:2] * CONTROL_DT_S
         pose = link.fresh_pose(ctx)
         if pose is not None:
             landing.filter.update(np.asarray(pose.relative_enu_m, dtype=np.float64))
@@ -67,7 +72,7 @@ class PrepDescent:
             landing.lost_since_s = None
         vz = -0.5 * mp.descent_speed_mps if a > mp.prep_altitude_m else 0.0
         return motion.velocity(
-            ctx, state, ins.target_xy, vz=vz, vmax=1.0, feed_forward=landing.asv_velocity
+            ctx, state, ins.target_xy, vz=vz, vmax=1.0, feed_forward=deck_velocity
         )
 
 
@@ -124,7 +129,7 @@ class AssistedLanding:
             # moved on with the deck's velocity
             a = ctx.altitude(state)
             vz = 0.5 if a < mp.prep_altitude_m + 3.0 else 0.0
-            if not _follow_visually(ctx, state, image, a, debug):
+            if not _follow_visually(ctx, t, state, image, a, debug):
                 if f.initialised:
                     ins.target_xy = pos[:2] - rel[:2]
                 elif ins.target_xy is not None:
@@ -155,6 +160,7 @@ class AssistedLanding:
 
 def _follow_visually(
     ctx: MissionContext,
+    t: float,
     state: VehicleState,
     image: np.ndarray | None,
     altitude_m: float,
@@ -170,8 +176,40 @@ def _follow_visually(
     debug.detection = det
     if det is None:
         return False
-    ctx.inspection.target_xy = motion.ground_point(ctx, state, det.center_px, altitude_m)
+    _saw_helipad(ctx, t, motion.ground_point(ctx, state, det.center_px, altitude_m))
     return True
+
+
+def _saw_helipad(ctx: MissionContext, t: float, xy: np.ndarray) -> None:
+    """The detector found the helipad at ground point ``xy`` (2,) m at ``t`` s: the landing
+    heads there and keeps the sighting for the deck's velocity (:func:`_seen_velocity`)."""
+    ctx.inspection.target_xy = xy
+    seen = ctx.landing.sightings
+    seen.append((t, np.asarray(xy, dtype=np.float64)))
+    while seen[0][0] < t - VISUAL_WINDOW_S:
+        seen.pop(0)
+
+
+def _seen_velocity(ctx: MissionContext) -> np.ndarray | None:
+    """(3,) m/s: the least-squares velocity of the kept sightings, or None with fewer than
+    VISUAL_MIN_SIGHTINGS or spanning under 1 s."""
+    seen = ctx.landing.sightings
+    if len(seen) < VISUAL_MIN_SIGHTINGS or seen[-1][0] - seen[0][0] < 1.0:
+        return None
+    t = np.array([s[0] for s in seen])
+    xy = np.array([s[1] for s in seen])
+    tc = t - t.mean()
+    v = tc @ (xy - xy.mean(axis=0)) / float(tc @ tc)
+    return np.array([v[0], v[1], 0.0])
+
+
+def _reported_or_seen_velocity(ctx: MissionContext) -> np.ndarray:
+    """(3,) m/s: the ASV's velocity the station last reported; before any report, the one its
+    sightings give (:func:`_seen_velocity`), else zero."""
+    landing = ctx.landing
+    if landing.last_pose_s is None and (seen := _seen_velocity(ctx)) is not None:
+        return seen
+    return landing.asv_velocity
 
 
 def _give_up(ctx: MissionContext, t: float) -> None:
@@ -194,7 +232,9 @@ def _deck_velocity(ctx: MissionContext) -> np.ndarray:
     """(3,) m/s: the filter's deck velocity once the station has reported one, else the
     last reported ASV velocity."""
     landing = ctx.landing
-    return landing.filter.drift if landing.filter.drift_measured else landing.asv_velocity
+    return (
+        landing.filter.drift if landing.filter.drift_measured else _reported_or_seen_velocity(ctx)
+    )
 
 
 def _touchdown(ctx: MissionContext, t: float) -> AutopilotCommand:
