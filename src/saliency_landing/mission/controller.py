@@ -37,6 +37,7 @@ from .context import MissionContext
 from .phases import (
     BUDGET_PHASES,
     GLINT_LEARN_PHASES,
+    LANDING_PHASES,
     TERMINAL_PHASES,
     ControllerOutput,
     PerceptionDebug,
@@ -49,9 +50,6 @@ from .states.landing import CONTROL_DT_S, AssistedLanding, Landed, PrepDescent
 from .states.local_search import LocalSearch
 from .states.takeoff import TakeoffLearn
 from .states.transit import Abort, Return, Task, Transit
-
-#: the landing's phases: the budget cuts them short only below the reserve (check_budget)
-LANDING_PHASES = frozenset({Phase.PREP_DESCENT, Phase.ASSISTED_LANDING})
 
 __all__ = ["STATES", "MissionController", "State", "check_budget"]
 

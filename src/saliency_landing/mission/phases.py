@@ -56,6 +56,8 @@ BUDGET_PHASES = frozenset(
         Phase.CLOSE_IN,
     }
 )
+#: the landing's phases: the budget cuts them short only below the reserve (check_budget)
+LANDING_PHASES = frozenset({Phase.PREP_DESCENT, Phase.ASSISTED_LANDING})
 
 
 class LearnStep(enum.Enum):

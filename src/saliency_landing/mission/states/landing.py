@@ -49,14 +49,9 @@ class PrepDescent:
         ins, landing = ctx.inspection, ctx.landing
         link.send_assist(ctx, t)
         a = ctx.altitude(state)
-        if image is not None and a > mp.prep_altitude_m + 0.5:
-            debug.detector_ran = True
-            det = ctx.perception.detector.detect(image, a)
-            debug.detection = det
-            if det is not None:
-                _saw_helipad(ctx, t, motion.ground_point(ctx, state, det.center_px, a))
+        seen = _follow_visually(ctx, t, state, image, a, debug)
         deck_velocity = _reported_or_seen_velocity(ctx)
-        if (image is None or debug.detection is None) and ins.target_xy is not None:
+        if not seen and ins.target_xy is not None:
             # unseen this tick: the helipad moves on with the deck's velocity
             ins.target_xy = ins.target_xy + deck_velocity[:2] * CONTROL_DT_S
         pose = link.fresh_pose(ctx)
@@ -166,9 +161,9 @@ def _follow_visually(
     altitude_m: float,
     debug: PerceptionDebug,
 ) -> bool:
-    """Without the station's reports, the detector on the down frame (above
-    ``prep_altitude_m`` + 0.5 m, as in the preparatory descent) keeps the UAV over the deck:
-    True when it found the helipad and moved ``ctx.inspection.target_xy`` to it."""
+    """The detector on the down frame (above ``prep_altitude_m`` + 0.5 m) keeps the UAV over
+    the deck in the preparatory descent and without the station's reports: True when it found
+    the helipad and moved ``ctx.inspection.target_xy`` to it."""
     if image is None or altitude_m <= ctx.params.mission.prep_altitude_m + 0.5:
         return False
     debug.detector_ran = True

@@ -40,7 +40,6 @@ class LocalSearch:
                 site.hop = HopState.DONE
             return motion.goto(ctx, hold, mp.a_h, camera=True)
         if image is not None and settled:
-            site.last_views = []
             looking.look_for_objects(ctx, t, state, image, debug, source="site")
             site.site_frames += 1
             for track_id, value, whole, part in site.last_views:
