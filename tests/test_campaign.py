@@ -218,6 +218,40 @@ def test_dask_local_cluster_gives_identical_lines(tmp_path, monkeypatch):
     assert list(scratch.iterdir()) == []  # the cluster's scratch space is removed
 
 
+_FAULTS_SCRIPT = """
+import resource, sys
+import numpy as np
+from saliency_landing.campaign.executors import keep_freed_memory
+
+def faults():
+    before = resource.getrusage(resource.RUSAGE_SELF).ru_minflt
+    for _ in range(200):
+        a = np.empty(1 << 20, np.uint8)
+        a.fill(1)  # touch every page of a frame-sized buffer
+        del a
+    return resource.getrusage(resource.RUSAGE_SELF).ru_minflt - before
+
+faults()
+untuned = faults()
+tuned = keep_freed_memory()
+print(untuned, faults(), tuned)
+"""
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="glibc's mallopt")
+def test_dask_workers_reuse_freed_frame_buffers():
+    # Dask's nanny sets MALLOC_TRIM_THRESHOLD_ in its workers' environment, which stops glibc
+    # raising its mmap threshold: each 1 MiB buffer is then mapped afresh (256 page faults).
+    env = {**os.environ, "MALLOC_TRIM_THRESHOLD_": "65536"}
+    out = subprocess.run(
+        [sys.executable, "-c", _FAULTS_SCRIPT], env=env, capture_output=True, text=True, check=True
+    )
+    untuned, tuned, ok = out.stdout.split()
+    assert ok == "True"
+    assert int(untuned) > 200 * 200  # the problem, as the nanny's environment makes it
+    assert int(tuned) < 1000  # the buffer's pages are reused
+
+
 # --------------------------------------------------------------------------- resume
 
 

@@ -30,6 +30,11 @@ from .task import MissionTask, execute
 CONNECT_TIMEOUT_S = 3.0
 #: ``PR_SET_PDEATHSIG`` of Linux's prctl(2).
 _PR_SET_PDEATHSIG = 1
+#: glibc's mallopt(3) parameters, and the values a mission worker on Dask gets: blocks up to
+#: 32 MiB (the most glibc allows) from the heap, and 128 MiB of freed heap kept.
+_M_TRIM_THRESHOLD, _M_MMAP_THRESHOLD = -1, -3
+_MMAP_THRESHOLD_B, _TRIM_THRESHOLD_B = 32 << 20, 128 << 20
+_malloc_tuned = False
 
 _SCHEDULER_RE = re.compile(r"^tcp://(\[[0-9A-Fa-f:.]+\]|[A-Za-z0-9.\-]+):(\d{1,5})$")
 
@@ -87,11 +92,35 @@ def _init_pool_worker(parent_pid: int) -> None:
     cv2.setNumThreads(1)
 
 
+def keep_freed_memory() -> bool:
+    """Let glibc's malloc reuse freed frame buffers in this process instead of mapping fresh
+    pages for each (mallopt(3): ``M_MMAP_THRESHOLD`` 32 MiB, ``M_TRIM_THRESHOLD`` 128 MiB);
+    True if it took effect. Dask's nanny starts its workers with ``MALLOC_TRIM_THRESHOLD_``
+    set, which turns off glibc's adaptive mmap threshold: every array over 128 KiB (a
+    640x480 frame is 900 KiB) was then mmapped and unmapped anew, about 600 000 page faults
+    in a ``quick`` mission and a third more CPU time than in the process pool. Once per
+    process; a no-op off glibc."""
+    global _malloc_tuned
+    if _malloc_tuned:
+        return True
+    if not sys.platform.startswith("linux"):
+        return False
+    try:
+        mallopt = ctypes.CDLL(None).mallopt
+    except (OSError, AttributeError):  # not glibc (musl has no mallopt)
+        return False
+    ok = bool(mallopt(_M_MMAP_THRESHOLD, _MMAP_THRESHOLD_B))
+    ok = bool(mallopt(_M_TRIM_THRESHOLD, _TRIM_THRESHOLD_B)) and ok
+    _malloc_tuned = ok
+    return ok
+
+
 def _execute_on_dask_worker(task: MissionTask) -> tuple[dict[str, Any], dict[str, Any]]:
-    """:func:`execute` with one OpenCV thread, as a Dask task."""
+    """:func:`execute` with one OpenCV thread and freed memory reused, as a Dask task."""
     import cv2
 
     cv2.setNumThreads(1)
+    keep_freed_memory()
     return execute(task)
 
 
