@@ -12,15 +12,24 @@ from saliency_landing.camera import upward_camera
 from saliency_landing.deck import Deck
 from saliency_landing.interfaces.mavlink import LinkConfig, open_link
 from saliency_landing.interfaces.mavlink.station_link import (
+    PAYLOAD_DECK_MOTION,
+    PAYLOAD_RELATIVE_POSE,
     StationDecoder,
     StationIds,
     StationLink,
     decode_assist,
+    decode_motion,
     decode_pose,
     encode_assist,
+    encode_motion,
     encode_pose,
 )
-from saliency_landing.interfaces.ports import AssistRequest, Frame, RelativePoseReport
+from saliency_landing.interfaces.ports import (
+    AssistRequest,
+    DeckMotionReport,
+    Frame,
+    RelativePoseReport,
+)
 from saliency_landing.mission.station import HelipadStation
 from saliency_landing.perception.marker import MarkerPose
 
@@ -89,7 +98,8 @@ def _station_run(fake, *, want: int = 5, timeout_s: float = 6.0) -> StationLink:
         end = time.monotonic() + timeout_s
         # until `want` relative poses and a landing target have reached the UAV's autopilot
         while time.monotonic() < end and (
-            len(fake.seen["TUNNEL"]) < want or not fake.seen["LANDING_TARGET"]
+            sum(m.payload_type == PAYLOAD_RELATIVE_POSE for m in fake.seen["TUNNEL"]) < want
+            or not fake.seen["LANDING_TARGET"]
         ):
             deck.step()
     link.close()
@@ -120,8 +130,10 @@ def test_station_sends_landing_target_in_the_autopilots_frame(flavour, frame, ex
         assert stamps == sorted(stamps) and len(set(stamps)) == len(stamps)
         # the companion's copy: the same relative pose, in grid ENU, on the UAV's clock
         decoder = StationDecoder(station_system_id=2, station_component_id=191, us=(1, 191))
-        poses = decoder.decode(fake.seen["TUNNEL"], time_origin_s=0.0)
-        assert poses and all(isinstance(p, RelativePoseReport) for p in poses)
+        reports = decoder.decode(fake.seen["TUNNEL"], time_origin_s=0.0)
+        poses = [p for p in reports if isinstance(p, RelativePoseReport)]
+        # the rest: the deck's motion in the tick the request came (no frame taken in it yet)
+        assert poses and all(isinstance(p, DeckMotionReport) for p in reports if p not in poses)
         c = sl.convergence_rad
         west_grid = np.array([-0.5 * math.cos(c), -0.5 * math.sin(c), 4.0])
         np.testing.assert_allclose(poses[-1].relative_enu_m, west_grid, atol=1e-6)
@@ -192,3 +204,26 @@ def test_a_forwarded_global_position_becomes_a_report_with_its_velocity():
     assert (report.lat_deg, report.lon_deg) == pytest.approx((38.6606, -9.2034))
     # 0.4 m/s north (vx) and 0.3 m/s west (vy = -30 cm/s east): (east, north) = (-0.3, 0.4).
     assert report.velocity_enu_mps == pytest.approx((-0.3, 0.4))
+
+
+def test_deck_motion_payload_round_trips_and_the_decoder_reads_it():
+    from pymavlink.dialects.v20 import common as mav2
+
+    report = DeckMotionReport(0.0, np.array([0.75, -1.25, 0.1]))
+    length, payload = encode_motion(report, uav_boot_s=42.5)
+    assert (length, len(payload)) == (20, 128)
+    back = decode_motion(payload, time_origin_s=2.5)
+    assert back.sent_time_s == pytest.approx(40.0)
+    np.testing.assert_allclose(back.asv_velocity_enu_mps, [0.75, -1.25, 0.1], rtol=1e-7)
+    sender = mav2.MAVLink(None, srcSystem=2, srcComponent=191)
+    wire = mav2.MAVLink(None)
+    bad = encode_motion(DeckMotionReport(0.0, np.array([math.nan, 0.0, 0.0])), 43.0)
+    tunnels = [
+        mav2.MAVLink_tunnel_message(1, 191, PAYLOAD_DECK_MOTION, n, p)
+        for n, p in ((length, payload), bad)
+    ]
+    decoded = [wire.decode(bytearray(m.pack(sender))) for m in tunnels]
+    decoder = StationDecoder(station_system_id=2, station_component_id=191, us=(1, 191))
+    (got,) = decoder.decode(decoded, time_origin_s=2.5)
+    assert isinstance(got, DeckMotionReport) and got.sent_time_s == pytest.approx(40.0)
+    assert decoder.counts["motion_bad"] == 1

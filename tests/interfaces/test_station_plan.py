@@ -197,7 +197,7 @@ def test_the_decoder_keeps_the_order_and_drops_bad_forecasts():
     assert [type(m) for m in out] == [PositionReport, AsvPlan, CurrentForecast]
     assert out[1].loop and len(out[1].waypoints_latlon_deg) == 13
     assert out[2] == CurrentForecast(SENT_BOOT_S - ORIGIN_S, (0.1, 0.2), None)
-    assert decoder.counts == {"plan_complete": 1, "current_bad": 3}
+    assert decoder.counts == {"plan_complete": 1, "current_bad": 3, "motion_bad": 0}
     # another sender's copy is not the station's
     spoofed = _wire([_tunnel(PAYLOAD_ASV_PLAN, p) for p in _chunks(plan)], src=(3, 191))
     assert decoder.decode(spoofed, time_origin_s=ORIGIN_S) == []

@@ -7,7 +7,12 @@ import numpy as np
 import pytest
 from mission_helpers import CAMERA, landing, params, plan, state
 
-from saliency_landing.interfaces.ports import AbortReason, CommandKind, RelativePoseReport
+from saliency_landing.interfaces.ports import (
+    AbortReason,
+    CommandKind,
+    DeckMotionReport,
+    RelativePoseReport,
+)
 from saliency_landing.mission.controller import MissionController
 from saliency_landing.mission.phases import Phase
 
@@ -213,3 +218,41 @@ def test_before_any_report_the_deck_velocity_comes_from_the_detector_sightings()
     ctrl.step(102.0, state(1.2, 0.0, 1.5), None, [pose(102.0, (0.0, 0.0, 1.5), (0.0, 0.3, 0.0))])
     _lose_marker(ctrl, 102.0, 107.0, xy=(1.2, 0.0))
     assert abs(ctrl.context.inspection.target_xy[0] - 1.2) < 0.1
+
+
+def test_with_the_marker_lost_the_station_s_deck_motion_carries_the_uav_along():
+    # the station saw the UAV over a still deck; then its camera lost the UAV as the deck got
+    # under way east at 1 m/s, which the station's deck motion reports say every 0.2 s
+    def fly(with_motion: bool):
+        ctrl = landing()
+        ctrl.step(100.0, state(0.0, 0.0, 1.5), None, [pose(100.0, (0.0, 0.0, 1.5))])
+        t, outs = 100.0, []
+        while ctrl.phase is Phase.ASSISTED_LANDING and t < 105.0:
+            t = round(t + 0.1, 1)
+            msgs = [DeckMotionReport(t, np.array([1.0, 0.0, 0.0]))] if with_motion else []
+            outs.append(ctrl.step(t, state(0.0, 0.0, 1.5), None, msgs if t % 0.2 < 0.05 else []))
+        return ctrl, outs
+
+    ctrl, outs = fly(True)
+    assert ctrl.context.landing.asv_velocity == pytest.approx([1.0, 0.0, 0.0])
+    target = ctrl.context.inspection.target_xy
+    # 5 s on, the deck is 5 m east (the UAV held at the origin here): the UAV heads there, a
+    # few tenths short while the filter's drift moves from the pose's 0 to the reports' 1 m/s
+    assert 4.3 < target[0] < 5.05 and abs(target[1]) < 0.05
+    assert outs[-1].command.velocity_enu_mps[0] > 0.8
+    # without them, it holds where the station last saw the deck
+    ctrl, outs = fly(False)
+    assert np.hypot(*ctrl.context.inspection.target_xy) < 0.05
+
+
+def test_an_older_deck_motion_does_not_replace_a_newer_pose_s_velocity():
+    ctrl = landing()
+    ctrl.step(
+        100.0,
+        state(0.0, 0.0, 1.5),
+        None,
+        [pose(100.0, (0.0, 0.0, 1.5), (0.3, 0.0, 0.0)), DeckMotionReport(99.9, np.zeros(3))],
+    )
+    mem = ctrl.context.landing
+    assert mem.asv_velocity == pytest.approx([0.3, 0.0, 0.0]) and mem.velocity_s == 100.0
+    assert mem.pending_motion is None

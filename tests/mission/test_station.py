@@ -12,6 +12,7 @@ from saliency_landing.interfaces.ports import (
     AsvPlan,
     AsvState,
     CurrentForecast,
+    DeckMotionReport,
     Frame,
     PositionReport,
     RelativePoseReport,
@@ -310,12 +311,50 @@ def test_inactive_request_stops_the_camera_at_once():
     assert poses(out) == [] and st.frames_processed == 1
 
 
-def test_active_camera_without_a_frame_sends_only_position_reports():
+def test_active_camera_without_a_frame_sends_the_deck_motion_in_the_gap():
     st = station()
-    out = st.step(0.0, _asv(0.0), None, assist(0.0))
+    out = st.step(0.0, _asv(0.0, velocity=(0.6, -0.2)), None, assist(0.0))
     assert st.camera_active(0.0)
-    assert [type(m) for m in out.messages] == [PositionReport]
-    assert st.frames_processed == 0
+    assert [type(m) for m in out.messages] == [PositionReport, DeckMotionReport]
+    (deck,) = motions(out)
+    assert deck.sent_time_s == 0.0
+    np.testing.assert_array_equal(deck.asv_velocity_enu_mps, [0.6, -0.2, 0.0])
+    assert st.frames_processed == 0 and st.motions_sent == 1
+
+
+def motions(out):
+    return [m for m in out.messages if isinstance(m, DeckMotionReport)]
+
+
+def test_the_deck_motion_fills_the_gaps_between_poses_every_period():
+    st = station(motion_period_s=0.2)
+    frame = _overhead_frame()
+    sent = []
+    for k in range(60):  # 2 s at 30 Hz: poses for the first second, then the camera lost
+        t = round(k / 30, 4)
+        seen = _seen(t, frame) if t < 1.0 else None
+        out = st.step(t, _asv(0.0, velocity=(1.0, 0.0)), seen, assist(t) if k == 0 else [])
+        sent += [(type(m).__name__, m.sent_time_s) for m in out.messages[1 if k == 0 else 0 :]]
+    pose_times = [t for kind, t in sent if kind == "RelativePoseReport"]
+    motion_times = [t for kind, t in sent if kind == "DeckMotionReport"]
+    assert len(pose_times) == 30 and max(pose_times) < 1.0
+    # none while the poses come; then one 0.2 s after the last pose, and every 0.2 s
+    assert all(t >= max(pose_times) + 0.2 - 1e-9 for t in motion_times)
+    assert len(motion_times) == 4 and np.all(np.diff(motion_times) >= 0.2 - 1e-9)
+    assert np.all(np.diff(motion_times) < 0.2 + 1 / 30 + 1e-9)
+
+
+def test_no_deck_motion_unless_assisting_or_without_a_finite_velocity():
+    st = station()
+    assert motions(st.step(0.0, _asv(0.0, velocity=(1.0, 0.0)), None, [])) == []
+    st = station()
+    assert motions(st.step(0.0, _asv(0.0, velocity=(math.nan, 0.0)), None, assist(0.0))) == []
+
+
+@pytest.mark.parametrize("period", [0.0, -1.0, math.inf, math.nan])
+def test_motion_period_must_be_positive_and_finite(period):
+    with pytest.raises(ValueError, match="motion_period_s"):
+        station(motion_period_s=period)
 
 
 # --------------------------------------------------------------------------- marker-id filter

@@ -5,7 +5,8 @@
 * :class:`AsvState` is what the ASV's own navigation reports to its station.
 * :class:`Frame` is one camera image with its timestamp and the camera that took it.
 * :class:`PositionReport` and :class:`RelativePoseReport` travel over the lossy
-  UAV-ASV link; :class:`AssistRequest` asks the station to start its camera;
+  UAV-ASV link, and :class:`DeckMotionReport` fills the gaps in the poses while the station
+  assists; :class:`AssistRequest` asks the station to start its camera;
   :class:`AsvPlan` and :class:`CurrentForecast` tell the UAV what the ASV knows of its
   own motion.
 * :class:`MissionPlan` is what the planner tells the UAV before takeoff.
@@ -115,6 +116,16 @@ class RelativePoseReport:
     asv_velocity_enu_mps: np.ndarray
 
 
+@dataclass(frozen=True, eq=False)
+class DeckMotionReport:
+    """ASV -> UAV, while the station assists a landing and has no marker pose to send (its
+    camera lost, the marker hidden or out of view): the deck's velocity over ground, so the
+    UAV can keep over a deck that moves off while it cannot see the UAV."""
+
+    sent_time_s: float
+    asv_velocity_enu_mps: np.ndarray  #: (3,) m/s ENU
+
+
 @dataclass(frozen=True)
 class AssistRequest:
     """UAV -> ASV: start (or stop) tracking the marker with the upward camera."""
@@ -164,7 +175,14 @@ class CurrentForecast:
     sigma_mps: float | None = None
 
 
-Message = PositionReport | RelativePoseReport | AssistRequest | AsvPlan | CurrentForecast
+Message = (
+    PositionReport
+    | RelativePoseReport
+    | DeckMotionReport
+    | AssistRequest
+    | AsvPlan
+    | CurrentForecast
+)
 
 
 @dataclass(frozen=True, eq=False)

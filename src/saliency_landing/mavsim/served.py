@@ -55,6 +55,7 @@ from ..interfaces.mavlink.station_link import (
     PAYLOAD_ASSIST,
     PAYLOAD_ASV_PLAN,
     PAYLOAD_CURRENT,
+    PAYLOAD_DECK_MOTION,
     PAYLOAD_RELATIVE_POSE,
     decode_assist,
     decode_plan_chunk,
@@ -323,6 +324,9 @@ class ServedVehicle(_Autopilots):
         elif kind == "TUNNEL" and msg.payload_type == PAYLOAD_CURRENT:
             self.radio.send("asv", ("current", packet), [(msg, packet)])
             batch.append(("current", None))
+        elif kind == "TUNNEL" and msg.payload_type == PAYLOAD_DECK_MOTION:
+            self.radio.send("asv", ("motion", packet), [(msg, packet)])
+            batch.append(("motion", None))
 
     def _timesync(self, msg: Any) -> Any:
         boot_ns = round((self.clock() + self.boot_s) * NS)

@@ -20,6 +20,7 @@ from ..config import Params
 from ..geo import GridSpec, LocalFrame, grid_from_params
 from ..interfaces.ports import (
     AbortReason,
+    DeckMotionReport,
     EventKind,
     Message,
     MissionPlan,
@@ -115,6 +116,9 @@ class LandingMemory:
     pending_pose: RelativePoseReport | None = None  #: the newest report, not yet used
     last_pose_s: float | None = None  #: send time of the newest report
     asv_velocity: np.ndarray = field(default_factory=lambda: np.zeros(3))  #: (3,) m/s
+    #: send time of the newest deck velocity (a pose's or a :class:`DeckMotionReport`'s)
+    velocity_s: float | None = None
+    pending_motion: DeckMotionReport | None = None  #: the newest deck motion, not yet used
     last_assist_s: float = -math.inf
     lost_since_s: float | None = None  #: since when no report has come in
     attempts_failed: int = 0  #: assisted landings given up (marker lost for MARKER_GIVE_UP_S)

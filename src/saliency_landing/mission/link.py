@@ -11,13 +11,14 @@ from ..interfaces.ports import (
     AssistRequest,
     AsvPlan,
     CurrentForecast,
+    DeckMotionReport,
     PositionReport,
     RelativePoseReport,
     VehicleState,
 )
 from ..search.drift import Forecast, Route
 from ..search.prior import DriftAware
-from .context import MissionContext
+from .context import LandingMemory, MissionContext
 
 #: The current's spread (m/s, 1-sigma per axis) assumed for an ASV adrift with no forecast.
 UNKNOWN_CURRENT_SIGMA_MPS = 0.2
@@ -47,7 +48,8 @@ def handle_messages(ctx: MissionContext, time_s: float, messages) -> None:
     """Take the link's messages: a position report moves the last known position (and tells
     the search); the ASV's plan and the current's forecast, with the UAV's own wind estimate
     (:func:`with_own_wind`), go to the search once each time they change (:func:`share`); the
-    newest relative pose waits for the landing (:func:`fresh_pose`)."""
+    newest relative pose and deck motion wait for the landing (:func:`fresh_pose`,
+    :func:`fresh_motion`), and the newest of their velocities is the deck's."""
     for msg in messages:
         if isinstance(msg, PositionReport):
             x, y = ctx.local_frame.latlon_to_enu(msg.lat_deg, msg.lon_deg)
@@ -63,7 +65,10 @@ def handle_messages(ctx: MissionContext, time_s: float, messages) -> None:
             if landing.last_pose_s is None or msg.sent_time_s > landing.last_pose_s:
                 landing.pending_pose = msg
                 landing.last_pose_s = msg.sent_time_s
-                landing.asv_velocity = np.asarray(msg.asv_velocity_enu_mps, dtype=np.float64)
+                _deck_velocity(landing, msg.sent_time_s, msg.asv_velocity_enu_mps)
+        elif isinstance(msg, DeckMotionReport):
+            if _deck_velocity(ctx.landing, msg.sent_time_s, msg.asv_velocity_enu_mps):
+                ctx.landing.pending_motion = msg
         elif isinstance(msg, AsvPlan):
             forecast = ctx.shared_forecast
             if msg.adrift and forecast is None:
@@ -71,6 +76,16 @@ def handle_messages(ctx: MissionContext, time_s: float, messages) -> None:
             share(ctx, route_of(ctx, msg), with_own_wind(ctx, forecast))
         elif isinstance(msg, CurrentForecast):
             share(ctx, ctx.shared_route, with_own_wind(ctx, forecast_of(msg)))
+
+
+def _deck_velocity(landing: LandingMemory, sent_time_s: float, velocity) -> bool:
+    """Keep the deck's velocity of a report sent at ``sent_time_s`` unless a newer one is
+    known; True when kept."""
+    if landing.velocity_s is not None and sent_time_s <= landing.velocity_s:
+        return False
+    landing.velocity_s = sent_time_s
+    landing.asv_velocity = np.asarray(velocity, dtype=np.float64)
+    return True
 
 
 def route_of(ctx: MissionContext, plan: AsvPlan) -> Route | None:
@@ -133,4 +148,13 @@ def send_assist(ctx: MissionContext, t: float, force: bool = False) -> None:
 def fresh_pose(ctx: MissionContext) -> RelativePoseReport | None:
     """The relative pose received since the last call, or None."""
     msg, ctx.landing.pending_pose = ctx.landing.pending_pose, None
+    return msg
+
+
+def fresh_motion(ctx: MissionContext) -> DeckMotionReport | None:
+    """The deck motion received since the last call (if no newer pose came), or None."""
+    msg, ctx.landing.pending_motion = ctx.landing.pending_motion, None
+    last_pose_s = ctx.landing.last_pose_s
+    if msg is None or (last_pose_s is not None and msg.sent_time_s < last_pose_s):
+        return None
     return msg

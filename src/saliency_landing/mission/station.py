@@ -20,6 +20,7 @@ from ..interfaces.ports import (
     AsvPlan,
     AsvState,
     CurrentForecast,
+    DeckMotionReport,
     Frame,
     Message,
     PositionReport,
@@ -54,6 +55,16 @@ def _ground_velocity(asv: AsvState) -> tuple[float, float] | None:
     return (float(v[0]), float(v[1]))
 
 
+def _deck_velocity(asv: AsvState) -> np.ndarray | None:
+    """The ASV's (3,) ENU velocity, m/s (a missing vertical as 0), or None when not finite."""
+    v = np.asarray(asv.velocity_enu_mps, dtype=np.float64).ravel()[:3]
+    if v.size < 2 or not np.all(np.isfinite(v)):
+        return None
+    out = np.zeros(3)
+    out[: v.size] = v
+    return out
+
+
 @dataclass
 class StationOutput:
     """What one station step produced."""
@@ -72,7 +83,10 @@ class HelipadStation:
     ``assist_timeout_s`` seconds after the latest active :class:`AssistRequest` (an
     inactive one stops it). A ``plan`` (:class:`AsvPlan`) and a ``forecast``
     (:class:`CurrentForecast`) go out at the first step and again every ``plan_period_s``
-    (the link may lose any one of them), stamped with the time they are sent.
+    (the link may lose any one of them), stamped with the time they are sent. While it
+    assists, a gap of ``motion_period_s`` or more since its last pose is filled by a
+    :class:`DeckMotionReport` of the deck's velocity (the deck may get under way while the
+    camera has lost the UAV), one every ``motion_period_s``.
     """
 
     def __init__(
@@ -90,9 +104,12 @@ class HelipadStation:
         plan: AsvPlan | None = None,
         forecast: CurrentForecast | None = None,
         plan_period_s: float = 10.0,
+        motion_period_s: float = 0.2,
     ):
         if not (math.isfinite(report_period_s) and report_period_s > 0):
             raise ValueError(f"report_period_s must be > 0, got {report_period_s!r}")
+        if not (math.isfinite(motion_period_s) and motion_period_s > 0):
+            raise ValueError(f"motion_period_s = {motion_period_s!r}: must be > 0 (s)")
         if not (math.isfinite(plan_period_s) and plan_period_s > 0):
             raise ValueError(f"plan_period_s = {plan_period_s!r}: must be > 0 (s)")
         if plan is not None and not isinstance(plan, AsvPlan):
@@ -113,6 +130,9 @@ class HelipadStation:
         self.frames_processed = 0
         self.frames_torn = 0  #: upward frames refused as torn (perception.frames.torn_row)
         self.poses_sent = 0
+        self.motion_period_s = float(motion_period_s)
+        self._last_deck_report_s = -math.inf  # the last pose or deck motion sent
+        self.motions_sent = 0
 
     def camera_active(self, time_s: float) -> bool:
         """Whether the station wants upward-camera frames at ``time_s``."""
@@ -144,25 +164,39 @@ class HelipadStation:
         if self.shared and time_s - self._last_plan_s >= self.plan_period_s:
             out.messages.extend(dataclasses.replace(m, sent_time_s=time_s) for m in self.shared)
             self._last_plan_s = time_s
-        if frame is not None and self.camera_active(time_s):
+        if not self.camera_active(time_s):
+            return out
+        if frame is not None:
             if torn_row(frame.image) is not None:  # a slipped read-out: its marker is bent
                 self.frames_torn += 1
-                return out
-            self.frames_processed += 1
-            pose = self.estimator.estimate(frame.image)
-            if pose is not None and pose.marker_id == self.marker_id:
-                out.pose = pose
-                vel = np.zeros(3)
-                v = np.asarray(asv.velocity_enu_mps, dtype=np.float64).ravel()
-                vel[: v.size] = v[:3]
-                out.messages.append(
-                    RelativePoseReport(
-                        sent_time_s=time_s,
-                        relative_enu_m=camera_to_enu(pose.position_m, asv),
-                        marker_id=pose.marker_id,
-                        reprojection_error_px=float(pose.reprojection_error_px),
-                        asv_velocity_enu_mps=vel,
-                    )
-                )
-                self.poses_sent += 1
+            else:
+                self._track(time_s, asv, frame, out)
+        if time_s - self._last_deck_report_s >= self.motion_period_s:
+            vel = _deck_velocity(asv)
+            if vel is not None:
+                out.messages.append(DeckMotionReport(time_s, vel))
+                self._last_deck_report_s = time_s
+                self.motions_sent += 1
         return out
+
+    def _track(self, time_s: float, asv: AsvState, frame: Frame, out: StationOutput) -> None:
+        """The marker's pose in ``frame``, as a :class:`RelativePoseReport` into ``out``."""
+        self.frames_processed += 1
+        pose = self.estimator.estimate(frame.image)
+        if pose is None or pose.marker_id != self.marker_id:
+            return
+        out.pose = pose
+        vel = np.zeros(3)
+        v = np.asarray(asv.velocity_enu_mps, dtype=np.float64).ravel()
+        vel[: v.size] = v[:3]
+        out.messages.append(
+            RelativePoseReport(
+                sent_time_s=time_s,
+                relative_enu_m=camera_to_enu(pose.position_m, asv),
+                marker_id=pose.marker_id,
+                reprojection_error_px=float(pose.reprojection_error_px),
+                asv_velocity_enu_mps=vel,
+            )
+        )
+        self.poses_sent += 1
+        self._last_deck_report_s = time_s

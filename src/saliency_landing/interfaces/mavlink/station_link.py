@@ -36,6 +36,11 @@ Three streams leave the station (Sec. VI of the paper: the helipad assists the l
   north (float64, m/s) and its stated 1-sigma error (float64, m/s; NaN: not stated), a
   :class:`~saliency_landing.interfaces.ports.CurrentForecast`.
 
+* **The deck's motion, to the companion**, while the station assists and has no pose to
+  send: ``TUNNEL`` payload :data:`PAYLOAD_DECK_MOTION`, ``<Q3f``: the send time on the UAV's
+  boot clock (uint64 microseconds) and the ASV's velocity over ground (3 x float32, ENU m/s),
+  a :class:`~saliency_landing.interfaces.ports.DeckMotionReport`.
+
 The companion answers with ``TUNNEL`` payload :data:`PAYLOAD_ASSIST` (``<QB``: UAV boot
 microseconds, active flag), an :class:`~saliency_landing.interfaces.ports.AssistRequest`.
 A payload that does not decode to a valid message (bad counts, NaN, a latitude or longitude
@@ -60,6 +65,7 @@ from ..ports import (
     AsvPlan,
     AsvState,
     CurrentForecast,
+    DeckMotionReport,
     Message,
     PositionReport,
     RelativePoseReport,
@@ -74,12 +80,14 @@ PAYLOAD_RELATIVE_POSE = 0xC5A0  #: TUNNEL payload type of a relative pose (local
 PAYLOAD_ASSIST = 0xC5A1  #: TUNNEL payload type of an assistance request
 PAYLOAD_ASV_PLAN = 0xC5A2  #: TUNNEL payload type of one chunk of the ASV's plan
 PAYLOAD_CURRENT = 0xC5A3  #: TUNNEL payload type of a current forecast
+PAYLOAD_DECK_MOTION = 0xC5A4  #: TUNNEL payload type of the deck's velocity between poses
 TUNNEL_BYTES = 128
 _POSE = struct.Struct("<Q3f3fHf")
 _ASSIST = struct.Struct("<QB")
 _PLAN = struct.Struct("<QqHBBBdHB")
 _WAYPOINT = struct.Struct("<ii")
 _CURRENT = struct.Struct("<Qddd")
+_MOTION = struct.Struct("<Q3f")
 PLAN_WAYPOINTS_PER_CHUNK = (TUNNEL_BYTES - _PLAN.size) // _WAYPOINT.size  #: 12
 PLAN_MAX_CHUNKS = 255  #: the chunk count is a uint8
 _ADRIFT, _LOOP = 1, 2  #: the plan's flag bits
@@ -299,6 +307,27 @@ def decode_current(payload, *, time_origin_s: float = 0.0) -> CurrentForecast:
     )
 
 
+def encode_motion(report: DeckMotionReport, uav_boot_s: float) -> tuple[int, list[int]]:
+    """``(payload_length, payload)`` of a deck motion sent at ``uav_boot_s`` (UAV clock)."""
+    v = np.asarray(report.asv_velocity_enu_mps, dtype=np.float64).ravel()[:3]
+    vel = np.zeros(3)
+    vel[: v.size] = v
+    data = _MOTION.pack(max(0, round(uav_boot_s * US)), *(float(a) for a in vel))
+    return len(data), _padded(data)
+
+
+def decode_motion(payload, *, time_origin_s: float = 0.0) -> DeckMotionReport:
+    """The :class:`DeckMotionReport` of a deck motion payload; ValueError when its velocity is
+    not finite."""
+    boot_us, vx, vy, vz = _MOTION.unpack(bytes(payload[: _MOTION.size]))
+    if not all(math.isfinite(v) for v in (vx, vy, vz)):
+        raise ValueError(f"asv_velocity_enu_mps = ({vx!r}, {vy!r}, {vz!r}): must be finite")
+    return DeckMotionReport(
+        sent_time_s=boot_us / US - time_origin_s,
+        asv_velocity_enu_mps=np.array([vx, vy, vz], dtype=np.float64),
+    )
+
+
 def _addressed(msg: Any, system_id: int, component_id: int) -> bool:
     return msg.target_system == system_id and msg.target_component == component_id
 
@@ -325,13 +354,14 @@ _TUNNEL_KINDS = {
     PAYLOAD_RELATIVE_POSE: "pose",
     PAYLOAD_ASV_PLAN: "plan",
     PAYLOAD_CURRENT: "current",
+    PAYLOAD_DECK_MOTION: "motion",
 }
 
 
 def station_messages(
     messages, *, station_system_id: int, station_component_id: int, us: tuple[int, int]
 ) -> list[tuple[str, Any]]:
-    """The station's messages among ``messages``: ``("pose" | "plan" | "current" |
+    """The station's messages among ``messages``: ``("pose" | "plan" | "current" | "motion" |
     "position", msg)`` pairs.
 
     ``us`` = (system, component) of the companion: a ``TUNNEL`` must be addressed to it.
@@ -364,7 +394,7 @@ class StationDecoder:
 
     ``us`` = (system, component) of the companion. ``counts`` holds the plans reassembled
     (``plan_complete``) and the payloads dropped (``plan_bad``, ``plan_incomplete``,
-    ``plan_duplicate``, ``current_bad``).
+    ``plan_duplicate``, ``current_bad``, ``motion_bad``).
     """
 
     def __init__(self, *, station_system_id: int, station_component_id: int, us: tuple[int, int]):
@@ -372,12 +402,14 @@ class StationDecoder:
         self.us = (int(us[0]), int(us[1]))
         self.plans = PlanAssembler()
         self._current_bad = 0
+        self._motion_bad = 0
 
     @property
     def counts(self) -> dict[str, int]:
         """The plans reassembled and the payloads dropped, by reason."""
         out = {f"plan_{k}": v for k, v in sorted(self.plans.counts.items())}
         out["current_bad"] = self._current_bad
+        out["motion_bad"] = self._motion_bad
         return out
 
     def decode(self, messages, *, time_origin_s: float) -> list[Message]:
@@ -401,6 +433,11 @@ class StationDecoder:
                     out.append(decode_current(msg.payload, time_origin_s=time_origin_s))
                 except ValueError:
                     self._current_bad += 1
+            elif kind == "motion":
+                try:
+                    out.append(decode_motion(msg.payload, time_origin_s=time_origin_s))
+                except ValueError:
+                    self._motion_bad += 1
             else:
                 out.append(_position_report(msg, time_origin_s))
         return out
@@ -438,6 +475,7 @@ class StationLink:
             "plan": 0,
             "plan_chunks": 0,
             "current": 0,
+            "motion": 0,
             "unsynced": 0,
         }
         self._plan_sequence = 0
@@ -501,6 +539,8 @@ class StationLink:
             self.send_plan(message)
         elif isinstance(message, CurrentForecast):
             self.send_current(message)
+        elif isinstance(message, DeckMotionReport):
+            self.send_motion(message)
 
     def _tunnel(self, payload_type: int, length: int, payload: list[int]) -> None:
         ids = self.ids
@@ -537,6 +577,16 @@ class StationLink:
             return False
         self._tunnel(PAYLOAD_CURRENT, *encode_current(forecast, uav_boot_s))
         self.sent["current"] += 1
+        return True
+
+    def send_motion(self, report: DeckMotionReport) -> bool:
+        """The deck's motion to the companion, sent now; False before the UAV's TIMESYNC."""
+        uav_boot_s = self.uav.vehicle_time_s(self.clock())
+        if uav_boot_s is None:
+            self.sent["unsynced"] += 1
+            return False
+        self._tunnel(PAYLOAD_DECK_MOTION, *encode_motion(report, uav_boot_s))
+        self.sent["motion"] += 1
         return True
 
     def send_pose(self, report: RelativePoseReport, capture_s: float) -> None:

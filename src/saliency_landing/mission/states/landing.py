@@ -95,9 +95,11 @@ class AssistedLanding:
         link.send_assist(ctx, t)
         vel = np.asarray(state.velocity_enu_mps, dtype=np.float64)
         f = landing.filter
-        pose = link.fresh_pose(ctx)
+        pose, deck = link.fresh_pose(ctx), link.fresh_motion(ctx)
         if pose is not None:
             f.update_drift(pose.asv_velocity_enu_mps)
+        elif deck is not None:  # the station's deck velocity between its poses
+            f.update_drift(deck.asv_velocity_enu_mps)
         f.predict(CONTROL_DT_S, vel if f.drift_measured else vel - landing.asv_velocity)
         deck_velocity = _deck_velocity(ctx)
         if pose is not None:
@@ -199,10 +201,10 @@ def _seen_velocity(ctx: MissionContext) -> np.ndarray | None:
 
 
 def _reported_or_seen_velocity(ctx: MissionContext) -> np.ndarray:
-    """(3,) m/s: the ASV's velocity the station last reported; before any report, the one its
-    sightings give (:func:`_seen_velocity`), else zero."""
+    """(3,) m/s: the ASV's velocity the station last reported (with a pose or a deck motion);
+    before any report, the one its sightings give (:func:`_seen_velocity`), else zero."""
     landing = ctx.landing
-    if landing.last_pose_s is None and (seen := _seen_velocity(ctx)) is not None:
+    if landing.velocity_s is None and (seen := _seen_velocity(ctx)) is not None:
         return seen
     return landing.asv_velocity
 
