@@ -272,6 +272,9 @@ class EventKind(enum.StrEnum):
     TRACK_REJECTED = "track_rejected"  #: the track jumped off the candidate
     PHASE2 = "phase2"  #: the close-in reached a_m: the moment detector takes over
     FRAME_REJECTED = "frame_rejected"  #: a blank or over-exposed frame was not used
+    #: the autopilot's position estimate jumped (a GPS glitch, or its end): the inspection's
+    #: ground positions moved with it
+    NAV_JUMP = "nav_jump"
 
 
 class AbortReason(enum.Enum):

@@ -67,6 +67,10 @@ class State(Protocol):
     ) -> AutopilotCommand: ...
 
 
+#: a jump (m) of the estimated position beyond its velocity's motion in one tick that is a
+#: jump of the estimate itself (GPS glitches are 3-30 m; a tick at 10 m/s moves 1 m)
+NAV_JUMP_M = 2.0
+
 #: the state that flies each phase
 STATES: dict[Phase, State] = {
     Phase.TAKEOFF_LEARN: TakeoffLearn(),
@@ -271,6 +275,7 @@ class MissionController:
             ctx.pad_z0 = float(pos[2])
             ctx.hold_xy = pos[:2].copy()
             ctx.yaw_rad = float(state.yaw_rad)
+        self._follow_nav_jump(time_s, state, pos, dt)
         link.track_wind(ctx, state, dt)
         link.handle_messages(ctx, time_s, messages)
         anchor = pos[:2] if ctx.site.search_anchor is None else ctx.site.search_anchor
@@ -282,6 +287,27 @@ class MissionController:
         command = STATES[ctx.phase].step(ctx, time_s, state, image, debug)
         out = ctx.outbox
         return ControllerOutput(command, out.messages, out.transitions, out.events, debug)
+
+    def _follow_nav_jump(self, time_s: float, state: VehicleState, pos, dt: float) -> None:
+        """When the estimated position jumps by more than NAV_JUMP_M beyond what the estimated
+        velocity moved it (a GPS glitch, or the end of one), the inspection's ground positions
+        (its target, its candidate, the one to retry) move with it: they were measured in the
+        estimate's frame, and the close-in would otherwise reject the object it is over."""
+        ctx = self._ctx
+        xy = pos[:2].copy()
+        v = np.asarray(state.velocity_enu_mps, dtype=np.float64)[:2].copy()
+        last, ctx.last_nav_xy = ctx.last_nav_xy, (xy, v)
+        if last is None:
+            return
+        jump = xy - last[0] - 0.5 * (v + last[1]) * dt
+        if not float(np.hypot(*jump)) > NAV_JUMP_M:
+            return
+        ins = ctx.inspection
+        if ins.target_xy is not None:
+            ins.target_xy = ins.target_xy + jump
+        for c in {id(c): c for c in (ins.current, ins.retry) if c is not None}.values():
+            c.enu_m = c.enu_m + jump
+        ctx.event(time_s, EventKind.NAV_JUMP, jump_m=[round(float(u), 2) for u in jump])
 
     def _learn_glint(
         self, time_s: float, state: VehicleState, image: np.ndarray, pos: np.ndarray

@@ -468,16 +468,8 @@ class StationLink:
         self.clock = self.uav.clock
         self.asv = Telemetry(self.ids.asv_system_id, self.ids.asv_component_id)
         self._convergence: float | None = None
-        self.sent = {
-            "landing_target": 0,
-            "pose": 0,
-            "position": 0,
-            "plan": 0,
-            "plan_chunks": 0,
-            "current": 0,
-            "motion": 0,
-            "unsynced": 0,
-        }
+        kinds = ("landing_target", "pose", "position", "plan", "plan_chunks", "current", "motion")
+        self.sent = dict.fromkeys((*kinds, "unsynced"), 0)
         self._plan_sequence = 0
 
     def poll(self) -> list[Message]:
