@@ -90,5 +90,6 @@ class Deck:
             "ticks": self.ticks,
             "station_frames": self.station.frames_processed,
             "poses_sent": self.station.poses_sent,
+            "motions_sent": self.station.motions_sent,
             "mavlink": self.link.counters(),
         }

@@ -256,3 +256,33 @@ def test_an_older_deck_motion_does_not_replace_a_newer_pose_s_velocity():
     mem = ctrl.context.landing
     assert mem.asv_velocity == pytest.approx([0.3, 0.0, 0.0]) and mem.velocity_s == 100.0
     assert mem.pending_motion is None
+
+
+def test_before_any_pose_the_landing_follows_the_newest_deck_motion_not_their_mean():
+    # the station's camera lost the UAV before its first pose: 5 s of reports of a still
+    # deck, then 5 s of one sailing east at 1 m/s; the UAV (held at the origin) must follow
+    # the newest, not an average of all
+    ctrl = landing()
+    ctrl.context.inspection.target_xy = np.zeros(2)
+    t = 100.0
+    while ctrl.phase is Phase.ASSISTED_LANDING and t < 110.0:
+        t = round(t + 0.1, 1)
+        v = (0.0, 0.0, 0.0) if t <= 105.0 else (1.0, 0.0, 0.0)
+        out = ctrl.step(t, state(0.0, 0.0, 1.5), None, [DeckMotionReport(t, np.array(v))])
+    assert not ctrl.context.landing.filter.initialised
+    assert ctrl.context.inspection.target_xy[0] == pytest.approx(5.0, abs=0.15)
+    assert out.command.velocity_enu_mps[0] > 0.9
+
+
+def test_a_pose_and_a_newer_deck_motion_in_one_tick_give_the_motion_s_velocity():
+    ctrl = landing()
+    ctrl.step(100.0, state(0.0, 0.0, 1.5), None, [pose(100.0, (0.0, 0.0, 1.5), (0.5, 0.0, 0.0))])
+    ctrl.step(
+        100.1,
+        state(0.0, 0.0, 1.5),
+        None,
+        [pose(100.05, (0.0, 0.0, 1.5), (0.5, 0.0, 0.0)), DeckMotionReport(100.1, np.zeros(3))],
+    )
+    f = ctrl.context.landing.filter
+    assert ctrl.context.landing.asv_velocity == pytest.approx([0.0, 0.0, 0.0])
+    assert f.drift[0] < 0.3  # pulled from the pose's 0.5 m/s towards the newer 0

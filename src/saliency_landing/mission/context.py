@@ -154,8 +154,9 @@ class MissionContext:
     phase_start_s: float = 0.0
     sub: SubState | None = None  #: the step inside a phase
     last_time_s: float | None = None
-    #: the last tick's estimated horizontal position and velocity (2,) each, for NAV_JUMP
-    last_nav_xy: tuple[np.ndarray, np.ndarray] | None = None
+    #: the newest state's time (s), estimated horizontal position and velocity ((2,) each),
+    #: for NAV_JUMP
+    last_nav_xy: tuple[float, np.ndarray, np.ndarray] | None = None
     pad_z0: float | None = None  #: z of the deck at takeoff (the UAV starts on it)
     hold_xy: np.ndarray | None = None  #: (2,) where the takeoff holds
     yaw_rad: float = 0.0  #: the heading commanded

@@ -275,7 +275,7 @@ class MissionController:
             ctx.pad_z0 = float(pos[2])
             ctx.hold_xy = pos[:2].copy()
             ctx.yaw_rad = float(state.yaw_rad)
-        self._follow_nav_jump(time_s, state, pos, dt)
+        self._follow_nav_jump(time_s, state, pos)
         link.track_wind(ctx, state, dt)
         link.handle_messages(ctx, time_s, messages)
         anchor = pos[:2] if ctx.site.search_anchor is None else ctx.site.search_anchor
@@ -288,18 +288,24 @@ class MissionController:
         out = ctx.outbox
         return ControllerOutput(command, out.messages, out.transitions, out.events, debug)
 
-    def _follow_nav_jump(self, time_s: float, state: VehicleState, pos, dt: float) -> None:
+    def _follow_nav_jump(self, time_s: float, state: VehicleState, pos) -> None:
         """When the estimated position jumps by more than NAV_JUMP_M beyond what the estimated
-        velocity moved it (a GPS glitch, or the end of one), the inspection's ground positions
-        (its target, its candidate, the one to retry) move with it: they were measured in the
-        estimate's frame, and the close-in would otherwise reject the object it is over."""
+        velocity moved it since the previous state (a GPS glitch, or the end of one), the
+        ground positions measured in the estimate's frame seconds ago move with it: the
+        inspection's target, its candidate and the one to retry, and the landing's sightings.
+        The close-in would otherwise reject the object it is over. States are compared on
+        their own time stamps; an older or repeated one is skipped."""
         ctx = self._ctx
+        ts = float(state.time_s)
+        last = ctx.last_nav_xy
+        if last is not None and not ts > last[0]:
+            return
         xy = pos[:2].copy()
         v = np.asarray(state.velocity_enu_mps, dtype=np.float64)[:2].copy()
-        last, ctx.last_nav_xy = ctx.last_nav_xy, (xy, v)
+        ctx.last_nav_xy = (ts, xy, v)
         if last is None:
             return
-        jump = xy - last[0] - 0.5 * (v + last[1]) * dt
+        jump = xy - last[1] - 0.5 * (v + last[2]) * (ts - last[0])
         if not float(np.hypot(*jump)) > NAV_JUMP_M:
             return
         ins = ctx.inspection
@@ -307,6 +313,8 @@ class MissionController:
             ins.target_xy = ins.target_xy + jump
         for c in {id(c): c for c in (ins.current, ins.retry) if c is not None}.values():
             c.enu_m = c.enu_m + jump
+        seen = ctx.landing.sightings
+        seen[:] = [(t, p + jump) for t, p in seen]
         ctx.event(time_s, EventKind.NAV_JUMP, jump_m=[round(float(u), 2) for u in jump])
 
     def _learn_glint(

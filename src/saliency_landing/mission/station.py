@@ -86,7 +86,8 @@ class HelipadStation:
     (the link may lose any one of them), stamped with the time they are sent. While it
     assists, a gap of ``motion_period_s`` or more since its last pose is filled by a
     :class:`DeckMotionReport` of the deck's velocity (the deck may get under way while the
-    camera has lost the UAV), one every ``motion_period_s``.
+    camera has lost the UAV), at the first step ``motion_period_s`` or more after the last
+    pose or deck motion.
     """
 
     def __init__(

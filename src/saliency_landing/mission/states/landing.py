@@ -48,6 +48,7 @@ class PrepDescent:
         mp = ctx.params.mission
         ins, landing = ctx.inspection, ctx.landing
         link.send_assist(ctx, t)
+        link.fresh_motion(ctx)  # its velocity is kept; not to be fused later as news
         a = ctx.altitude(state)
         seen = _follow_visually(ctx, t, state, image, a, debug)
         deck_velocity = _reported_or_seen_velocity(ctx)
@@ -96,10 +97,13 @@ class AssistedLanding:
         vel = np.asarray(state.velocity_enu_mps, dtype=np.float64)
         f = landing.filter
         pose, deck = link.fresh_pose(ctx), link.fresh_motion(ctx)
-        if pose is not None:
-            f.update_drift(pose.asv_velocity_enu_mps)
-        elif deck is not None:  # the station's deck velocity between its poses
-            f.update_drift(deck.asv_velocity_enu_mps)
+        # the newer velocity of the two; a deck motion alone (the station's velocity between
+        # its poses) only once a pose has started the filter, which until then moves with the
+        # newest reported velocity (a drift fused without the filter's prediction would
+        # average all the reports instead of following them)
+        if pose is not None or (deck is not None and f.initialised):
+            newer = deck is not None and (pose is None or deck.sent_time_s > pose.sent_time_s)
+            f.update_drift((deck if newer else pose).asv_velocity_enu_mps)
         f.predict(CONTROL_DT_S, vel if f.drift_measured else vel - landing.asv_velocity)
         deck_velocity = _deck_velocity(ctx)
         if pose is not None:
