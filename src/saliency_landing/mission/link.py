@@ -65,9 +65,9 @@ def handle_messages(ctx: MissionContext, time_s: float, messages) -> None:
             if landing.last_pose_s is None or msg.sent_time_s > landing.last_pose_s:
                 landing.pending_pose = msg
                 landing.last_pose_s = msg.sent_time_s
-                _deck_velocity(landing, msg.sent_time_s, msg.asv_velocity_enu_mps)
+                _keep_deck_velocity(landing, msg.sent_time_s, msg.asv_velocity_enu_mps)
         elif isinstance(msg, DeckMotionReport):
-            if _deck_velocity(ctx.landing, msg.sent_time_s, msg.asv_velocity_enu_mps):
+            if _keep_deck_velocity(ctx.landing, msg.sent_time_s, msg.asv_velocity_enu_mps):
                 ctx.landing.pending_motion = msg
         elif isinstance(msg, AsvPlan):
             forecast = ctx.shared_forecast
@@ -78,7 +78,7 @@ def handle_messages(ctx: MissionContext, time_s: float, messages) -> None:
             share(ctx, ctx.shared_route, with_own_wind(ctx, forecast_of(msg)))
 
 
-def _deck_velocity(landing: LandingMemory, sent_time_s: float, velocity) -> bool:
+def _keep_deck_velocity(landing: LandingMemory, sent_time_s: float, velocity) -> bool:
     """Keep the deck's velocity of a report sent at ``sent_time_s`` unless a newer one is
     known; True when kept."""
     if landing.velocity_s is not None and sent_time_s <= landing.velocity_s:

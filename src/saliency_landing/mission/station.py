@@ -55,11 +55,9 @@ def _ground_velocity(asv: AsvState) -> tuple[float, float] | None:
     return (float(v[0]), float(v[1]))
 
 
-def _deck_velocity(asv: AsvState) -> np.ndarray | None:
-    """The ASV's (3,) ENU velocity, m/s (a missing vertical as 0), or None when not finite."""
+def _velocity3(asv: AsvState) -> np.ndarray:
+    """The ASV's (3,) ENU velocity, m/s (a missing vertical as 0)."""
     v = np.asarray(asv.velocity_enu_mps, dtype=np.float64).ravel()[:3]
-    if v.size < 2 or not np.all(np.isfinite(v)):
-        return None
     out = np.zeros(3)
     out[: v.size] = v
     return out
@@ -173,8 +171,8 @@ class HelipadStation:
             else:
                 self._track(time_s, asv, frame, out)
         if time_s - self._last_deck_report_s >= self.motion_period_s:
-            vel = _deck_velocity(asv)
-            if vel is not None:
+            vel = _velocity3(asv)
+            if np.all(np.isfinite(vel)):
                 out.messages.append(DeckMotionReport(time_s, vel))
                 self._last_deck_report_s = time_s
                 self.motions_sent += 1
@@ -187,16 +185,13 @@ class HelipadStation:
         if pose is None or pose.marker_id != self.marker_id:
             return
         out.pose = pose
-        vel = np.zeros(3)
-        v = np.asarray(asv.velocity_enu_mps, dtype=np.float64).ravel()
-        vel[: v.size] = v[:3]
         out.messages.append(
             RelativePoseReport(
                 sent_time_s=time_s,
                 relative_enu_m=camera_to_enu(pose.position_m, asv),
                 marker_id=pose.marker_id,
                 reprojection_error_px=float(pose.reprojection_error_px),
-                asv_velocity_enu_mps=vel,
+                asv_velocity_enu_mps=_velocity3(asv),
             )
         )
         self.poses_sent += 1

@@ -99,16 +99,19 @@ def _padded(data: bytes) -> list[int]:
     return list(data) + [0] * (TUNNEL_BYTES - len(data))
 
 
+def _floats3(vector) -> list[float]:
+    """A velocity's first three components as floats, a missing vertical as 0."""
+    v = [float(a) for a in np.asarray(vector, dtype=np.float64).ravel()[:3]]
+    return v + [0.0] * (3 - len(v))
+
+
 def encode_pose(report: RelativePoseReport, uav_boot_s: float) -> tuple[int, list[int]]:
     """``(payload_length, payload)`` of a relative pose captured at ``uav_boot_s`` (UAV clock)."""
     rel = np.asarray(report.relative_enu_m, dtype=np.float64).ravel()
-    vel = np.zeros(3)
-    v = np.asarray(report.asv_velocity_enu_mps, dtype=np.float64).ravel()[:3]
-    vel[: v.size] = v
     data = _POSE.pack(
         max(0, round(uav_boot_s * US)),
         *(float(a) for a in rel),
-        *(float(a) for a in vel),
+        *_floats3(report.asv_velocity_enu_mps),
         int(report.marker_id),
         float(report.reprojection_error_px),
     )
@@ -309,10 +312,7 @@ def decode_current(payload, *, time_origin_s: float = 0.0) -> CurrentForecast:
 
 def encode_motion(report: DeckMotionReport, uav_boot_s: float) -> tuple[int, list[int]]:
     """``(payload_length, payload)`` of a deck motion sent at ``uav_boot_s`` (UAV clock)."""
-    v = np.asarray(report.asv_velocity_enu_mps, dtype=np.float64).ravel()[:3]
-    vel = np.zeros(3)
-    vel[: v.size] = v
-    data = _MOTION.pack(max(0, round(uav_boot_s * US)), *(float(a) for a in vel))
+    data = _MOTION.pack(max(0, round(uav_boot_s * US)), *_floats3(report.asv_velocity_enu_mps))
     return len(data), _padded(data)
 
 
@@ -546,9 +546,8 @@ class StationLink:
         """The plan's chunks to the companion, sent now; its ``start_time_s`` travels as the
         same interval after the send as after ``plan.sent_time_s`` (one clock). False before
         the UAV's TIMESYNC."""
-        uav_boot_s = self.uav.vehicle_time_s(self.clock())
+        uav_boot_s = self._uav_boot_s(self.clock())
         if uav_boot_s is None:
-            self.sent["unsynced"] += 1
             return False
         start_boot_s = uav_boot_s + (plan.start_time_s - plan.sent_time_s)
         chunks = encode_plan(
@@ -561,32 +560,36 @@ class StationLink:
         self.sent["plan_chunks"] += len(chunks)
         return True
 
-    def send_current(self, forecast: CurrentForecast) -> bool:
-        """The current forecast to the companion, sent now; False before the UAV's TIMESYNC."""
-        uav_boot_s = self.uav.vehicle_time_s(self.clock())
+    def _uav_boot_s(self, local_s: float) -> float | None:
+        """``local_s`` on the UAV's boot clock; None (counted as ``unsynced``) before its
+        TIMESYNC."""
+        uav_boot_s = self.uav.vehicle_time_s(local_s)
         if uav_boot_s is None:
             self.sent["unsynced"] += 1
+        return uav_boot_s
+
+    def _send_now(self, kind: str, payload_type: int, encode, message) -> bool:
+        """``message`` to the companion, encoded by ``encode(message, uav_boot_s)``, sent now and
+        counted as ``kind``; False before the UAV's TIMESYNC."""
+        uav_boot_s = self._uav_boot_s(self.clock())
+        if uav_boot_s is None:
             return False
-        self._tunnel(PAYLOAD_CURRENT, *encode_current(forecast, uav_boot_s))
-        self.sent["current"] += 1
+        self._tunnel(payload_type, *encode(message, uav_boot_s))
+        self.sent[kind] += 1
         return True
+
+    def send_current(self, forecast: CurrentForecast) -> bool:
+        """The current forecast to the companion, sent now; False before the UAV's TIMESYNC."""
+        return self._send_now("current", PAYLOAD_CURRENT, encode_current, forecast)
 
     def send_motion(self, report: DeckMotionReport) -> bool:
         """The deck's motion to the companion, sent now; False before the UAV's TIMESYNC."""
-        uav_boot_s = self.uav.vehicle_time_s(self.clock())
-        if uav_boot_s is None:
-            self.sent["unsynced"] += 1
-            return False
-        self._tunnel(PAYLOAD_DECK_MOTION, *encode_motion(report, uav_boot_s))
-        self.sent["motion"] += 1
-        return True
+        return self._send_now("motion", PAYLOAD_DECK_MOTION, encode_motion, report)
 
     def send_pose(self, report: RelativePoseReport, capture_s: float) -> None:
         """The pose to the companion (``TUNNEL``) and to the autopilot (``LANDING_TARGET``)."""
-        uav_boot_s = self.uav.vehicle_time_s(capture_s)
-        if uav_boot_s is None:
-            self.sent["unsynced"] += 1
-        else:
+        uav_boot_s = self._uav_boot_s(capture_s)
+        if uav_boot_s is not None:
             self._tunnel(PAYLOAD_RELATIVE_POSE, *encode_pose(report, uav_boot_s))
             self.sent["pose"] += 1
         self.send_landing_target(report, capture_s)
